@@ -1,0 +1,465 @@
+from typing import Any, ClassVar, Literal, NamedTuple, TypeVar
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.noise import ActionNoise
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+from stable_baselines3.common.policies import BasePolicy, ContinuousCritic
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, ReplayBufferSamples, Schedule
+from stable_baselines3.common.utils import get_parameters_by_name, FloatSchedule, polyak_update, update_learning_rate
+from stable_baselines3.td3.policies import Actor
+from torch.nn import functional as F
+
+from sb3_ad3.ad3.policies import AD3Policy, CnnPolicy, MlpPolicy, MultiInputPolicy, WeightNetwork
+from sb3_ad3.common.noise import set_noise_num_updates
+
+SelfAD3 = TypeVar("SelfAD3", bound="AD3")
+
+SignRule = Literal["text", "proof"]
+SIGN_RULES: tuple[str, ...] = ("text", "proof")
+
+
+def sign_of(x: th.Tensor, rule: SignRule) -> th.Tensor:
+    """Sign(lambda) of eq. 8 from its argument ``x`` = mean min(Q1, Q2)(s, mu_new(s)) - old combined value.
+
+    - ``"text"``: the definition after eq. 8, I(x) = 1 when x < 0, and -1 otherwise.
+    - ``"proof"``: what the proof of Theorem 2 assumes, Sign = 1 when x >= 0, and -1 otherwise.
+
+    In both, lambda minimises J(lambda) = Sign * combined value (eq. 7, eq. 10, Algorithm 1 line 14).
+    """
+    non_negative = (x >= 0).to(x.dtype)
+    if rule == "text":
+        return 1.0 - 2.0 * non_negative
+    return 2.0 * non_negative - 1.0
+
+
+class AD3Stats(NamedTuple):
+    """What one full AD3 iteration reports, as 0-d tensors (no ``.item()`` in the loop)."""
+
+    critic1_loss: th.Tensor
+    critic2_loss: th.Tensor
+    q1_mean: th.Tensor
+    q2_mean: th.Tensor
+    actor_loss: th.Tensor
+    weight_loss: th.Tensor
+    weight_mean: th.Tensor
+    weight_std: th.Tensor
+    sign_positive: th.Tensor
+
+
+class AD3(OffPolicyAlgorithm):
+    """
+    Adaptive Delayed Deep Deterministic Policy Gradient (AD3).
+
+    Paper: H. Zhang and W. Huang, "Deep Reinforcement Learning with Adaptive Combined Critics"
+    (OpenReview gtwVBChN8td), Algorithm 1.
+
+    Two critics learn independently, each against its own target (eqs. 3, 4). The actor
+    maximises their combination (1 - lambda'(s)) Q1 + lambda'(s) Q2 with the target weight head
+    lambda' (eq. 6). The weight head lambda(s) then minimises Sign * combined value at the new
+    policy (eq. 7), where Sign compares the pessimistic new value with the old combined value
+    (eq. 8). All four targets are soft-updated (eq. 10).
+
+    :param policy: The policy model to use (MlpPolicy, CnnPolicy, MultiInputPolicy)
+    :param env: The environment to learn from (if registered in Gym, can be str)
+    :param learning_rate: learning rate of the actor and both critics (LR_a, LR_c1, LR_c2);
+        it can be a function of the current progress remaining (from 1 to 0)
+    :param weight_learning_rate: learning rate of the weight head (LR_lambda); ``None`` uses
+        ``learning_rate``
+    :param buffer_size: size of the replay buffer (Table 1 "Memory")
+    :param learning_starts: how many steps of the model to collect transitions for before
+        learning starts (Algorithm 1 starts when the buffer is full: ``buffer_size``)
+    :param batch_size: Minibatch size for each gradient update (Table 1 "Batch")
+    :param tau: the soft update coefficient of all four targets (eq. 10), in (0, 1]
+    :param gamma: the discount factor, in [0, 1]
+    :param train_freq: Update the model every ``train_freq`` steps. Alternatively pass a tuple of
+        frequency and unit like ``(5, "step")`` or ``(2, "episode")``.
+    :param gradient_steps: How many gradient steps to do after each rollout; ``-1`` means as
+        many as steps done in the environment during the rollout
+    :param action_noise: the action noise; Table 1's exploration is
+        :class:`sb3_ad3.DecayingNormalActionNoise`, which AD3 decays after every update
+    :param replay_buffer_class: Replay buffer class to use. If ``None``, it will be automatically selected.
+    :param replay_buffer_kwargs: Keyword arguments to pass to the replay buffer on creation.
+    :param optimize_memory_usage: Enable a memory efficient variant of the replay buffer
+    :param n_steps: n-step returns through SB3's ``NStepReplayBuffer`` when > 1 (not in the paper)
+    :param policy_delay: the actor, the weight and the targets are updated once every
+        ``policy_delay`` critic updates; 1 (every iteration) is Algorithm 1
+    :param target_policy_noise: standard deviation of TD3's target smoothing noise; 0 (none) is the paper
+    :param target_noise_clip: limit of the absolute value of the target smoothing noise
+    :param sign_rule: ``"text"`` (default, eq. 8's definition) or ``"proof"`` (Theorem 2's proof);
+        see :func:`sign_of` and the README's "The sign rule"
+    :param stats_window_size: Window size for the rollout logging
+    :param tensorboard_log: the log location for tensorboard (if None, no logging)
+    :param policy_kwargs: additional arguments to be passed to the policy on creation, for example
+        ``net_arch``, ``weight_net_arch``, ``weight_type``, ``weight_squash``, ``weight_init``
+    :param verbose: Verbosity level: 0 for no output, 1 for info messages, 2 for debug messages
+    :param seed: Seed for the pseudo random generators
+    :param device: Device (cpu, cuda, ...) on which the code should be run.
+    :param _init_setup_model: Whether or not to build the network at the creation of the instance
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
+        "MlpPolicy": MlpPolicy,
+        "CnnPolicy": CnnPolicy,
+        "MultiInputPolicy": MultiInputPolicy,
+    }
+    policy: AD3Policy
+    actor: Actor
+    actor_target: Actor
+    critic: ContinuousCritic
+    critic_target: ContinuousCritic
+    weight: WeightNetwork
+    weight_target: WeightNetwork
+
+    def __init__(
+        self,
+        policy: str | type[AD3Policy],
+        env: GymEnv | str,
+        learning_rate: float | Schedule = 1e-3,
+        weight_learning_rate: float | Schedule | None = None,
+        buffer_size: int = 1_000_000,
+        learning_starts: int = 100,
+        batch_size: int = 256,
+        tau: float = 0.005,
+        gamma: float = 0.99,
+        train_freq: int | tuple[int, str] = 1,
+        gradient_steps: int = 1,
+        action_noise: ActionNoise | None = None,
+        replay_buffer_class: type[ReplayBuffer] | None = None,
+        replay_buffer_kwargs: dict[str, Any] | None = None,
+        optimize_memory_usage: bool = False,
+        n_steps: int = 1,
+        policy_delay: int = 1,
+        target_policy_noise: float = 0.0,
+        target_noise_clip: float = 0.0,
+        sign_rule: SignRule = "text",
+        stats_window_size: int = 100,
+        tensorboard_log: str | None = None,
+        policy_kwargs: dict[str, Any] | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: th.device | str = "auto",
+        _init_setup_model: bool = True,
+    ):
+        _check_hyperparameters(
+            learning_rate=learning_rate,
+            weight_learning_rate=weight_learning_rate,
+            buffer_size=buffer_size,
+            learning_starts=learning_starts,
+            batch_size=batch_size,
+            tau=tau,
+            gamma=gamma,
+            policy_delay=policy_delay,
+            target_policy_noise=target_policy_noise,
+            target_noise_clip=target_noise_clip,
+            sign_rule=sign_rule,
+        )
+        super().__init__(
+            policy,
+            env,
+            learning_rate,
+            buffer_size,
+            learning_starts,
+            batch_size,
+            tau,
+            gamma,
+            train_freq,
+            gradient_steps,
+            action_noise=action_noise,
+            replay_buffer_class=replay_buffer_class,
+            replay_buffer_kwargs=replay_buffer_kwargs,
+            optimize_memory_usage=optimize_memory_usage,
+            n_steps=n_steps,
+            policy_kwargs=policy_kwargs,
+            stats_window_size=stats_window_size,
+            tensorboard_log=tensorboard_log,
+            verbose=verbose,
+            device=device,
+            seed=seed,
+            sde_support=False,
+            supported_action_spaces=(spaces.Box,),
+            support_multi_env=True,
+        )
+        self.weight_learning_rate = learning_rate if weight_learning_rate is None else weight_learning_rate
+        self.policy_delay = policy_delay
+        self.target_policy_noise = target_policy_noise
+        self.target_noise_clip = target_noise_clip
+        self.sign_rule = sign_rule
+
+        if _init_setup_model:
+            self._setup_model()
+
+    def _setup_model(self) -> None:
+        if not (isinstance(self.policy_class, type) and issubclass(self.policy_class, AD3Policy)):
+            raise ValueError(
+                f"{type(self).__name__} needs an AD3Policy, got {self.policy_class}: "
+                "was this model saved by another algorithm? Load it with that algorithm's class."
+            )
+        super()._setup_model()
+        self._create_aliases()
+        self.weight_lr_schedule = FloatSchedule(self.weight_learning_rate)
+        update_learning_rate(self.weight.optimizer, self.weight_lr_schedule(1.0))
+        # Running mean and running var (batch norm), copied to the targets as in SB3's TD3
+        self.batch_norm_stats = get_parameters_by_name(self.actor, ["running_"]) + get_parameters_by_name(
+            self.critic, ["running_"]
+        ) + get_parameters_by_name(self.weight, ["running_"])
+        self.batch_norm_stats_target = (
+            get_parameters_by_name(self.actor_target, ["running_"])
+            + get_parameters_by_name(self.critic_target, ["running_"])
+            + get_parameters_by_name(self.weight_target, ["running_"])
+        )
+        # Flat lists for one fused Polyak update of all four targets (eq. 10)
+        online = [*self.critic.parameters(), *self.actor.parameters(), *self.weight.parameters()]
+        target = [*self.critic_target.parameters(), *self.actor_target.parameters(), *self.weight_target.parameters()]
+        self._polyak_online = online
+        self._polyak_target = target
+        self._critic_params = list(self.critic.parameters())
+
+    def _create_aliases(self) -> None:
+        self.actor = self.policy.actor
+        self.actor_target = self.policy.actor_target
+        self.critic = self.policy.critic
+        self.critic_target = self.policy.critic_target
+        self.weight = self.policy.weight
+        self.weight_target = self.policy.weight_target
+
+    def _sample_batch(self, batch_size: int) -> ReplayBufferSamples:
+        """The minibatch of one iteration (Algorithm 1, line 10). UAD3 overrides the data source."""
+        return self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
+
+    def train(self, gradient_steps: int, batch_size: int = 100) -> None:
+        # Switch to train mode (this affects batch norm / dropout)
+        self.policy.set_training_mode(True)
+        # Update learning rates according to their schedules
+        self._update_learning_rate([self.actor.optimizer, self.critic.optimizer])
+        weight_lr = self.weight_lr_schedule(self._current_progress_remaining)
+        update_learning_rate(self.weight.optimizer, weight_lr)
+        self.logger.record("train/weight_learning_rate", weight_lr)
+
+        critic_stats: list[th.Tensor] = []
+        full_stats: list[AD3Stats] = []
+        for _ in range(gradient_steps):
+            self._n_updates += 1
+            replay_data = self._sample_batch(batch_size)
+            stats = self.update(replay_data, update_policy=self._n_updates % self.policy_delay == 0)
+            if isinstance(stats, AD3Stats):
+                full_stats.append(stats)
+            else:
+                critic_stats.append(stats)
+
+        sigma = set_noise_num_updates(self.action_noise, self._n_updates)
+        self._log_stats(critic_stats, full_stats, sigma)
+
+    def update(self, data: ReplayBufferSamples, update_policy: bool = True) -> AD3Stats | th.Tensor:
+        """One AD3 iteration on the minibatch ``data`` (Algorithm 1, lines 11-15), steps 0-5.
+
+        Returns the iteration's statistics as tensors: an :class:`AD3Stats` when the actor,
+        the weight and the targets were updated, else a tensor of the two critic losses and Q means.
+        """
+        obs, actions, next_obs = data.observations, data.actions, data.next_observations
+        discounts = data.discounts if data.discounts is not None else self.gamma
+
+        if update_policy:
+            # Step 0 (eqs. 8, 9): the old combined value, with the actor, critics and lambda of
+            # iteration i-1. The actor and the weight head do not change before steps 2 and 4,
+            # so their outputs here are kept (with their graphs) for those steps.
+            pi_actions = self.actor(obs)
+            weight = self.weight(obs)
+            with th.no_grad():
+                q1_old, q2_old = self.critic(obs, pi_actions.detach())
+                weight_old = weight.detach()
+                old_combined = th.lerp(q1_old, q2_old, weight_old).mean()  # eq. 9: (1-l) Q1 + l Q2
+
+        # Step 1 (eqs. 3, 4): each critic against its OWN target, not TD3's min of the two.
+        with th.no_grad():
+            next_actions = self.actor_target(next_obs)
+            if self.target_policy_noise > 0:
+                noise = th.randn_like(next_actions).mul_(self.target_policy_noise)
+                noise = noise.clamp_(-self.target_noise_clip, self.target_noise_clip)
+                next_actions = (next_actions + noise).clamp_(-1.0, 1.0)
+            next_q1, next_q2 = self.critic_target(next_obs, next_actions)
+            not_done_discount = (1.0 - data.dones) * discounts
+            target_q1 = data.rewards + not_done_discount * next_q1
+            target_q2 = data.rewards + not_done_discount * next_q2
+        q1, q2 = self.critic(obs, actions)
+        critic1_loss = F.mse_loss(q1, target_q1)
+        critic2_loss = F.mse_loss(q2, target_q2)
+        self.critic.optimizer.zero_grad(set_to_none=True)
+        # The two losses touch disjoint parameters, and Adam acts per parameter: one backward of
+        # their sum and one step give exactly the two independent updates of eqs. 3 and 4.
+        (critic1_loss + critic2_loss).backward()
+        self.critic.optimizer.step()
+
+        if not update_policy:
+            return th.stack([critic1_loss.detach(), critic2_loss.detach(), q1.detach().mean(), q2.detach().mean()])
+
+        # Step 2 (eq. 6): the actor ascends the combined value with the TARGET weight lambda'.
+        # The critics only pass gradients to their input actions here, not to their parameters.
+        with th.no_grad():
+            weight_target = self.weight_target(obs)
+        for param in self._critic_params:
+            param.requires_grad_(False)
+        try:
+            q1_pi, q2_pi = self.critic(obs, pi_actions)
+            actor_loss = -th.lerp(q1_pi, q2_pi, weight_target).mean()
+            self.actor.optimizer.zero_grad(set_to_none=True)
+            actor_loss.backward()
+        finally:
+            for param in self._critic_params:
+                param.requires_grad_(True)
+        self.actor.optimizer.step()
+
+        # Step 3 (eq. 8): the sign, from the pessimistic value of the new policy under the new
+        # critics (min over lambda of eq. 9 = min of the two critics) against the old combined value.
+        with th.no_grad():
+            q1_new, q2_new = self.critic(obs, self.actor(obs))
+            sign = sign_of(th.min(q1_new, q2_new).mean() - old_combined, self.sign_rule)
+
+        # Step 4 (eq. 7): lambda minimises Sign * combined value at the new policy (Q detached).
+        weight_loss = sign * th.lerp(q1_new, q2_new, weight).mean()
+        self.weight.optimizer.zero_grad(set_to_none=True)
+        weight_loss.backward()
+        self.weight.optimizer.step()
+
+        # Step 5 (eq. 10): soft updates of omega', Omega', theta' and lambda'.
+        with th.no_grad():
+            th._foreach_lerp_(self._polyak_target, self._polyak_online, self.tau)
+        if self.batch_norm_stats:
+            polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
+
+        weight_std = weight_old.std() if weight_old.shape[0] > 1 else th.zeros((), device=weight_old.device)
+        return AD3Stats(
+            critic1_loss=critic1_loss.detach(),
+            critic2_loss=critic2_loss.detach(),
+            q1_mean=q1.detach().mean(),
+            q2_mean=q2.detach().mean(),
+            actor_loss=actor_loss.detach(),
+            weight_loss=weight_loss.detach(),
+            weight_mean=weight_old.mean(),
+            weight_std=weight_std,
+            sign_positive=(sign > 0).to(weight_old.dtype),
+        )
+
+    def _log_stats(self, critic_stats: list[th.Tensor], full_stats: list[AD3Stats], sigma: float | None) -> None:
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        critic_rows = [th.stack(list(s[:4])) for s in full_stats] + critic_stats
+        if critic_rows:
+            critic1_loss, critic2_loss, q1_mean, q2_mean = th.stack(critic_rows).mean(0).tolist()
+            self.logger.record("train/critic1_loss", critic1_loss)
+            self.logger.record("train/critic2_loss", critic2_loss)
+            self.logger.record("train/critic_loss", critic1_loss + critic2_loss)
+            self.logger.record("train/q1_mean", q1_mean)
+            self.logger.record("train/q2_mean", q2_mean)
+        if full_stats:
+            means = th.stack([th.stack(list(s[4:])) for s in full_stats]).mean(0).tolist()
+            actor_loss, weight_loss, weight_mean, weight_std, sign_positive = means
+            self.logger.record("train/actor_loss", actor_loss)
+            self.logger.record("train/weight_loss", weight_loss)
+            self.logger.record("train/weight_mean", weight_mean)
+            self.logger.record("train/weight_std", weight_std)
+            self.logger.record("train/sign_positive_frac", sign_positive)
+        if sigma is not None:
+            self.logger.record("train/exploration_std", sigma)
+
+    def _store_transition(
+        self,
+        replay_buffer: ReplayBuffer,
+        buffer_action: np.ndarray,
+        new_obs: np.ndarray | dict[str, np.ndarray],
+        reward: np.ndarray,
+        dones: np.ndarray,
+        infos: list[dict[str, Any]],
+    ) -> None:
+        _check_finite(new_obs, reward)
+        super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
+
+    def learn(
+        self: SelfAD3,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        log_interval: int = 4,
+        tb_log_name: str = "AD3",
+        reset_num_timesteps: bool = True,
+        progress_bar: bool = False,
+    ) -> SelfAD3:
+        return super().learn(
+            total_timesteps=total_timesteps,
+            callback=callback,
+            log_interval=log_interval,
+            tb_log_name=tb_log_name,
+            reset_num_timesteps=reset_num_timesteps,
+            progress_bar=progress_bar,
+        )
+
+    def _excluded_save_params(self) -> list[str]:
+        return [
+            *super()._excluded_save_params(),
+            "actor",
+            "critic",
+            "actor_target",
+            "critic_target",
+            "weight",
+            "weight_target",
+            "batch_norm_stats",
+            "batch_norm_stats_target",
+            "_polyak_online",
+            "_polyak_target",
+            "_critic_params",
+        ]
+
+    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
+        state_dicts = ["policy", "actor.optimizer", "critic.optimizer", "weight.optimizer"]
+        return state_dicts, []
+
+
+def _check_finite(new_obs: np.ndarray | dict[str, np.ndarray], reward: np.ndarray) -> None:
+    """Refuse NaN/inf before it reaches the replay buffer (it would silently poison every critic)."""
+    values = new_obs.values() if isinstance(new_obs, dict) else (new_obs,)
+    for value in values:
+        if not np.isfinite(value).all():
+            raise ValueError(f"The environment returned a non-finite observation (NaN or inf): {value}")
+    if not np.isfinite(reward).all():
+        raise ValueError(f"The environment returned a non-finite reward (NaN or inf): {reward}")
+
+
+def _check_hyperparameters(
+    learning_rate: float | Schedule,
+    weight_learning_rate: float | Schedule | None,
+    buffer_size: int,
+    learning_starts: int,
+    batch_size: int,
+    tau: float,
+    gamma: float,
+    policy_delay: int,
+    target_policy_noise: float,
+    target_noise_clip: float,
+    sign_rule: str,
+) -> None:
+    """Clear errors for hyperparameters outside their range, before anything is built."""
+    for name, value in (("learning_rate", learning_rate), ("weight_learning_rate", weight_learning_rate)):
+        if value is None:
+            continue
+        start = value(1.0) if callable(value) else value
+        if not (isinstance(start, (int, float)) and np.isfinite(start) and start > 0):
+            raise ValueError(f"{name} must be a positive number (or a schedule starting positive), got {start!r}")
+    if not 0.0 < tau <= 1.0:
+        raise ValueError(f"tau must lie in (0, 1], got {tau}")
+    if not 0.0 <= gamma <= 1.0:
+        raise ValueError(f"gamma must lie in [0, 1], got {gamma}")
+    if buffer_size < 1:
+        raise ValueError(f"buffer_size must be at least 1, got {buffer_size}")
+    if learning_starts < 0:
+        raise ValueError(f"learning_starts must be non-negative, got {learning_starts}")
+    if batch_size < 1:
+        raise ValueError(f"batch_size must be at least 1, got {batch_size}")
+    if policy_delay < 1:
+        raise ValueError(f"policy_delay must be at least 1, got {policy_delay}")
+    if target_policy_noise < 0 or target_noise_clip < 0:
+        raise ValueError(
+            f"target_policy_noise and target_noise_clip must be non-negative, got {target_policy_noise}, "
+            f"{target_noise_clip}"
+        )
+    if sign_rule not in SIGN_RULES:
+        raise ValueError(f"sign_rule must be one of {SIGN_RULES}, got {sign_rule!r}")

@@ -1,0 +1,113 @@
+"""Exploration noise of Table 1: Gaussian, scale "Initial variance", decayed by Var_dr per update."""
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from numpy.typing import DTypeLike
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.noise import ActionNoise, VectorizedActionNoise
+
+
+class DecayingNormalActionNoise(ActionNoise):
+    """
+    Gaussian action noise whose standard deviation decays geometrically with the number of
+    gradient updates: ``sigma_i = max(sigma * decay**i, min_sigma)`` (Table 1: "Initial
+    variance", used as a standard deviation in action units, and Var_dr = 0.9995).
+
+    SB3 adds action noise to the actor's output in the scaled action space [-1, 1] and then
+    clips to [-1, 1]. Pass ``action_space`` to give ``sigma`` and ``min_sigma`` in the
+    environment's action units (as Table 1 does): they are divided by the half-range of each
+    action dimension. Without ``action_space`` they are taken in the scaled space.
+
+    The decay is driven by the number of updates, not by calls: AD3, UAD3 and UDDPG call
+    :meth:`set_num_updates` after every ``train()``; for other SB3 algorithms (TD3, DDPG) use
+    :class:`NoiseDecayCallback`. The value is recomputed from the count, so it cannot drift.
+
+    :param sigma: initial standard deviation (scalar or one per action dimension)
+    :param decay: multiplicative decay per gradient update (Var_dr)
+    :param min_sigma: floor of the standard deviation
+    :param action_space: if given, ``sigma`` and ``min_sigma`` are in this space's units
+    :param mean: mean of the noise (scaled space)
+    :param dtype: dtype of the samples
+    """
+
+    def __init__(
+        self,
+        sigma: float | np.ndarray,
+        decay: float = 0.9995,
+        min_sigma: float | np.ndarray = 0.0,
+        action_space: spaces.Box | None = None,
+        mean: float | np.ndarray = 0.0,
+        dtype: DTypeLike = np.float32,
+    ) -> None:
+        super().__init__()
+        if not 0.0 < decay <= 1.0:
+            raise ValueError(f"decay must lie in (0, 1], got {decay}")
+        sigma_arr = np.asarray(sigma, dtype=np.float64)
+        min_sigma_arr = np.asarray(min_sigma, dtype=np.float64)
+        if np.any(sigma_arr < 0) or np.any(min_sigma_arr < 0) or not np.all(np.isfinite(sigma_arr)):
+            raise ValueError(f"sigma and min_sigma must be finite and non-negative, got {sigma}, {min_sigma}")
+        shape = sigma_arr.shape
+        if action_space is not None:
+            if not isinstance(action_space, spaces.Box):
+                raise TypeError(f"action_space must be a Box, got {action_space}")
+            half_range = (action_space.high.astype(np.float64) - action_space.low.astype(np.float64)) / 2.0
+            if not np.all(np.isfinite(half_range)):
+                raise ValueError("action_space must be bounded to convert sigma from action units")
+            sigma_arr = sigma_arr / half_range
+            min_sigma_arr = min_sigma_arr / half_range
+            shape = action_space.shape
+        self._initial_sigma = np.broadcast_to(sigma_arr, shape).astype(np.float64)
+        self._min_sigma = np.broadcast_to(min_sigma_arr, shape).astype(np.float64)
+        self._mean = np.broadcast_to(np.asarray(mean, dtype=np.float64), shape)
+        self._decay = decay
+        self._dtype = dtype
+        self.num_updates = 0
+        self._sigma = self._initial_sigma.copy()
+
+    @property
+    def sigma(self) -> np.ndarray:
+        """Current standard deviation, in the scaled action space."""
+        return self._sigma
+
+    def set_num_updates(self, num_updates: int) -> None:
+        """Set the decayed scale for ``num_updates`` gradient updates done so far."""
+        self.num_updates = int(num_updates)
+        self._sigma = np.maximum(self._initial_sigma * self._decay**self.num_updates, self._min_sigma)
+
+    def __call__(self) -> np.ndarray:
+        return np.random.normal(self._mean, self._sigma).astype(self._dtype)
+
+    def reset(self) -> None:
+        """Episodes do not reset the decay (it counts updates)."""
+
+    def __repr__(self) -> str:
+        return f"DecayingNormalActionNoise(sigma={self._sigma}, decay={self._decay}, min_sigma={self._min_sigma})"
+
+
+def set_noise_num_updates(action_noise: ActionNoise | None, num_updates: int) -> float | None:
+    """Advance every :class:`DecayingNormalActionNoise` in ``action_noise`` (also inside SB3's
+    ``VectorizedActionNoise``) to ``num_updates``; return the mean current sigma, or None."""
+    noises: list[Any]
+    if isinstance(action_noise, VectorizedActionNoise):
+        noises = list(action_noise.noises)
+    else:
+        noises = [action_noise]
+    sigmas = []
+    for noise in noises:
+        if isinstance(noise, DecayingNormalActionNoise):
+            noise.set_num_updates(num_updates)
+            sigmas.append(float(np.mean(noise.sigma)))
+    return float(np.mean(sigmas)) if sigmas else None
+
+
+class NoiseDecayCallback(BaseCallback):
+    """Decay a :class:`DecayingNormalActionNoise` with the number of updates of any SB3
+    off-policy algorithm (for example SB3's TD3 and DDPG as the paper's baselines)."""
+
+    def _on_step(self) -> bool:
+        sigma = set_noise_num_updates(self.model.action_noise, self.model._n_updates)  # type: ignore[attr-defined]
+        if sigma is not None:
+            self.logger.record("train/exploration_std", sigma)
+        return True
