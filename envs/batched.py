@@ -1,0 +1,322 @@
+"""Vectorised models of the environments' dynamics: what UAD3 and UDDPG need (Algorithm 2).
+
+UAD3 samples N states IID over the state space, takes one step from each of them with N
+actions at once ("virtual agents") and learns from exactly those N transitions. Every
+environment used with it therefore needs a :class:`BatchedModel`: an IID state sampler and
+a batched one-step transition that is exactly the environment's own ``step``.
+
+This package's environments are written so that the two cannot drift apart: each one's
+dynamics, reward and termination are a single *kernel* (:meth:`KernelModel.transition`)
+written over state columns with a small math backend, run on numpy columns of shape ``(n,)``
+by :meth:`KernelModel.step` and on Python floats by the environment's ``step`` (numpy
+ufuncs on one-element arrays cost far more than the arithmetic; see ``benchmarks/env_speed.py``).
+
+:func:`get_batched_model` finds the model of any environment: an id, a gymnasium ``Env``
+under any wrappers, or an SB3 ``VecEnv``.
+"""
+
+from __future__ import annotations
+
+import abc
+import math
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+__all__ = [
+    "ARRAY",
+    "SCALAR",
+    "BatchedModel",
+    "KernelModel",
+    "NoBatchedModelError",
+    "get_batched_model",
+    "register_batched_model",
+]
+
+
+class BatchedModel(abc.ABC):
+    """Vectorised, plain-numpy model of an environment's dynamics (what UAD3/UDDPG need).
+
+    States are ``float64`` arrays of shape ``(n, state_dim)``; observations are ``float32``
+    arrays of shape ``(n, obs_dim)``; actions are in the environment's own units, shape
+    ``(n, act_dim)``, and are clipped to the action space exactly as the environment's
+    ``step`` clips them. Models of tasks with random dynamics (the robot arm's moving goal)
+    also accept an ``rng`` keyword in :meth:`step`; without it they use their own generator
+    ``model.rng``.
+    """
+
+    observation_space: gym.spaces.Box  # same as the env's
+    action_space: gym.spaces.Box  # same as the env's (env action units)
+    state_dim: int
+
+    @abc.abstractmethod
+    def sample_states(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """``(n, state_dim)`` float64 states drawn IID from the model's documented distribution."""
+
+    @abc.abstractmethod
+    def observe(self, states: np.ndarray) -> np.ndarray:
+        """``(n, obs_dim)`` float32 observations of ``states``."""
+
+    @abc.abstractmethod
+    def step(
+        self, states: np.ndarray, actions: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """One step from each state: ``(next_states, next_obs, rewards, terminated)``.
+
+        ``next_states`` is ``(n, state_dim)`` float64, ``next_obs`` ``(n, obs_dim)`` float32,
+        ``rewards`` ``(n,)`` float64 and ``terminated`` ``(n,)`` bool.
+        """
+
+    @abc.abstractmethod
+    def states_from_observations(self, obs: np.ndarray) -> np.ndarray:
+        """Inverse of :meth:`observe` (the observations of all these tasks are Markov)."""
+
+    def sample_observations(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """Observations of ``n`` IID sampled states."""
+        return self.observe(self.sample_states(n, rng))
+
+
+class NoBatchedModelError(TypeError):
+    """The environment has no batched model: no ``batched_model()`` method, none registered."""
+
+
+# ----------------------------------------------------------------------------------------
+# Math backends: one kernel, two kinds of numbers
+# ----------------------------------------------------------------------------------------
+class ScalarMath:
+    """Operations on one state held as Python floats (each environment's own ``step``).
+
+    Kernels use only arithmetic, comparisons, ``&``, ``|``, ``abs`` and the functions
+    below, never ``and``/``or``/``not``/``if``, so the same code runs on numpy columns.
+    """
+
+    sin = staticmethod(math.sin)
+    cos = staticmethod(math.cos)
+    sqrt = staticmethod(math.sqrt)
+    hypot = staticmethod(math.hypot)
+    minimum = staticmethod(min)
+    maximum = staticmethod(max)
+
+    @staticmethod
+    def clip(x: float, low: float, high: float) -> float:
+        return low if x < low else (high if x > high else x)
+
+    @staticmethod
+    def where(condition: bool, x: Any, y: Any) -> Any:
+        return x if condition else y
+
+    @staticmethod
+    def logical_not(x: bool) -> bool:
+        return not x
+
+    @staticmethod
+    def uniform(rng: np.random.Generator, low: float, high: float, k: int, like: float) -> list[float]:
+        """``k`` uniform draws, one per column (one state)."""
+        return rng.uniform(low, high, k).tolist()
+
+
+class ArrayMath:
+    """The same operations on numpy columns of shape ``(n,)`` (the batched model)."""
+
+    sin = staticmethod(np.sin)
+    cos = staticmethod(np.cos)
+    sqrt = staticmethod(np.sqrt)
+    hypot = staticmethod(np.hypot)
+    minimum = staticmethod(np.minimum)
+    maximum = staticmethod(np.maximum)
+    clip = staticmethod(np.clip)
+    where = staticmethod(np.where)
+    logical_not = staticmethod(np.logical_not)
+
+    @staticmethod
+    def uniform(rng: np.random.Generator, low: float, high: float, k: int, like: np.ndarray) -> list[np.ndarray]:
+        """``k`` columns of uniform draws shaped like the column ``like`` (row after row of
+        the batch, so a batch of one draws the same numbers as :class:`ScalarMath`)."""
+        return list(rng.uniform(low, high, (like.shape[0], k)).T)
+
+
+SCALAR = ScalarMath()
+ARRAY = ArrayMath()
+
+
+class KernelModel(BatchedModel):
+    """A :class:`BatchedModel` whose dynamics are one kernel shared with its environment.
+
+    Subclasses write :meth:`transition` and :meth:`observation` once, over a sequence of
+    state columns ``s`` and action columns ``a`` (Python floats or numpy ``(n,)`` arrays)
+    with the math backend ``m`` (:data:`SCALAR` or :data:`ARRAY`). This class validates
+    inputs and runs the kernel on a batch (:meth:`step`, :meth:`observe`) or on one state
+    (:meth:`step_one`, used by :class:`~sb3_ad3.envs.base.ModelEnv`). Actions reach the
+    kernel unclipped (but finite); each kernel clips them itself, as gymnasium's code does.
+    """
+
+    def __init__(self, observation_space: gym.spaces.Box, action_space: gym.spaces.Box, state_dim: int):
+        self.observation_space = observation_space
+        self.action_space = action_space
+        self.state_dim = int(state_dim)
+        self.obs_dim = int(observation_space.shape[0])
+        self.act_dim = int(action_space.shape[0])
+        self._action_shape = (self.act_dim,)
+        #: the generator of :meth:`step` when no ``rng`` is given (random dynamics only)
+        self.rng = np.random.default_rng()
+
+    # -- the kernel ---------------------------------------------------------------------
+    @abc.abstractmethod
+    def transition(
+        self, s: Sequence[Any], a: Sequence[Any], m: ScalarMath | ArrayMath, rng: np.random.Generator
+    ) -> tuple[Sequence[Any], Any, Any, Any]:
+        """``(next_state_columns, reward, terminated, extra)``; ``extra`` feeds the env's ``info``."""
+
+    @abc.abstractmethod
+    def observation(self, s: Sequence[Any], m: ScalarMath | ArrayMath) -> Sequence[Any]:
+        """The observation's columns."""
+
+    # -- batched API --------------------------------------------------------------------
+    def check_states(self, states: Any) -> np.ndarray:
+        states = np.asarray(states, dtype=np.float64)
+        if states.ndim != 2 or states.shape[1] != self.state_dim:
+            raise ValueError(
+                f"{type(self).__name__}: states must have shape (n, {self.state_dim}), got {states.shape}"
+            )
+        if not np.isfinite(states).all():
+            raise ValueError(f"{type(self).__name__}: states contain NaN or infinite values")
+        return states
+
+    def check_actions(self, actions: Any, n: int) -> np.ndarray:
+        actions = np.asarray(actions, dtype=np.float64)
+        if actions.shape != (n, self.act_dim):
+            raise ValueError(
+                f"{type(self).__name__}: actions must have shape (n, {self.act_dim}) with n = {n} states, "
+                f"got {actions.shape}"
+            )
+        if not np.isfinite(actions).all():
+            bad = actions[~np.isfinite(actions).all(axis=1)][0]
+            raise ValueError(f"{type(self).__name__}: actions contain NaN or infinite values, e.g. {bad}")
+        return actions
+
+    def step(
+        self, states: np.ndarray, actions: np.ndarray, rng: np.random.Generator | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        states = self.check_states(states)
+        n = states.shape[0]
+        actions = self.check_actions(actions, n)
+        next_columns, reward, terminated, _ = self.transition(
+            list(states.T), list(actions.T), ARRAY, self.rng if rng is None else rng
+        )
+        next_states = np.empty((n, self.state_dim), dtype=np.float64)
+        for j, column in enumerate(next_columns):
+            next_states[:, j] = column
+        rewards = np.empty(n, dtype=np.float64)
+        rewards[:] = reward
+        dones = np.empty(n, dtype=bool)
+        dones[:] = terminated
+        return next_states, self._observe_columns(next_columns, n), rewards, dones
+
+    def observe(self, states: np.ndarray) -> np.ndarray:
+        states = self.check_states(states)
+        return self._observe_columns(list(states.T), states.shape[0])
+
+    def _observe_columns(self, columns: Sequence[Any], n: int) -> np.ndarray:
+        obs = np.empty((n, self.obs_dim), dtype=np.float32)
+        for j, column in enumerate(self.observation(columns, ARRAY)):
+            obs[:, j] = column
+        return obs
+
+    # -- one state (the environment's own step) -------------------------------------------
+    def check_action(self, action: Any) -> list[float]:
+        """One action as a list of finite Python floats (not clipped: the kernel clips)."""
+        if type(action) is not np.ndarray:
+            action = np.asarray(action, dtype=np.float64)
+        if action.shape != self._action_shape:
+            raise ValueError(
+                f"{type(self).__name__}: action must have shape {self._action_shape}, got {action.shape}"
+            )
+        values = action.tolist()
+        for value in values:
+            if not math.isfinite(value):
+                raise ValueError(f"{type(self).__name__}: action contains NaN or infinite values: {values}")
+        return values
+
+    def step_one(
+        self, state: list[float], action: list[float], rng: np.random.Generator
+    ) -> tuple[list[float], np.ndarray, float, bool, Any]:
+        """The kernel on one state of Python floats: ``(next_state, obs, reward, terminated, extra)``."""
+        next_state, reward, terminated, extra = self.transition(state, action, SCALAR, rng)
+        obs = np.array(self.observation(next_state, SCALAR), dtype=np.float32)
+        return list(next_state), obs, float(reward), bool(terminated), extra
+
+    def observe_one(self, state: Sequence[float]) -> np.ndarray:
+        return np.array(self.observation(state, SCALAR), dtype=np.float32)
+
+
+# ----------------------------------------------------------------------------------------
+# Finding an environment's model
+# ----------------------------------------------------------------------------------------
+_REGISTRY: dict[type, Callable[[gym.Env], BatchedModel]] = {}
+
+
+def register_batched_model(env_class: type, factory: Callable[[gym.Env], BatchedModel]) -> None:
+    """Make :func:`get_batched_model` build ``factory(unwrapped_env)`` for ``env_class`` (and subclasses).
+
+    Use it for environments you cannot give a ``batched_model()`` method; the factory must
+    return a model configured like the env instance it receives.
+    """
+    if not isinstance(env_class, type):
+        raise TypeError(f"env_class must be a class, got {env_class!r}")
+    if not callable(factory):
+        raise TypeError(f"factory must be callable, got {factory!r}")
+    _REGISTRY[env_class] = factory
+
+
+def _unwrapped_of_vec_env(venv: Any) -> gym.Env:
+    # VecNormalize, VecMonitor, ... wrap a VecEnv in `.venv`; get_attr reaches sub-process envs too
+    return venv.get_attr("unwrapped", indices=[0])[0]
+
+
+def get_batched_model(env: Any) -> BatchedModel:
+    """The batched model of ``env``.
+
+    Accepts an env id string, a gymnasium Env (any wrappers: TimeLimit, Monitor, ...), or an
+    SB3 VecEnv (DummyVecEnv/SubprocVecEnv, under VecNormalize/VecMonitor wrappers: the first
+    sub-environment is asked; with SubprocVecEnv the model is built from a pickled copy).
+    Uses ``env.unwrapped.batched_model()`` when the unwrapped env defines it; otherwise a
+    model registered for the unwrapped env's class (gymnasium's ``PendulumEnv`` and
+    ``Continuous_MountainCarEnv`` are registered by this package) built from that instance.
+
+    :raises NoBatchedModelError: when neither exists.
+    """
+    if isinstance(env, str):
+        made = gym.make(env)
+        try:
+            return get_batched_model(made)
+        finally:
+            made.close()
+
+    from stable_baselines3.common.vec_env import VecEnv
+
+    if isinstance(env, VecEnv):
+        unwrapped = _unwrapped_of_vec_env(env)
+    elif isinstance(env, gym.Env):
+        unwrapped = env.unwrapped
+    else:
+        raise NoBatchedModelError(
+            f"{env!r} is neither an environment id, a gymnasium Env nor an SB3 VecEnv, so it has no batched model"
+        )
+
+    method = getattr(unwrapped, "batched_model", None)
+    if callable(method):
+        return method()
+    for cls in type(unwrapped).__mro__:
+        factory = _REGISTRY.get(cls)
+        if factory is not None:
+            return factory(unwrapped)
+    name = unwrapped.spec.id if getattr(unwrapped, "spec", None) is not None else type(unwrapped).__name__
+    raise NoBatchedModelError(
+        f"environment {name} ({type(unwrapped).__module__}.{type(unwrapped).__qualname__}) has no batched model: "
+        "its unwrapped env defines no batched_model() method and no model is registered for its class "
+        "(add a batched_model() method returning a BatchedModel, or call "
+        "sb3_ad3.envs.register_batched_model(env_class, factory)); UAD3 and UDDPG need one to sample "
+        "IID states and step them in a batch"
+    )
