@@ -1,3 +1,4 @@
+import zipfile
 from typing import Any, ClassVar, Literal, NamedTuple, TypeVar
 
 import numpy as np
@@ -13,7 +14,7 @@ from stable_baselines3.td3.policies import Actor
 from torch.nn import functional as F
 
 from sb3_ad3.ad3.policies import AD3Policy, CnnPolicy, MlpPolicy, MultiInputPolicy, WeightNetwork
-from sb3_ad3.common.noise import set_noise_num_updates
+from sb3_ad3.common.noise import bind_noise, set_noise_num_updates
 
 SelfAD3 = TypeVar("SelfAD3", bound="AD3")
 
@@ -198,6 +199,7 @@ class AD3(OffPolicyAlgorithm):
                 "was this model saved by another algorithm? Load it with that algorithm's class."
             )
         super()._setup_model()
+        bind_noise(self.action_noise, self.action_space)
         self._create_aliases()
         self.weight_lr_schedule = FloatSchedule(self.weight_learning_rate)
         update_learning_rate(self.weight.optimizer, self.weight_lr_schedule(1.0))
@@ -392,6 +394,20 @@ class AD3(OffPolicyAlgorithm):
             reset_num_timesteps=reset_num_timesteps,
             progress_bar=progress_bar,
         )
+
+    @classmethod
+    def load(cls, path: Any, *args: Any, **kwargs: Any) -> Any:  # type: ignore[override]
+        """Load a saved model (see SB3's ``BaseAlgorithm.load``); a corrupt or foreign file gets a
+        ``ValueError`` that names it."""
+        try:
+            return super().load(path, *args, **kwargs)
+        except ValueError:
+            raise
+        except (AssertionError, KeyError, EOFError, zipfile.BadZipFile, RuntimeError) as error:
+            raise ValueError(
+                f"Could not load a {cls.__name__} model from {path!r}: the file is corrupt or not a "
+                f"Stable-Baselines3 zip archive ({type(error).__name__}: {error})"
+            ) from error
 
     def _excluded_save_params(self) -> list[str]:
         return [

@@ -1,7 +1,5 @@
 """Exploration noise of Table 1: Gaussian, scale "Initial variance", decayed by Var_dr per update."""
 
-from typing import Any
-
 import numpy as np
 from gymnasium import spaces
 from numpy.typing import DTypeLike
@@ -71,13 +69,22 @@ class DecayingNormalActionNoise(ActionNoise):
         """Current standard deviation, in the scaled action space."""
         return self._sigma
 
+    def bind(self, action_space: spaces.Box) -> None:
+        """Give a noise built from scalars (no ``action_space``) the shape of the actions."""
+        if self._initial_sigma.shape == ():
+            shape = action_space.shape
+            self._initial_sigma = np.broadcast_to(self._initial_sigma, shape).copy()
+            self._min_sigma = np.broadcast_to(self._min_sigma, shape).copy()
+            self._mean = np.broadcast_to(self._mean, shape).copy()
+            self.set_num_updates(self.num_updates)
+
     def set_num_updates(self, num_updates: int) -> None:
         """Set the decayed scale for ``num_updates`` gradient updates done so far."""
         self.num_updates = int(num_updates)
         self._sigma = np.maximum(self._initial_sigma * self._decay**self.num_updates, self._min_sigma)
 
     def __call__(self) -> np.ndarray:
-        return np.random.normal(self._mean, self._sigma).astype(self._dtype)
+        return np.asarray(np.random.normal(self._mean, self._sigma), dtype=self._dtype)
 
     def reset(self) -> None:
         """Episodes do not reset the decay (it counts updates)."""
@@ -86,25 +93,34 @@ class DecayingNormalActionNoise(ActionNoise):
         return f"DecayingNormalActionNoise(sigma={self._sigma}, decay={self._decay}, min_sigma={self._min_sigma})"
 
 
+def _decaying_noises(action_noise: ActionNoise | None) -> list[DecayingNormalActionNoise]:
+    noises = list(action_noise.noises) if isinstance(action_noise, VectorizedActionNoise) else [action_noise]
+    return [noise for noise in noises if isinstance(noise, DecayingNormalActionNoise)]
+
+
+def bind_noise(action_noise: ActionNoise | None, action_space: spaces.Space) -> None:
+    """Shape every :class:`DecayingNormalActionNoise` in ``action_noise`` like ``action_space``."""
+    if isinstance(action_space, spaces.Box):
+        for noise in _decaying_noises(action_noise):
+            noise.bind(action_space)
+
+
 def set_noise_num_updates(action_noise: ActionNoise | None, num_updates: int) -> float | None:
     """Advance every :class:`DecayingNormalActionNoise` in ``action_noise`` (also inside SB3's
     ``VectorizedActionNoise``) to ``num_updates``; return the mean current sigma, or None."""
-    noises: list[Any]
-    if isinstance(action_noise, VectorizedActionNoise):
-        noises = list(action_noise.noises)
-    else:
-        noises = [action_noise]
     sigmas = []
-    for noise in noises:
-        if isinstance(noise, DecayingNormalActionNoise):
-            noise.set_num_updates(num_updates)
-            sigmas.append(float(np.mean(noise.sigma)))
+    for noise in _decaying_noises(action_noise):
+        noise.set_num_updates(num_updates)
+        sigmas.append(float(np.mean(noise.sigma)))
     return float(np.mean(sigmas)) if sigmas else None
 
 
 class NoiseDecayCallback(BaseCallback):
     """Decay a :class:`DecayingNormalActionNoise` with the number of updates of any SB3
     off-policy algorithm (for example SB3's TD3 and DDPG as the paper's baselines)."""
+
+    def _init_callback(self) -> None:
+        bind_noise(self.model.action_noise, self.model.action_space)  # type: ignore[attr-defined]
 
     def _on_step(self) -> bool:
         sigma = set_noise_num_updates(self.model.action_noise, self.model._n_updates)  # type: ignore[attr-defined]

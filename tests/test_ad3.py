@@ -1,0 +1,329 @@
+"""AD3 keeps SB3's contract (mirrors SB3's own per-algorithm tests) and refuses bad input."""
+
+import io
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch as th
+from gymnasium import spaces
+from stable_baselines3 import TD3
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+from sb3_ad3 import AD3, DecayingNormalActionNoise
+from sb3_ad3.ad3.policies import AD3Policy
+
+SMALL = dict(net_arch=[16, 16], weight_net_arch=[8])
+
+
+def small_ad3(env="Pendulum-v1", **kwargs) -> AD3:
+    kwargs.setdefault("policy_kwargs", SMALL)
+    kwargs.setdefault("learning_starts", 50)
+    kwargs.setdefault("batch_size", 32)
+    kwargs.setdefault("seed", 0)
+    return AD3(kwargs.pop("policy", "MlpPolicy"), env, device="cpu", **kwargs)
+
+
+@pytest.mark.parametrize(
+    "noise",
+    [
+        None,
+        NormalActionNoise(np.zeros(1), 0.1 * np.ones(1)),
+        OrnsteinUhlenbeckActionNoise(np.zeros(1), 0.1 * np.ones(1)),
+        DecayingNormalActionNoise(1.0, decay=0.99, action_space=spaces.Box(-2, 2, (1,))),
+    ],
+)
+def test_learn_with_noise(noise):
+    model = small_ad3(action_noise=noise)
+    model.learn(120)
+    assert model._n_updates > 0
+    if isinstance(noise, DecayingNormalActionNoise):
+        # 1.0 in env units = 0.5 in the scaled space (half-range 2), decayed per update
+        np.testing.assert_allclose(noise.sigma, 0.5 * 0.99**model._n_updates)
+
+
+def test_logger_records_the_train_keys():
+    model = small_ad3(action_noise=DecayingNormalActionNoise(0.5))
+    model.learn(100)
+    logged = model.logger.name_to_value
+    for key in (
+        "train/critic1_loss",
+        "train/critic2_loss",
+        "train/q1_mean",
+        "train/q2_mean",
+        "train/actor_loss",
+        "train/weight_loss",
+        "train/weight_mean",
+        "train/weight_std",
+        "train/sign_positive_frac",
+        "train/exploration_std",
+        "train/n_updates",
+    ):
+        assert key in logged, key
+    assert 0.0 <= logged["train/weight_mean"] <= 1.0
+    assert 0.0 <= logged["train/sign_positive_frac"] <= 1.0
+
+
+def test_save_load_round_trip(tmp_path):
+    model = small_ad3(action_noise=DecayingNormalActionNoise(0.3))
+    model.learn(150)
+    obs = np.stack([model.observation_space.sample() for _ in range(10)])
+    actions, _ = model.predict(obs, deterministic=True)
+    params = {k: v.clone() for k, v in model.policy.state_dict().items()}
+    weight_opt = model.weight.optimizer.state_dict()
+    model.save(tmp_path / "ad3")
+    model.save_replay_buffer(tmp_path / "buffer")
+
+    loaded = AD3.load(tmp_path / "ad3", env=gym.make("Pendulum-v1"), device="cpu")
+    for key, value in loaded.policy.state_dict().items():
+        th.testing.assert_close(value, params[key], msg=key)
+    np.testing.assert_allclose(loaded.predict(obs, deterministic=True)[0], actions)
+    # The weight head's optimizer state came back too
+    assert len(loaded.weight.optimizer.state_dict()["state"]) == len(weight_opt["state"]) > 0
+    assert loaded.sign_rule == model.sign_rule and loaded.policy_delay == model.policy_delay
+    # Learning continues, with the replay buffer reloaded
+    loaded.load_replay_buffer(tmp_path / "buffer")
+    assert loaded.replay_buffer.size() == model.replay_buffer.size()
+    n_updates = loaded._n_updates
+    loaded.learn(60, reset_num_timesteps=False)
+    assert loaded._n_updates > n_updates
+
+
+def test_policy_save_and_load(tmp_path):
+    model = small_ad3(policy_kwargs=dict(net_arch=[8], weight_net_arch=[4], weight_type="scalar"))
+    model.learn(60)
+    model.policy.save(tmp_path / "policy.pth")
+    policy = AD3Policy.load(tmp_path / "policy.pth")
+    obs = model.observation_space.sample()[None]
+    np.testing.assert_allclose(policy.predict(obs)[0], model.policy.predict(obs)[0])
+    assert policy.weight_type == "scalar"
+    th.testing.assert_close(policy.weight(th.as_tensor(obs)), model.weight(th.as_tensor(obs)))
+
+
+def test_predict_shapes():
+    model = small_ad3()
+    obs, _ = model.env.envs[0].reset(seed=0)
+    action, state = model.predict(obs)
+    assert action.shape == (1,) and state is None
+    vec_env = make_vec_env("Pendulum-v1", n_envs=2, seed=0)
+    actions, _ = model.predict(vec_env.reset())
+    assert actions.shape == (2, 1)
+    assert np.all(np.abs(actions) <= 2.0)
+
+
+def test_same_seed_same_results():
+    def run() -> tuple[np.ndarray, float]:
+        model = small_ad3(action_noise=DecayingNormalActionNoise(0.5), seed=7)
+        model.learn(120)
+        obs = np.linspace(-1, 1, 9, dtype=np.float32).reshape(3, 3)
+        return model.predict(obs, deterministic=True)[0], float(model.logger.name_to_value["train/critic1_loss"])
+
+    (a1, l1), (a2, l2) = run(), run()
+    np.testing.assert_array_equal(a1, a2)
+    assert l1 == l2
+
+
+def test_multi_env_gradient_steps_minus_one():
+    env = make_vec_env("Pendulum-v1", n_envs=2, seed=0)
+    model = small_ad3(env, gradient_steps=-1, train_freq=2, action_noise=DecayingNormalActionNoise(0.3))
+    model.learn(150)
+    # gradient_steps=-1: as many updates as env steps (2 envs x 2 steps = 4 per rollout), from the
+    # first rollout that ends past learning_starts
+    first_trained = (model.learning_starts // 4 + 1) * 4
+    assert model._n_updates == model.num_timesteps - first_trained + 4
+
+
+def test_dict_observations():
+    env = DummyVecEnv([lambda: _continuous_multi_obs_env()])
+    model = small_ad3(env, policy="MultiInputPolicy", buffer_size=200)
+    model.learn(80)
+    obs = env.reset()
+    action, _ = model.predict(obs)
+    assert action.shape == (1, 2)
+
+
+def _continuous_multi_obs_env() -> gym.Env:
+    class ContinuousMultiObs(gym.Env):
+        observation_space = spaces.Dict(
+            {"position": spaces.Box(-1, 1, (3,), np.float32), "velocity": spaces.Box(-5, 5, (2,), np.float32)}
+        )
+        action_space = spaces.Box(-1, 1, (2,), np.float32)
+
+        def reset(self, seed=None, options=None):
+            super().reset(seed=seed)
+            return self.observation_space.sample(), {}
+
+        def step(self, action):
+            return self.observation_space.sample(), float(-np.sum(action**2)), False, False, {}
+
+    return ContinuousMultiObs()
+
+
+def test_targets_in_eval_mode():
+    model = small_ad3()
+    model.learn(60)
+    for target in (model.actor_target, model.critic_target, model.weight_target):
+        assert not target.training
+    model.policy.set_training_mode(True)
+    assert model.weight.training and model.actor.training and model.critic.training
+    assert not model.weight_target.training
+
+
+def test_cnn_policy_builds_and_predicts():
+    class ImageEnv(gym.Env):
+        observation_space = spaces.Box(0, 255, (36, 36, 1), np.uint8)
+        action_space = spaces.Box(-1, 1, (2,), np.float32)
+
+        def reset(self, seed=None, options=None):
+            super().reset(seed=seed)
+            return self.observation_space.sample(), {}
+
+        def step(self, action):
+            return self.observation_space.sample(), 0.0, False, False, {}
+
+    model = AD3("CnnPolicy", ImageEnv(), buffer_size=100, learning_starts=10, batch_size=4,
+                policy_kwargs=dict(net_arch=[8], weight_net_arch=[4]), device="cpu")
+    model.learn(20)
+    assert model.predict(ImageEnv().observation_space.sample())[0].shape == (2,)
+
+
+def test_tensorboard_and_progress_bar(tmp_path):
+    pytest.importorskip("tqdm")
+    pytest.importorskip("rich")
+    model = small_ad3(tensorboard_log=str(tmp_path))
+    model.learn(80, progress_bar=True)
+    assert any(tmp_path.iterdir())
+
+
+# ----- the weight head -----
+
+
+def test_weight_starts_mid_range():
+    model = small_ad3()
+    obs = th.as_tensor(np.stack([model.observation_space.sample() for _ in range(256)]))
+    weight = model.weight(obs)
+    assert th.all((weight > 0.4) & (weight < 0.6))
+
+
+def test_clip_gradient_passes_back_inward_only():
+    from sb3_ad3.ad3.policies import squash_weight
+
+    raw = th.tensor([-0.5, 0.5, 1.5], requires_grad=True)
+    lam = squash_weight(raw, "clip")
+    assert lam.tolist() == [0.0, 0.5, 1.0]  # the forward is the paper's clipping
+    # d/draw of sum(lam * g): with g = +1 descent lowers lam, with g = -1 it raises lam
+    (grad_pos,) = th.autograd.grad((lam * th.ones(3)).sum(), raw)
+    assert grad_pos.tolist() == [0.0, 1.0, 1.0]  # below 0, lowering further is blocked; above 1 it may come back
+    lam = squash_weight(raw, "clip")
+    (grad_neg,) = th.autograd.grad((lam * -th.ones(3)).sum(), raw)
+    assert grad_neg.tolist() == [-1.0, -1.0, 0.0]
+
+
+@pytest.mark.parametrize("squash", ["clip", "sigmoid"])
+def test_weight_does_not_stick_at_a_bound(squash):
+    """Drive lambda to 0 for many steps (as eq. 7 does when Q2 > Q1 and Sign = 1), then flip the
+    sign: lambda must move back. A plain clamp would leave it at exactly 0 with zero gradient."""
+    from sb3_ad3.ad3.policies import WeightNetwork
+
+    obs_space = spaces.Box(-1, 1, (3,), np.float32)
+    net = WeightNetwork(obs_space, spaces.Box(-1, 1, (1,)), [16], th.nn.Flatten(), 3, squash=squash)
+    opt = th.optim.Adam(net.parameters(), lr=1e-2)
+    obs = th.rand(64, 3) * 2 - 1
+    q1, q2 = th.zeros(64, 1), th.ones(64, 1)  # Q2 > Q1 everywhere
+
+    def steps(sign: float, n: int) -> float:
+        for _ in range(n):
+            loss = sign * th.lerp(q1, q2, net(obs)).mean()
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+        return net(obs).mean().item()
+
+    assert steps(1.0, 400) < 0.02  # pushed to the lower bound
+    # and back once the sign flips: within a few steps with the clip (the raw output never strays
+    # far past the bound), more slowly with the saturated sigmoid, but never frozen
+    assert steps(-1.0, 30 if squash == "clip" else 400) > 0.1
+
+
+# ----- bad input -----
+
+
+def test_discrete_action_space_refused():
+    with pytest.raises(AssertionError, match="only supports"):
+        AD3("MlpPolicy", "CartPole-v1")
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(tau=0.0), "tau"),
+        (dict(tau=1.5), "tau"),
+        (dict(gamma=-0.1), "gamma"),
+        (dict(gamma=1.01), "gamma"),
+        (dict(learning_rate=0.0), "learning_rate"),
+        (dict(learning_rate=-1e-3), "learning_rate"),
+        (dict(learning_rate=lambda _: -1.0), "learning_rate"),
+        (dict(weight_learning_rate=0.0), "weight_learning_rate"),
+        (dict(batch_size=0), "batch_size"),
+        (dict(policy_delay=0), "policy_delay"),
+        (dict(sign_rule="nope"), "sign_rule"),
+        (dict(target_policy_noise=-0.1), "target_policy_noise"),
+        (dict(policy_kwargs=dict(weight_init=1.5)), "weight_init"),
+        (dict(policy_kwargs=dict(weight_squash="tanh")), "weight_squash"),
+        (dict(policy_kwargs=dict(n_critics=3)), "two critics"),
+    ],
+)
+def test_invalid_hyperparameters(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        AD3("MlpPolicy", "Pendulum-v1", **kwargs)
+
+
+class _BadEnv(gym.Env):
+    observation_space = spaces.Box(-1, 1, (2,), np.float32)
+    action_space = spaces.Box(-1, 1, (1,), np.float32)
+
+    def __init__(self, bad: str):
+        self.bad, self.t = bad, 0
+
+    def reset(self, seed=None, options=None):
+        super().reset(seed=seed)
+        self.t = 0
+        return np.zeros(2, np.float32), {}
+
+    def step(self, action):
+        self.t += 1
+        obs = np.zeros(2, np.float32)
+        reward = 0.0
+        if self.t == 5:
+            if self.bad == "obs":
+                obs[0] = np.nan
+            else:
+                reward = float("inf")
+        return obs, reward, False, self.t >= 20, {}
+
+
+@pytest.mark.parametrize("bad, match", [("obs", "non-finite observation"), ("reward", "non-finite reward")])
+def test_nan_in_observations_or_rewards(bad, match):
+    model = small_ad3(_BadEnv(bad))
+    with pytest.raises(ValueError, match=match):
+        model.learn(20)
+    assert model.replay_buffer.size() < 5  # nothing non-finite was stored
+
+
+def test_file_saved_by_another_algorithm(tmp_path):
+    TD3("MlpPolicy", "Pendulum-v1", policy_kwargs=dict(net_arch=[8])).save(tmp_path / "td3")
+    with pytest.raises(ValueError, match="saved by another algorithm"):
+        AD3.load(tmp_path / "td3")
+
+
+def test_corrupt_save_file(tmp_path):
+    model = small_ad3()
+    model.save(tmp_path / "ad3.zip")
+    data = (tmp_path / "ad3.zip").read_bytes()
+    (tmp_path / "broken.zip").write_bytes(data[: len(data) // 2])
+    with pytest.raises(ValueError, match="zip"):
+        AD3.load(tmp_path / "broken.zip")
+    with pytest.raises(ValueError, match="zip"):
+        AD3.load(io.BytesIO(b"not a zip file"))
