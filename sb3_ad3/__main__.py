@@ -1,0 +1,85 @@
+"""The main job: train an agent, evaluate it, save it.
+
+    python -m sb3_ad3                      # AD3 on Pendulum-v1, progress bar, mean return, saved model
+    python -m sb3_ad3 --timesteps 20000 --seed 1 --save-path models/ad3_pendulum
+    sb3-ad3 --help                         # the same, as a console script
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+import gymnasium as gym
+import numpy as np
+import torch as th
+from stable_baselines3.common.evaluation import evaluate_policy
+from stable_baselines3.common.noise import NormalActionNoise
+
+from sb3_ad3 import AD3
+
+# RL-Zoo's tuned TD3 settings for Pendulum-v1 (gamma 0.98, Gaussian noise 0.1, lr 1e-3), with
+# learning starting after 1,000 steps instead of 10,000 so that a short run shows learning.
+PENDULUM_DEMO = dict(
+    gamma=0.98,
+    buffer_size=200_000,
+    learning_starts=1_000,
+    learning_rate=1e-3,
+    train_freq=1,
+    gradient_steps=1,
+    policy_kwargs=dict(net_arch=[256, 256]),
+)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--env", default="Pendulum-v1", help="gymnasium id (default: Pendulum-v1)")
+    parser.add_argument("--timesteps", type=int, default=12_000, help="training steps (default: 12000)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--sign-rule", choices=["text", "proof"], default="text")
+    parser.add_argument("--eval-episodes", type=int, default=10)
+    parser.add_argument("--save-path", default="ad3_pendulum", help="where the model is saved (.zip added)")
+    parser.add_argument(
+        "--threads",
+        type=int,
+        default=1,
+        help="torch threads; 1 (default) is the fastest for these small networks on a CPU",
+    )
+    parser.add_argument("--no-progress-bar", action="store_true")
+    args = parser.parse_args(argv)
+
+    th.set_num_threads(args.threads)
+    env = gym.make(args.env)
+    action_dim = env.action_space.shape[0]
+    model = AD3(
+        "MlpPolicy",
+        env,
+        action_noise=NormalActionNoise(np.zeros(action_dim), 0.1 * np.ones(action_dim)),
+        sign_rule=args.sign_rule,
+        seed=args.seed,
+        verbose=0,
+        **PENDULUM_DEMO,  # type: ignore[arg-type]
+    )
+    print(f"Training AD3 on {args.env} for {args.timesteps} steps ({args.threads} torch thread(s), seed {args.seed})")
+    start = time.perf_counter()
+    model.learn(args.timesteps, progress_bar=not args.no_progress_bar)
+    elapsed = time.perf_counter() - start
+    logged = model.logger.name_to_value
+    eval_env = gym.make(args.env)
+    eval_env.reset(seed=args.seed + 1000)
+    mean_return, std_return = evaluate_policy(model, eval_env, n_eval_episodes=args.eval_episodes)
+    model.save(args.save_path)
+    path = os.path.abspath(args.save_path if args.save_path.endswith(".zip") else args.save_path + ".zip")
+    print(f"Trained in {elapsed:.0f} s ({model._n_updates / max(elapsed, 1e-9):.0f} updates/s)")
+    if "train/weight_mean" in logged:
+        print(
+            f"Weight lambda(s): mean {logged['train/weight_mean']:.3f}, std {logged['train/weight_std']:.3f}; "
+            f"sign positive in {100 * logged['train/sign_positive_frac']:.0f}% of the last updates"
+        )
+    print(f"Mean return over {args.eval_episodes} episodes: {mean_return:.1f} +/- {std_return:.1f}")
+    print(f"Model saved to {path}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,184 @@
+"""The unbiased data source of Algorithm 2: IID "parallel virtual agents" instead of a replay buffer.
+
+Each iteration samples N states IID over the task's state space (the env's batched model),
+chooses their actions with the current actor plus exploration noise, takes ONE step from every
+state at once, and hands exactly those N transitions to one update of the host algorithm
+(AD3 for UAD3, DDPG for UDDPG, TD3 for UTD3). The update code is the host's own; only where the
+minibatch comes from changes.
+
+Counting: one iteration is N transitions, like one step of a VecEnv with N envs. So
+``num_timesteps`` grows by N per iteration, callbacks (``EvalCallback``'s ``eval_freq`` included)
+are called once per iteration, and ``train/n_updates`` counts iterations.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.buffers import BaseBuffer
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.noise import ActionNoise, NormalActionNoise, VectorizedActionNoise
+from stable_baselines3.common.type_aliases import ReplayBufferSamples, RolloutReturn, TrainFreq
+from stable_baselines3.common.vec_env import VecEnv, VecNormalize
+
+from sb3_ad3.common.noise import DecayingNormalActionNoise, set_noise_num_updates
+from sb3_ad3.envs.batched import BatchedModel, NoBatchedModelError, get_batched_model
+
+
+class VirtualAgentBatch(BaseBuffer):
+    """Holds the N transitions of the current iteration where the host algorithm expects its
+    replay buffer. ``sample`` hands them out once: one update per sampled batch (Algorithm 2)."""
+
+    def __init__(self, buffer_size: int, observation_space: spaces.Space, action_space: spaces.Space,
+                 device: th.device | str = "auto", n_envs: int = 1, **_: Any):
+        super().__init__(buffer_size, observation_space, action_space, device=device, n_envs=n_envs)
+        self.batch: ReplayBufferSamples | None = None
+        self.consumed = True
+
+    def set(self, batch: ReplayBufferSamples) -> None:
+        self.batch, self.consumed = batch, False
+        self.pos = self.buffer_size
+        self.full = True
+
+    def sample(self, batch_size: int, env: VecNormalize | None = None) -> ReplayBufferSamples:  # type: ignore[override]
+        if self.batch is None or self.consumed:
+            raise RuntimeError(
+                "the virtual-agent batch of this iteration was already used: the unbiased algorithms do exactly "
+                "one update per sampled batch (gradient_steps=1)"
+            )
+        self.consumed = True
+        return self.batch
+
+    def _get_samples(self, batch_inds: np.ndarray, env: VecNormalize | None = None) -> ReplayBufferSamples:
+        raise NotImplementedError("VirtualAgentBatch stores no past transitions")
+
+
+def _gaussian_parameters(noise: ActionNoise | None) -> tuple[np.ndarray, np.ndarray] | None:
+    """(mean, std) of a Gaussian action noise, for drawing all N agents' noise in one call."""
+    if isinstance(noise, VectorizedActionNoise):
+        noise = noise.noises[0]
+    if isinstance(noise, DecayingNormalActionNoise):
+        return noise._mean, noise.sigma
+    if isinstance(noise, NormalActionNoise):
+        return noise._mu, noise._sigma
+    return None
+
+
+class VirtualAgentsMixin:
+    """Turns an SB3 off-policy algorithm into its unbiased version (Algorithm 2).
+
+    Put it first in the bases: ``class UAD3(VirtualAgentsMixin, AD3)``. The host algorithm is
+    built with ``replay_buffer_class=VirtualAgentBatch``, ``buffer_size = batch_size = n_samples``,
+    ``learning_starts=0``, ``train_freq=1``, ``gradient_steps=1``.
+    """
+
+    n_samples: int
+    _batched_model: BatchedModel | None
+    _virtual_rng: np.random.Generator
+
+    def _setup_virtual_agents(self, n_samples: int) -> None:
+        if not (isinstance(n_samples, (int, np.integer)) and n_samples >= 1):
+            raise ValueError(f"n_samples (Table 1 'Sample', the number of virtual agents) must be >= 1, got {n_samples}")
+        self.n_samples = int(n_samples)
+        self._batched_model = None
+        self._virtual_rng = np.random.default_rng(self.seed)  # type: ignore[attr-defined]
+        if self.env is not None:  # type: ignore[attr-defined]
+            self._find_batched_model()
+
+    def _find_batched_model(self) -> BatchedModel:
+        env = self.env  # type: ignore[attr-defined]
+        try:
+            model = get_batched_model(env)
+        except NoBatchedModelError as error:
+            raise NoBatchedModelError(f"{type(self).__name__} cannot sample IID virtual agents: {error}") from error
+        obs_space = self.observation_space  # type: ignore[attr-defined]
+        if not isinstance(obs_space, spaces.Box) or obs_space.shape != model.observation_space.shape:
+            raise ValueError(
+                f"{type(self).__name__} needs the env's observations to be those of its batched model "
+                f"({model.observation_space}); got {obs_space} (observation wrappers are not supported)"
+            )
+        self._batched_model = model
+        return model
+
+    def set_env(self, env: Any, force_reset: bool = True) -> None:
+        super().set_env(env, force_reset)  # type: ignore[misc]
+        self._find_batched_model()
+
+    def sample_transitions(self) -> ReplayBufferSamples:
+        """Algorithm 2, lines 4-6: N IID states, actions of the current actor plus noise, one step each."""
+        model = self._batched_model or self._find_batched_model()
+        rng = self._virtual_rng
+        n = self.n_samples
+        vec_normalize: VecNormalize | None = self._vec_normalize_env  # type: ignore[attr-defined]
+        states = model.sample_states(n, rng)
+        obs = model.observe(states)
+        policy_obs = vec_normalize.normalize_obs(obs) if vec_normalize is not None else obs
+        device = self.device  # type: ignore[attr-defined]
+        obs_tensor = th.as_tensor(policy_obs, device=device)
+        with th.no_grad():
+            scaled_actions = self.policy._predict(obs_tensor, deterministic=True).cpu().numpy()  # type: ignore[attr-defined]
+        gaussian = _gaussian_parameters(self.action_noise)  # type: ignore[attr-defined]
+        if gaussian is not None:
+            mean, std = gaussian
+            scaled_actions = scaled_actions + rng.normal(mean, std, size=scaled_actions.shape)
+        elif self.action_noise is not None:  # type: ignore[attr-defined]
+            scaled_actions = scaled_actions + np.stack([self.action_noise() for _ in range(n)])  # type: ignore[attr-defined]
+        scaled_actions = np.clip(scaled_actions, -1.0, 1.0).astype(np.float32)
+        env_actions = self.policy.unscale_action(scaled_actions)  # type: ignore[attr-defined]
+        _, next_obs, rewards, terminated = model.step(states, env_actions)
+        rewards = rewards.astype(np.float32)
+        self._last_virtual_reward = float(rewards.mean())
+        if vec_normalize is not None:
+            next_obs = vec_normalize.normalize_obs(next_obs)
+            rewards = vec_normalize.normalize_reward(rewards).astype(np.float32)
+        return ReplayBufferSamples(
+            observations=obs_tensor,
+            actions=th.as_tensor(scaled_actions, device=device),
+            next_observations=th.as_tensor(next_obs, device=device),
+            dones=th.as_tensor(terminated.astype(np.float32), device=device).reshape(-1, 1),
+            rewards=th.as_tensor(rewards, device=device).reshape(-1, 1),
+        )
+
+    def collect_rollouts(
+        self,
+        env: VecEnv,
+        callback: BaseCallback,
+        train_freq: TrainFreq,
+        replay_buffer: VirtualAgentBatch,  # type: ignore[override]
+        action_noise: ActionNoise | None = None,
+        learning_starts: int = 0,
+        log_interval: int | None = None,
+    ) -> RolloutReturn:
+        """One iteration's data instead of env steps; the host's ``learn`` then calls ``train`` once."""
+        self.policy.set_training_mode(False)  # type: ignore[attr-defined]
+        callback.on_rollout_start()
+        replay_buffer.set(self.sample_transitions())
+        self.num_timesteps += self.n_samples  # type: ignore[attr-defined]
+        callback.update_locals(locals())
+        if not callback.on_step():
+            return RolloutReturn(self.n_samples, 0, continue_training=False)
+        self._update_current_progress_remaining(self.num_timesteps, self._total_timesteps)  # type: ignore[attr-defined]
+        self._on_step()  # type: ignore[attr-defined]
+        iteration = self._n_updates + 1  # type: ignore[attr-defined]
+        self.logger.record("rollout/virtual_reward_mean", self._last_virtual_reward)  # type: ignore[attr-defined]
+        if log_interval is not None and iteration % log_interval == 0:
+            self._dump_logs()  # type: ignore[attr-defined]
+        callback.on_rollout_end()
+        return RolloutReturn(self.n_samples, 0, continue_training=True)
+
+    def train(self, gradient_steps: int, batch_size: int = 100) -> None:
+        super().train(gradient_steps, batch_size)  # type: ignore[misc]
+        # Var_dr decay per update also for hosts that do not decay the noise themselves (DDPG, TD3)
+        sigma = set_noise_num_updates(self.action_noise, self._n_updates)  # type: ignore[attr-defined]
+        if sigma is not None:
+            self.logger.record("train/exploration_std", sigma)  # type: ignore[attr-defined]
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "_batched_model"]  # type: ignore[misc]
+
+
+# Arguments the unbiased algorithms fix, documented once for all of them.
+VIRTUAL_AGENT_SETTINGS = dict(learning_starts=0, train_freq=1, gradient_steps=1, replay_buffer_class=VirtualAgentBatch)

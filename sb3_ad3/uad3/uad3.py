@@ -1,0 +1,126 @@
+from typing import Any, ClassVar, TypeVar
+
+import torch as th
+from stable_baselines3.common.noise import ActionNoise
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+
+from sb3_ad3.ad3.ad3 import AD3, SignRule
+from sb3_ad3.common.virtual_agents import VIRTUAL_AGENT_SETTINGS, VirtualAgentsMixin
+from sb3_ad3.uad3.policies import AD3Policy, CnnPolicy, MlpPolicy, MultiInputPolicy
+
+SelfUAD3 = TypeVar("SelfUAD3", bound="UAD3")
+
+
+class UAD3(VirtualAgentsMixin, AD3):
+    """
+    Unbiased AD3 (UAD3): AD3's update (Algorithm 1, lines 11-15, shared code) on IID virtual
+    agents instead of a replay buffer (Algorithm 2).
+
+    Paper: H. Zhang and W. Huang, "Deep Reinforcement Learning with Adaptive Combined Critics";
+    the framework is "Unbiased Deep Reinforcement Learning" (arXiv 2005.07782).
+
+    Each iteration samples ``n_samples`` states IID over the state space through the env's
+    batched model (:func:`sb3_ad3.envs.get_batched_model`), acts with the current actor plus
+    exploration noise, takes one step from every state, and does one AD3 iteration on exactly
+    those transitions. One iteration counts ``n_samples`` timesteps, so
+    ``learn(total_timesteps)`` runs ``total_timesteps // n_samples`` updates; callbacks are
+    called once per iteration. The env itself is used for evaluation, spaces and ``predict``.
+
+    :param policy: The policy model to use (MlpPolicy, ...), AD3's policies
+    :param env: The environment; it must have a batched model
+    :param n_samples: number of IID virtual agents per iteration (Table 1 "Sample" = 200)
+    :param learning_rate: learning rate of the actor and both critics
+    :param weight_learning_rate: learning rate of the weight head; ``None`` uses ``learning_rate``
+    :param tau: the soft update coefficient of all four targets (eq. 10)
+    :param gamma: the discount factor
+    :param action_noise: exploration noise, e.g. :class:`sb3_ad3.DecayingNormalActionNoise`
+        (Gaussian noise is drawn for all agents at once; other noises are called once per agent)
+    :param policy_delay: see AD3
+    :param target_policy_noise: see AD3
+    :param target_noise_clip: see AD3
+    :param sign_rule: see AD3
+    :param stats_window_size: Window size for the rollout logging
+    :param tensorboard_log: the log location for tensorboard (if None, no logging)
+    :param policy_kwargs: additional arguments to be passed to the policy on creation
+    :param verbose: Verbosity level
+    :param seed: Seed for the pseudo random generators (the virtual agents' states included)
+    :param device: Device (cpu, cuda, ...) on which the code should be run.
+    :param _init_setup_model: Whether or not to build the network at the creation of the instance
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
+        "MlpPolicy": MlpPolicy,
+        "CnnPolicy": CnnPolicy,
+        "MultiInputPolicy": MultiInputPolicy,
+    }
+    policy: AD3Policy
+
+    def __init__(
+        self,
+        policy: str | type[AD3Policy],
+        env: GymEnv | str,
+        n_samples: int = 200,
+        learning_rate: float | Schedule = 1e-3,
+        weight_learning_rate: float | Schedule | None = None,
+        tau: float = 0.005,
+        gamma: float = 0.99,
+        action_noise: ActionNoise | None = None,
+        policy_delay: int = 1,
+        target_policy_noise: float = 0.0,
+        target_noise_clip: float = 0.0,
+        sign_rule: SignRule = "text",
+        stats_window_size: int = 100,
+        tensorboard_log: str | None = None,
+        policy_kwargs: dict[str, Any] | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: th.device | str = "auto",
+        _init_setup_model: bool = True,
+    ):
+        super().__init__(
+            policy,
+            env,
+            learning_rate=learning_rate,
+            weight_learning_rate=weight_learning_rate,
+            buffer_size=max(int(n_samples), 1),
+            batch_size=max(int(n_samples), 1),
+            tau=tau,
+            gamma=gamma,
+            action_noise=action_noise,
+            policy_delay=policy_delay,
+            target_policy_noise=target_policy_noise,
+            target_noise_clip=target_noise_clip,
+            sign_rule=sign_rule,
+            stats_window_size=stats_window_size,
+            tensorboard_log=tensorboard_log,
+            policy_kwargs=policy_kwargs,
+            verbose=verbose,
+            seed=seed,
+            device=device,
+            _init_setup_model=False,
+            **VIRTUAL_AGENT_SETTINGS,  # type: ignore[arg-type]
+        )
+        self._setup_virtual_agents(n_samples)
+        if _init_setup_model:
+            self._setup_model()
+
+    def learn(
+        self: SelfUAD3,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        log_interval: int = 500,
+        tb_log_name: str = "UAD3",
+        reset_num_timesteps: bool = True,
+        progress_bar: bool = False,
+    ) -> SelfUAD3:
+        """Train for ``total_timesteps`` transitions (``n_samples`` per iteration); logs are
+        written every ``log_interval`` iterations."""
+        return super().learn(
+            total_timesteps=total_timesteps,
+            callback=callback,
+            log_interval=log_interval,
+            tb_log_name=tb_log_name,
+            reset_num_timesteps=reset_num_timesteps,
+            progress_bar=progress_bar,
+        )

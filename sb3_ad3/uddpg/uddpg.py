@@ -1,0 +1,109 @@
+from typing import Any, ClassVar, TypeVar
+
+import torch as th
+from stable_baselines3 import DDPG
+from stable_baselines3.common.noise import ActionNoise
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+
+from sb3_ad3.ad3.ad3 import _check_hyperparameters
+from sb3_ad3.common.virtual_agents import VIRTUAL_AGENT_SETTINGS, VirtualAgentsMixin
+from sb3_ad3.uddpg.policies import CnnPolicy, MlpPolicy, MultiInputPolicy, TD3Policy
+
+SelfUDDPG = TypeVar("SelfUDDPG", bound="UDDPG")
+
+
+class UDDPG(VirtualAgentsMixin, DDPG):
+    """
+    Unbiased DDPG (UDDPG): SB3's DDPG update (one critic, actor every iteration, no target
+    noise) on IID virtual agents instead of a replay buffer, the baseline of the paper's
+    Figs. 4-5 (Zhang & Huang, "Unbiased Deep Reinforcement Learning", arXiv 2005.07782).
+
+    Same data source and counting as :class:`sb3_ad3.UAD3`: one iteration samples
+    ``n_samples`` IID states, acts with the current actor plus noise, steps each once, and
+    does one DDPG update on exactly those transitions; it counts ``n_samples`` timesteps.
+
+    :param policy: The policy model to use (MlpPolicy, ...), DDPG's policies
+    :param env: The environment; it must have a batched model
+    :param n_samples: number of IID virtual agents per iteration (Table 1 "Sample" = 200)
+    :param learning_rate: learning rate of the actor and the critic (LR_a, LR_c)
+    :param tau: the soft update coefficient
+    :param gamma: the discount factor
+    :param action_noise: exploration noise, e.g. :class:`sb3_ad3.DecayingNormalActionNoise`
+        (decayed per update here, as Table 1's Var_dr)
+    :param tensorboard_log: the log location for tensorboard (if None, no logging)
+    :param policy_kwargs: additional arguments to be passed to the policy on creation
+    :param verbose: Verbosity level
+    :param seed: Seed for the pseudo random generators (the virtual agents' states included)
+    :param device: Device (cpu, cuda, ...) on which the code should be run.
+    :param _init_setup_model: Whether or not to build the network at the creation of the instance
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
+        "MlpPolicy": MlpPolicy,
+        "CnnPolicy": CnnPolicy,
+        "MultiInputPolicy": MultiInputPolicy,
+    }
+    policy: TD3Policy
+
+    def __init__(
+        self,
+        policy: str | type[TD3Policy],
+        env: GymEnv | str,
+        n_samples: int = 200,
+        learning_rate: float | Schedule = 1e-3,
+        tau: float = 0.005,
+        gamma: float = 0.99,
+        action_noise: ActionNoise | None = None,
+        tensorboard_log: str | None = None,
+        policy_kwargs: dict[str, Any] | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: th.device | str = "auto",
+        _init_setup_model: bool = True,
+    ):
+        _check_hyperparameters(
+            learning_rate=learning_rate, weight_learning_rate=None, buffer_size=1, learning_starts=0,
+            batch_size=1, tau=tau, gamma=gamma, policy_delay=1, target_policy_noise=0.0,
+            target_noise_clip=0.0, sign_rule="text",
+        )
+        super().__init__(
+            policy,
+            env,
+            learning_rate=learning_rate,
+            buffer_size=max(int(n_samples), 1),
+            batch_size=max(int(n_samples), 1),
+            tau=tau,
+            gamma=gamma,
+            action_noise=action_noise,
+            tensorboard_log=tensorboard_log,
+            policy_kwargs=policy_kwargs,
+            verbose=verbose,
+            seed=seed,
+            device=device,
+            _init_setup_model=False,
+            **VIRTUAL_AGENT_SETTINGS,  # type: ignore[arg-type]
+        )
+        self._setup_virtual_agents(n_samples)
+        if _init_setup_model:
+            self._setup_model()
+
+    def learn(
+        self: SelfUDDPG,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        log_interval: int = 500,
+        tb_log_name: str = "UDDPG",
+        reset_num_timesteps: bool = True,
+        progress_bar: bool = False,
+    ) -> SelfUDDPG:
+        """Train for ``total_timesteps`` transitions (``n_samples`` per iteration); logs are
+        written every ``log_interval`` iterations."""
+        return super().learn(
+            total_timesteps=total_timesteps,
+            callback=callback,
+            log_interval=log_interval,
+            tb_log_name=tb_log_name,
+            reset_num_timesteps=reset_num_timesteps,
+            progress_bar=progress_bar,
+        )
