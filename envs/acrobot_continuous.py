@@ -28,36 +28,49 @@ PI = math.pi
 TWO_PI = 2.0 * math.pi
 
 
+# The constant factors of gymnasium's AcrobotEnv._dsdt (exact in binary for these values):
+#   d1 = m1 lc1^2 + m2 (l1^2 + lc2^2 + 2 l1 lc2 cos theta2) + I1 + I2 = D1_0 + D1_1 cos theta2
+#   d2 = m2 (lc2^2 + l1 lc2 cos theta2) + I2                       = D2_0 + D2_1 cos theta2
+#   phi2 = m2 lc2 g cos(theta1 + theta2 - pi/2)                    = PHI2 cos(...)
+#   phi1 = -m2 l1 lc2 (dtheta2^2 + 2 dtheta2 dtheta1) sin theta2 + (m1 lc1 + m2 l1) g cos(theta1 - pi/2) + phi2
+#   ddtheta2 = (a + d2/d1 phi1 - m2 l1 lc2 dtheta1^2 sin theta2 - phi2) / (m2 lc2^2 + I2 - d2^2/d1)   (book)
+#   ddtheta1 = -(d2 ddtheta2 + phi1) / d1
+D1_0 = LINK_MASS_1 * LINK_COM_POS_1**2 + LINK_MASS_2 * (LINK_LENGTH_1**2 + LINK_COM_POS_2**2) + 2 * LINK_MOI
+D1_1 = LINK_MASS_2 * 2 * LINK_LENGTH_1 * LINK_COM_POS_2
+D2_0 = LINK_MASS_2 * LINK_COM_POS_2**2 + LINK_MOI
+D2_1 = LINK_MASS_2 * LINK_LENGTH_1 * LINK_COM_POS_2
+PHI2 = LINK_MASS_2 * LINK_COM_POS_2 * GRAVITY
+PHI1 = (LINK_MASS_1 * LINK_COM_POS_1 + LINK_MASS_2 * LINK_LENGTH_1) * GRAVITY
+
+
 def _dsdt(theta1, theta2, dtheta1, dtheta2, a, m):
     """The time derivative of the state under torque ``a`` (gymnasium's ``AcrobotEnv._dsdt``, book)."""
-    m1, m2, l1 = LINK_MASS_1, LINK_MASS_2, LINK_LENGTH_1
-    lc1, lc2, i1, i2, g = LINK_COM_POS_1, LINK_COM_POS_2, LINK_MOI, LINK_MOI, GRAVITY
     cos_theta2 = m.cos(theta2)
     sin_theta2 = m.sin(theta2)
-    d1 = m1 * lc1**2 + m2 * (l1**2 + lc2**2 + 2 * l1 * lc2 * cos_theta2) + i1 + i2
-    d2 = m2 * (lc2**2 + l1 * lc2 * cos_theta2) + i2
-    phi2 = m2 * lc2 * g * m.cos(theta1 + theta2 - PI / 2.0)
-    phi1 = (
-        -m2 * l1 * lc2 * dtheta2**2 * sin_theta2
-        - 2 * m2 * l1 * lc2 * dtheta2 * dtheta1 * sin_theta2
-        + (m1 * lc1 + m2 * l1) * g * m.cos(theta1 - PI / 2)
-        + phi2
-    )
-    ddtheta2 = (a + d2 / d1 * phi1 - m2 * l1 * lc2 * dtheta1**2 * sin_theta2 - phi2) / (m2 * lc2**2 + i2 - d2**2 / d1)
+    d1 = D1_0 + D1_1 * cos_theta2
+    d2 = D2_0 + D2_1 * cos_theta2
+    phi2 = PHI2 * m.cos(theta1 + theta2 - PI / 2.0)
+    phi1 = -D2_1 * (dtheta2 * dtheta2 + 2 * dtheta2 * dtheta1) * sin_theta2 + PHI1 * m.cos(theta1 - PI / 2) + phi2
+    ddtheta2 = (a + d2 / d1 * phi1 - D2_1 * dtheta1 * dtheta1 * sin_theta2 - phi2) / (D2_0 - d2 * d2 / d1)
     ddtheta1 = -(d2 * ddtheta2 + phi1) / d1
     return dtheta1, dtheta2, ddtheta1, ddtheta2
 
 
 def _rk4(y, a, dt, m):
     """One fourth-order Runge-Kutta step of length ``dt`` (gymnasium's ``rk4`` over ``[0, dt]``)."""
+    t1, t2, w1, w2 = y
     half = dt / 2.0
-    k1 = _dsdt(*y, a, m)
-    k2 = _dsdt(*(yi + half * ki for yi, ki in zip(y, k1, strict=True)), a, m)
-    k3 = _dsdt(*(yi + half * ki for yi, ki in zip(y, k2, strict=True)), a, m)
-    k4 = _dsdt(*(yi + dt * ki for yi, ki in zip(y, k3, strict=True)), a, m)
-    return [
-        yi + dt / 6.0 * (p + 2 * q + 2 * r + w) for yi, p, q, r, w in zip(y, k1, k2, k3, k4, strict=True)
-    ]
+    a1, b1, c1, e1 = _dsdt(t1, t2, w1, w2, a, m)
+    a2, b2, c2, e2 = _dsdt(t1 + half * a1, t2 + half * b1, w1 + half * c1, w2 + half * e1, a, m)
+    a3, b3, c3, e3 = _dsdt(t1 + half * a2, t2 + half * b2, w1 + half * c2, w2 + half * e2, a, m)
+    a4, b4, c4, e4 = _dsdt(t1 + dt * a3, t2 + dt * b3, w1 + dt * c3, w2 + dt * e3, a, m)
+    sixth = dt / 6.0
+    return (
+        t1 + sixth * (a1 + 2 * a2 + 2 * a3 + a4),
+        t2 + sixth * (b1 + 2 * b2 + 2 * b3 + b4),
+        w1 + sixth * (c1 + 2 * c2 + 2 * c3 + c4),
+        w2 + sixth * (e1 + 2 * e2 + 2 * e3 + e4),
+    )
 
 
 class AcrobotContinuousModel(KernelModel):

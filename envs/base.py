@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -46,7 +46,7 @@ class ModelEnv(gym.Env):
         self.observation_space = model.observation_space
         self.action_space = model.action_space
         self.render_mode = render_mode
-        self._state: list[float] | None = None
+        self._state: Sequence[float] | None = None
         self.screen = None
         self.clock = None
 
@@ -110,7 +110,6 @@ class ModelEnv(gym.Env):
         pygame, gfxdraw = _import_pygame()
         if self.screen is None:
             if self.render_mode == "human":
-                pygame.init()
                 pygame.display.init()
                 self.screen = pygame.display.set_mode(self.screen_size)
             else:  # "rgb_array": an off-screen surface needs no display

@@ -112,9 +112,9 @@ class ScalarMath:
         return not x
 
     @staticmethod
-    def uniform(rng: np.random.Generator, low: float, high: float, k: int, like: float) -> list[float]:
-        """``k`` uniform draws, one per column (one state)."""
-        return rng.uniform(low, high, k).tolist()
+    def random(rng: np.random.Generator, k: int, like: float) -> list[float]:
+        """``k`` draws uniform on ``[0, 1)``, one per column (one state)."""
+        return rng.random(k).tolist()
 
 
 class ArrayMath:
@@ -131,10 +131,10 @@ class ArrayMath:
     logical_not = staticmethod(np.logical_not)
 
     @staticmethod
-    def uniform(rng: np.random.Generator, low: float, high: float, k: int, like: np.ndarray) -> list[np.ndarray]:
-        """``k`` columns of uniform draws shaped like the column ``like`` (row after row of
-        the batch, so a batch of one draws the same numbers as :class:`ScalarMath`)."""
-        return list(rng.uniform(low, high, (like.shape[0], k)).T)
+    def random(rng: np.random.Generator, k: int, like: np.ndarray) -> list[np.ndarray]:
+        """``k`` columns of draws uniform on ``[0, 1)``, shaped like the column ``like``; drawn
+        state after state, so a batch of one draws the same numbers as :class:`ScalarMath`."""
+        return list(rng.random((like.shape[0], k)).T)
 
 
 SCALAR = ScalarMath()
@@ -240,12 +240,12 @@ class KernelModel(BatchedModel):
         return values
 
     def step_one(
-        self, state: list[float], action: list[float], rng: np.random.Generator
-    ) -> tuple[list[float], np.ndarray, float, bool, Any]:
+        self, state: Sequence[float], action: list[float], rng: np.random.Generator
+    ) -> tuple[Sequence[float], np.ndarray, float, bool, Any]:
         """The kernel on one state of Python floats: ``(next_state, obs, reward, terminated, extra)``."""
         next_state, reward, terminated, extra = self.transition(state, action, SCALAR, rng)
         obs = np.array(self.observation(next_state, SCALAR), dtype=np.float32)
-        return list(next_state), obs, float(reward), bool(terminated), extra
+        return next_state, obs, float(reward), bool(terminated), extra
 
     def observe_one(self, state: Sequence[float]) -> np.ndarray:
         return np.array(self.observation(state, SCALAR), dtype=np.float32)

@@ -84,24 +84,25 @@ class RobotArmModel(KernelModel):
 
     def joints(self, q, m):
         """Positions ``[(x_1, y_1), ..., (x_n, y_n)]`` of the sections' ends (the last is the finger)."""
-        length = self.section_length
+        cos, sin, length = m.cos, m.sin, self.section_length
         angle = x = y = 0.0
         points = []
         for qi in q:
-            angle = angle + qi
-            x = x + length * m.cos(angle)
-            y = y + length * m.sin(angle)
+            angle = angle + qi  # the section's absolute angle
+            x = x + length * cos(angle)
+            y = y + length * sin(angle)
             points.append((x, y))
         return points
 
     def transition(self, s, a, m, rng):
-        n = self.sections
-        q = [wrap_angle(s[i] + self.max_rotation * m.clip(a[i], -1.0, 1.0)) for i in range(n)]
-        # the goal box moves randomly, and stays in the reachable square
-        dgx, dgy = m.uniform(rng, -self.goal_speed, self.goal_speed, 2, like=s[0])
-        gx = m.clip(s[n] + dgx, -GOAL_RANGE, GOAL_RANGE)
-        gy = m.clip(s[n + 1] + dgy, -GOAL_RANGE, GOAL_RANGE)
-        fx, fy = self.joints(q, m)[-1]
+        n, clip, turn = self.sections, m.clip, self.max_rotation
+        # each joint turns by its action (in units of max_rotation); angles wrapped to [-pi, pi)
+        q = [(s[i] + turn * clip(a[i], -1.0, 1.0) + math.pi) % TWO_PI - math.pi for i in range(n)]
+        # the goal box moves by a random step uniform in [-goal_speed, goal_speed]^2, within reach
+        ux, uy = m.random(rng, 2, like=s[0])
+        gx = clip(s[n] + self.goal_speed * (2.0 * ux - 1.0), -GOAL_RANGE, GOAL_RANGE)
+        gy = clip(s[n + 1] + self.goal_speed * (2.0 * uy - 1.0), -GOAL_RANGE, GOAL_RANGE)
+        fx, fy = self.joints(q, m)[-1]  # the finger
         half = 0.5 * self.box_size
         in_box = (abs(fx - gx) <= half) & (abs(fy - gy) <= half)
         counter = m.where(in_box, s[n + 2] + 1.0, 0.0)
@@ -110,10 +111,14 @@ class RobotArmModel(KernelModel):
         return (*q, gx, gy, counter), reward, success, (in_box, success)
 
     def observation(self, s, m):
-        n = self.sections
+        n, cos, sin, length = self.sections, m.cos, m.sin, self.section_length
         gx, gy = s[n], s[n + 1]
+        angle = x = y = 0.0
         columns = []
-        for x, y in self.joints(s[:n], m):
+        for i in range(n):  # joints() inlined: this runs on every step of the env
+            angle = angle + s[i]
+            x = x + length * cos(angle)
+            y = y + length * sin(angle)
             columns += (x, y, x - gx, y - gy)
         columns.append(s[n + 2] / self.hold_steps)
         return columns
