@@ -165,7 +165,7 @@ class VirtualAgentsMixin:
         iteration = self._n_updates + 1  # type: ignore[attr-defined]
         self.logger.record("rollout/virtual_reward_mean", self._last_virtual_reward)  # type: ignore[attr-defined]
         if log_interval is not None and iteration % log_interval == 0:
-            self._dump_logs()  # type: ignore[attr-defined]
+            self.dump_logs()  # type: ignore[attr-defined]
         callback.on_rollout_end()
         return RolloutReturn(self.n_samples, 0, continue_training=True)
 
