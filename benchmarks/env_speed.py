@@ -15,8 +15,6 @@ import time
 
 import gymnasium as gym
 import numpy as np
-
-import sb3_ad3  # noqa: F401  (registers the environments)
 from sb3_ad3.envs import ENV_IDS, get_batched_model
 
 

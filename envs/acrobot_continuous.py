@@ -206,7 +206,9 @@ class AcrobotContinuousEnv(ModelEnv):
         joints = [(0.0, 0.0), (p1[1], p1[0])]
         thetas = [theta1 - PI / 2, theta1 + theta2 - PI / 2]
         pygame.draw.line(
-            surf, start_pos=(-2.2 * scale + offset, 1 * scale + offset), end_pos=(2.2 * scale + offset, 1 * scale + offset),
+            surf,
+            start_pos=(-2.2 * scale + offset, 1 * scale + offset),
+            end_pos=(2.2 * scale + offset, 1 * scale + offset),
             color=(0, 0, 0),
         )
         for (x, y), theta, length in zip(joints, thetas, (LINK_LENGTH_1 * scale, LINK_LENGTH_2 * scale), strict=True):

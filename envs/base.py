@@ -21,9 +21,7 @@ def _import_pygame():
         import pygame
         from pygame import gfxdraw
     except ImportError as e:
-        raise DependencyNotInstalled(
-            'pygame is not installed, run `pip install "gymnasium[classic-control]"`'
-        ) from e
+        raise DependencyNotInstalled('pygame is not installed, run `pip install "gymnasium[classic-control]"`') from e
     return pygame, gfxdraw
 
 

@@ -60,9 +60,7 @@ class BatchedModel(abc.ABC):
         """``(n, obs_dim)`` float32 observations of ``states``."""
 
     @abc.abstractmethod
-    def step(
-        self, states: np.ndarray, actions: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def step(self, states: np.ndarray, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """One step from each state: ``(next_states, next_obs, rewards, terminated)``.
 
         ``next_states`` is ``(n, state_dim)`` float64, ``next_obs`` ``(n, obs_dim)`` float32,
@@ -177,9 +175,7 @@ class KernelModel(BatchedModel):
     def check_states(self, states: Any) -> np.ndarray:
         states = np.asarray(states, dtype=np.float64)
         if states.ndim != 2 or states.shape[1] != self.state_dim:
-            raise ValueError(
-                f"{type(self).__name__}: states must have shape (n, {self.state_dim}), got {states.shape}"
-            )
+            raise ValueError(f"{type(self).__name__}: states must have shape (n, {self.state_dim}), got {states.shape}")
         if not np.isfinite(states).all():
             raise ValueError(f"{type(self).__name__}: states contain NaN or infinite values")
         return states
@@ -230,9 +226,7 @@ class KernelModel(BatchedModel):
         if type(action) is not np.ndarray:
             action = np.asarray(action, dtype=np.float64)
         if action.shape != self._action_shape:
-            raise ValueError(
-                f"{type(self).__name__}: action must have shape {self._action_shape}, got {action.shape}"
-            )
+            raise ValueError(f"{type(self).__name__}: action must have shape {self._action_shape}, got {action.shape}")
         values = action.tolist()
         for value in values:
             if not math.isfinite(value):

@@ -32,7 +32,11 @@ def _check_cartpole_args(force_mag, distance_weight, velocity_weight, sample_max
     for name, value in (("distance_weight", distance_weight), ("velocity_weight", velocity_weight)):
         if not np.isfinite(value):
             raise ValueError(f"{name} must be a finite number, got {value!r}")
-    if isinstance(sample_max_steps, bool) or not isinstance(sample_max_steps, (int, np.integer)) or sample_max_steps < 1:
+    if (
+        isinstance(sample_max_steps, bool)
+        or not isinstance(sample_max_steps, (int, np.integer))
+        or sample_max_steps < 1
+    ):
         raise ValueError(f"sample_max_steps must be a positive integer, got {sample_max_steps!r}")
 
 
@@ -219,7 +223,7 @@ class CartPoleContinuousEnv(ModelEnv):
         return {"distance": distance, "average_velocity": average_velocity}
 
     def _draw(self, surf, pygame, gfxdraw) -> None:
-        width, height = self.screen_size
+        width = self.screen_size[0]
         world_width = 2 * X_THRESHOLD * 1.1
         scale = width / world_width
         pole_width, pole_len = 10.0, scale * 2 * LENGTH
@@ -231,8 +235,12 @@ class CartPoleContinuousEnv(ModelEnv):
         gfxdraw.hline(surf, 0, width, cart_y, (0, 0, 0))  # the track
         start_x = int(x0 * scale + width / 2.0)
         gfxdraw.vline(surf, start_x, cart_y - 12, cart_y, (40, 160, 60))  # the start
-        cart = [(left + cart_x, bottom + cart_y), (left + cart_x, top + cart_y), (right + cart_x, top + cart_y),
-                (right + cart_x, bottom + cart_y)]
+        cart = [
+            (left + cart_x, bottom + cart_y),
+            (left + cart_x, top + cart_y),
+            (right + cart_x, top + cart_y),
+            (right + cart_x, bottom + cart_y),
+        ]
         gfxdraw.aapolygon(surf, cart, (0, 0, 0))
         gfxdraw.filled_polygon(surf, cart, (0, 0, 0))
         axle = cart_height / 4.0

@@ -50,7 +50,10 @@ def segment_meets_box(x0, y0, x1, y1, box, m):
     """
     bx0, by0, bx1, by1 = box
     overlap = (
-        (m.minimum(x0, x1) <= bx1) & (m.maximum(x0, x1) >= bx0) & (m.minimum(y0, y1) <= by1) & (m.maximum(y0, y1) >= by0)
+        (m.minimum(x0, x1) <= bx1)
+        & (m.maximum(x0, x1) >= bx0)
+        & (m.minimum(y0, y1) <= by1)
+        & (m.maximum(y0, y1) >= by0)
     )
     # the segment lies on {c : f(c) = 0} with f(c) = dx (c_y - y0) - dy (c_x - x0)
     dx = x1 - x0
@@ -247,7 +250,7 @@ class ContinuousMazeEnv(ModelEnv):
     def _draw(self, surf, pygame, gfxdraw) -> None:
         size = self.screen_size[0]
         px = size / 1.0  # pixels per unit
-        cell = int(round(CELL * px))
+        cell = round(CELL * px)
 
         def fill_cell(column, row, color):
             pygame.draw.rect(surf, color, pygame.Rect(column * cell, row * cell, cell, cell))

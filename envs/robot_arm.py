@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 from typing import Any
 
@@ -260,26 +261,27 @@ class RobotArmEnv(ModelEnv):
         scale = size / 2.2  # world [-1.1, 1.1]^2
 
         def to_px(x, y):
-            return (int(round((x + 1.1) * scale)), int(round((y + 1.1) * scale)))
+            return (round((x + 1.1) * scale), round((y + 1.1) * scale))
 
         n = self.sections
         q, (gx, gy) = self._state[:n], self._state[n : n + 2]
-        # the workspace and the goal region
-        pygame.draw.rect(surf, (60, 60, 60), pygame.Rect(*to_px(-1.0, -1.0), int(2 * scale), int(2 * scale)), 2)
+        # the workspace, the arm's reach and the goal box's region
+        pygame.draw.rect(surf, (60, 60, 60), pygame.Rect(*to_px(-1.0, -1.0), round(2 * scale), round(2 * scale)), 2)
+        gfxdraw.aacircle(surf, *to_px(0.0, 0.0), round(REACH * scale), (210, 210, 210))
         left, bottom = to_px(-GOAL_RANGE, -GOAL_RANGE)
-        span = int(2 * GOAL_RANGE * scale)
+        span = round(2 * GOAL_RANGE * scale)
         pygame.draw.rect(surf, (225, 225, 225), pygame.Rect(left, bottom, span, span), 1)
         # the goal box
         half = 0.5 * self.model.box_size
         bx, by = to_px(gx - half, gy - half)
-        side = max(2, int(round(self.model.box_size * scale)))
+        side = max(2, round(self.model.box_size * scale))
         pygame.draw.rect(surf, (235, 200, 40), pygame.Rect(bx, by, side, side))
         # the arm: sections, joints (green), finger (red)
         points = [(0.0, 0.0), *self.model.joints(q, SCALAR)]
         width = max(3, int(0.06 * scale / max(1.0, n / 3)))
-        for start, end in zip(points[:-1], points[1:], strict=True):
+        for start, end in itertools.pairwise(points):
             pygame.draw.line(surf, (60, 110, 200), to_px(*start), to_px(*end), width)
-        radius = max(3, int(0.7 * width))
+        radius = max(4, round(0.8 * width))
         for x, y in points[:-1]:
             gfxdraw.aacircle(surf, *to_px(x, y), radius, (40, 160, 60))
             gfxdraw.filled_circle(surf, *to_px(x, y), radius, (40, 160, 60))

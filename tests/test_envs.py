@@ -12,11 +12,6 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
-from stable_baselines3.common.env_checker import check_env as sb3_check_env
-from stable_baselines3.common.monitor import Monitor
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor, VecNormalize
-
-import sb3_ad3  # noqa: F401  (registers the environments)
 from sb3_ad3.envs import (
     ENV_IDS,
     EVAL_MAX_EPISODE_STEPS,
@@ -35,6 +30,9 @@ from sb3_ad3.envs import (
 )
 from sb3_ad3.envs.batched import ARRAY
 from sb3_ad3.envs.maze import CELL, barrier_boxes, barrier_cells, segment_meets_box
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor, VecNormalize
 
 # gymnasium's checker also opens each env in "human" mode: let pygame do that without a display
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
@@ -166,7 +164,7 @@ def test_batched_step_equals_env_steps_from_sampled_states(env_id):
     actions = random_actions(model.action_space, n, rng)
     # one generator for the batch, an identical one for the env: the batch draws state after state
     next_states, next_obs, rewards, terminated = model.step(states, actions, rng=np.random.default_rng(9))
-    assert next_states.shape == (n, model.state_dim) and next_obs.shape == (n,) + model.observation_space.shape
+    assert next_states.shape == (n, model.state_dim) and next_obs.shape == (n, *model.observation_space.shape)
     assert rewards.shape == terminated.shape == (n,) and terminated.dtype == bool
     env.np_random = np.random.default_rng(9)
     for i in range(n):
@@ -307,7 +305,9 @@ def test_segment_test_agrees_with_dense_sampling():
     assert exact[sampled].all()  # whatever sampling finds, the exact test finds
     # and what sampling misses is only the grazing kind: within a sample spacing of the box
     missed = exact & ~sampled
-    gap = np.hypot(np.maximum(0, np.maximum(box[0] - xs, xs - box[2])), np.maximum(0, np.maximum(box[1] - ys, ys - box[3])))
+    gap = np.hypot(
+        np.maximum(0, np.maximum(box[0] - xs, xs - box[2])), np.maximum(0, np.maximum(box[1] - ys, ys - box[3]))
+    )
     assert (gap[missed].min(axis=1) < 1e-3).all()
     assert 0.05 < exact.mean() < 0.5
 
@@ -485,7 +485,8 @@ def test_cartpole_samples():
 @pytest.mark.parametrize(
     "env_id, low, high",
     [
-        ("AD3/AcrobotContinuous-v0", [-math.pi, -math.pi, -4 * math.pi, -9 * math.pi], [math.pi, math.pi, 4 * math.pi, 9 * math.pi]),
+        ("AD3/AcrobotContinuous-v0", [-math.pi, -math.pi, -4 * math.pi, -9 * math.pi],
+         [math.pi, math.pi, 4 * math.pi, 9 * math.pi]),
         ("Pendulum-v1", [-math.pi, -8.0], [math.pi, 8.0]),
         ("MountainCarContinuous-v0", [-1.2, -0.07], [0.6, 0.07]),
     ],
