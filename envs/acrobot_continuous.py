@@ -79,7 +79,7 @@ class AcrobotContinuousModel(KernelModel):
     State, float64: ``(theta1, theta2, dtheta1, dtheta2)`` as in gymnasium's Acrobot.
     :meth:`sample_states` draws the angles uniform on ``[-pi, pi)`` and the angular
     velocities uniform on ``[-4 pi, 4 pi]`` and ``[-9 pi, 9 pi]`` (the velocity bounds).
-    This includes terminal states (the tip above the line, about a quarter of the samples);
+    This includes terminal states (the tip above the line, about 18% of the samples);
     stepping from them is well defined.
     """
 
