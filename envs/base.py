@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -135,9 +135,3 @@ class ModelEnv(gym.Env):
                 pygame.display.quit()
                 pygame.quit()
             self.screen = None
-
-
-def world_to_pixels(low: float, high: float, size: int) -> Callable[[float], float]:
-    """A map from world coordinates in ``[low, high]`` to pixels in ``[0, size]``."""
-    scale = size / (high - low)
-    return lambda v: (v - low) * scale
