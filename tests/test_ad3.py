@@ -327,3 +327,30 @@ def test_corrupt_save_file(tmp_path):
         AD3.load(tmp_path / "broken.zip")
     with pytest.raises(ValueError, match="zip"):
         AD3.load(io.BytesIO(b"not a zip file"))
+
+
+# ----- the optimizer -----
+
+
+def test_fast_adam_equals_torch_fused_adam_bit_for_bit(tmp_path):
+    from sb3_ad3.common.optim import FastAdam
+
+    th.manual_seed(0)
+    net_a = th.nn.Sequential(th.nn.Linear(3, 8), th.nn.ReLU(), th.nn.Linear(8, 2))
+    net_b = th.nn.Sequential(th.nn.Linear(3, 8), th.nn.ReLU(), th.nn.Linear(8, 2))
+    net_b.load_state_dict(net_a.state_dict())
+    opt_a = FastAdam(net_a.parameters(), lr=1e-2, betas=(0.8, 0.99), eps=1e-6, weight_decay=0.01)
+    opt_b = th.optim.Adam(net_b.parameters(), lr=1e-2, betas=(0.8, 0.99), eps=1e-6, weight_decay=0.01, fused=True)
+    x = th.randn(16, 3)
+    for step in range(6):
+        for net, opt in ((net_a, opt_a), (net_b, opt_b)):
+            opt.zero_grad()
+            (net(x) ** 2).sum().backward()
+            opt.step()
+        if step == 3:  # the state survives a round trip, and the fast path resumes on it
+            opt_a.load_state_dict(opt_a.state_dict())
+            opt_a.param_groups[0]["lr"] = opt_b.param_groups[0]["lr"] = 5e-3
+        for p, q in zip(net_a.parameters(), net_b.parameters(), strict=True):
+            assert th.equal(p, q)
+    assert opt_a._fast is not None
+    assert opt_a.state_dict()["state"][0]["step"] == opt_b.state_dict()["state"][0]["step"] == 6

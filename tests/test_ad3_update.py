@@ -75,10 +75,19 @@ def sgd_step(module: th.nn.Module, loss: th.Tensor, lr: float, ascend: bool = Fa
                 param.add_(grad, alpha=lr if ascend else -lr)
 
 
+def q_net(critic, k, inputs):
+    """Critic k (0: Q1 with parameters omega, 1: Q2 with Omega) as a plain MLP of its own slices."""
+    hidden = inputs
+    for i, (weight, bias) in enumerate(zip(critic.weights, critic.biases, strict=True)):
+        hidden = hidden @ weight[k] + bias[k]
+        if i < len(critic.weights) - 1:
+            hidden = th.relu(hidden)
+    return hidden
+
+
 def q_values(critic, obs, actions):
-    """Q1 and Q2 of SB3's ContinuousCritic, computed from its two MLPs directly."""
     inputs = th.cat([obs, actions], dim=1)
-    return critic.q_networks[0](inputs), critic.q_networks[1](inputs)
+    return q_net(critic, 0, inputs), q_net(critic, 1, inputs)
 
 
 def reference_step(model: AD3, data: ReplayBufferSamples, sign_rule: str) -> dict[str, th.nn.Module]:
@@ -101,13 +110,18 @@ def reference_step(model: AD3, data: ReplayBufferSamples, sign_rule: str) -> dic
     # Eqs. 3, 4: each critic against its own target.
     with th.no_grad():
         a2 = actor_t.mu(s2)
-        y1 = r + GAMMA * (1 - d) * critic_t.q_networks[0](th.cat([s2, a2], 1))
-        y2 = r + GAMMA * (1 - d) * critic_t.q_networks[1](th.cat([s2, a2], 1))
+        y1 = r + GAMMA * (1 - d) * q_net(critic_t, 0, th.cat([s2, a2], 1))
+        y2 = r + GAMMA * (1 - d) * q_net(critic_t, 1, th.cat([s2, a2], 1))
     q1, q2 = q_values(critic, s, a)
     loss_omega = ((y1 - q1) ** 2).mean()
     loss_Omega = ((y2 - q2) ** 2).mean()
-    sgd_step(critic.q_networks[0], loss_omega, LR)
-    sgd_step(critic.q_networks[1], loss_Omega, LR)
+    # Each loss moves only its own critic's slices of the stacked parameters
+    grads_omega = th.autograd.grad(loss_omega, list(critic.parameters()))
+    grads_Omega = th.autograd.grad(loss_Omega, list(critic.parameters()))
+    with th.no_grad():
+        for param, g1, g2 in zip(critic.parameters(), grads_omega, grads_Omega, strict=True):
+            assert not (g1[1].any() or g2[0].any())
+            param.sub_(LR * (g1 + g2))
 
     # Eq. 6: the actor ascends the combined value with the target weight lambda'.
     with th.no_grad():

@@ -2,9 +2,12 @@
 
 from typing import Any, Literal
 
+import math
+
 import torch as th
 from gymnasium import spaces
-from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.policies import BaseModel, BasePolicy
+from stable_baselines3.common.preprocessing import get_action_dim
 from stable_baselines3.common.torch_layers import (
     BaseFeaturesExtractor,
     CombinedExtractor,
@@ -15,6 +18,8 @@ from stable_baselines3.common.torch_layers import (
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from stable_baselines3.td3.policies import TD3Policy
 from torch import nn
+
+from sb3_ad3.common.optim import FastAdam
 
 WeightSquash = Literal["clip", "sigmoid"]
 WeightType = Literal["state", "scalar"]
@@ -148,11 +153,75 @@ class WeightNetwork(BasePolicy):
         return self(observation)
 
 
+class StackedCritics(BaseModel):
+    """
+    ``n_critics`` independent Q-networks Q_k(s, a), each an MLP with ``net_arch`` hidden layers,
+    whose weights are stored stacked, layer by layer, in tensors of shape (n_critics, in, out):
+    every layer of all the critics is one batched matmul (``baddbmm``) instead of one matmul
+    per critic. The critics share no parameter (each slice is its own network, initialised like
+    ``nn.Linear``), so the math is that of SB3's ``ContinuousCritic``; the speed is not: on a
+    CPU this halves the number of kernel calls of every critic pass, which is most of the
+    cost of an AD3 update (5 twin-critic forwards per iteration).
+
+    Same constructor and ``forward`` as SB3's ``ContinuousCritic``.
+    """
+
+    features_extractor: BaseFeaturesExtractor
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Box,
+        net_arch: list[int],
+        features_extractor: BaseFeaturesExtractor,
+        features_dim: int,
+        activation_fn: type[nn.Module] = nn.ReLU,
+        normalize_images: bool = True,
+        n_critics: int = 2,
+        share_features_extractor: bool = True,
+    ):
+        super().__init__(
+            observation_space, action_space, features_extractor=features_extractor, normalize_images=normalize_images
+        )
+        self.share_features_extractor = share_features_extractor
+        self.n_critics = n_critics
+        self.activation = activation_fn()
+        sizes = [features_dim + get_action_dim(self.action_space), *net_arch, 1]
+        self.weights = nn.ParameterList()
+        self.biases = nn.ParameterList()
+        for fan_in, fan_out in zip(sizes[:-1], sizes[1:], strict=True):
+            # nn.Linear's default initialisation, drawn independently for every critic
+            bound = 1.0 / math.sqrt(fan_in)
+            self.weights.append(nn.Parameter(th.empty(n_critics, fan_in, fan_out).uniform_(-bound, bound)))
+            self.biases.append(nn.Parameter(th.empty(n_critics, 1, fan_out).uniform_(-bound, bound)))
+
+    def q_values(self, qvalue_input: th.Tensor) -> th.Tensor:
+        """All critics on the same (features, action) rows: shape (n_critics, batch, 1)."""
+        hidden = qvalue_input.unsqueeze(0).expand(self.n_critics, *qvalue_input.shape)
+        last = len(self.weights) - 1
+        for i, (weight, bias) in enumerate(zip(self.weights, self.biases, strict=True)):
+            hidden = th.baddbmm(bias, hidden, weight)
+            if i < last:
+                hidden = self.activation(hidden)
+        return hidden
+
+    def forward(self, obs: th.Tensor, actions: th.Tensor) -> tuple[th.Tensor, ...]:
+        # As SB3's ContinuousCritic: a features extractor shared with the actor learns from the actor loss only
+        with th.set_grad_enabled(th.is_grad_enabled() and not self.share_features_extractor):
+            features = self.extract_features(obs, self.features_extractor)
+        return tuple(self.q_values(th.cat([features, actions], dim=1)).unbind(0))
+
+    def q1_forward(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """The first critic only (SB3's ``ContinuousCritic`` API)."""
+        return self(obs, actions)[0]
+
+
 class AD3Policy(TD3Policy):
     """
-    Policy of AD3: actor mu(s) and its target, two independent critics Q1, Q2 and their
-    targets (SB3's ``Actor`` and ``ContinuousCritic`` with two Q-networks), and the weight
-    head lambda(s) with its target (``WeightNetwork``).
+    Policy of AD3: actor mu(s) and its target (SB3's ``Actor``), two independent critics Q1, Q2
+    and their targets (``StackedCritics``: SB3's ``ContinuousCritic`` math with both critics'
+    layers batched into one matmul each), and the weight head lambda(s) with its target
+    (``WeightNetwork``).
 
     :param observation_space: Observation space
     :param action_space: Action space
@@ -162,9 +231,9 @@ class AD3Policy(TD3Policy):
     :param features_extractor_class: Features extractor to use
     :param features_extractor_kwargs: Keyword arguments to pass to the features extractor
     :param normalize_images: Whether to divide images by 255
-    :param optimizer_class: Optimizer of every network, ``th.optim.Adam`` by default
-    :param optimizer_kwargs: Extra optimizer arguments (default for Adam: ``fused=True``,
-        the fastest CPU path, numerically the same algorithm)
+    :param optimizer_class: Optimizer of every network: :class:`sb3_ad3.common.optim.FastAdam` by
+        default (``torch.optim.Adam(fused=True)``, bit for bit, with less overhead per step)
+    :param optimizer_kwargs: Extra optimizer arguments
     :param n_critics: Number of critics, 2 for AD3
     :param share_features_extractor: Whether actor and critics share the features extractor
     :param weight_net_arch: Hidden layers of the weight head; ``None`` uses the actor's
@@ -173,6 +242,8 @@ class AD3Policy(TD3Policy):
     :param weight_init: initial lambda
     """
 
+    critic: StackedCritics  # type: ignore[assignment]
+    critic_target: StackedCritics  # type: ignore[assignment]
     weight: WeightNetwork
     weight_target: WeightNetwork
 
@@ -186,7 +257,7 @@ class AD3Policy(TD3Policy):
         features_extractor_class: type[BaseFeaturesExtractor] = FlattenExtractor,
         features_extractor_kwargs: dict[str, Any] | None = None,
         normalize_images: bool = True,
-        optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
+        optimizer_class: type[th.optim.Optimizer] = FastAdam,
         optimizer_kwargs: dict[str, Any] | None = None,
         n_critics: int = 2,
         share_features_extractor: bool = False,
@@ -197,8 +268,6 @@ class AD3Policy(TD3Policy):
     ):
         if n_critics != 2:
             raise ValueError(f"AD3 combines exactly two critics (eq. 9), got n_critics={n_critics}")
-        if optimizer_kwargs is None and optimizer_class is th.optim.Adam:
-            optimizer_kwargs = {"fused": True}
         self.weight_net_arch = weight_net_arch
         self.weight_type = weight_type
         self.weight_squash = weight_squash
@@ -229,6 +298,10 @@ class AD3Policy(TD3Policy):
             **self.optimizer_kwargs,
         )
         self.weight_target.set_training_mode(False)
+
+    def make_critic(self, features_extractor: BaseFeaturesExtractor | None = None) -> StackedCritics:  # type: ignore[override]
+        critic_kwargs = self._update_features_extractor(self.critic_kwargs, features_extractor)
+        return StackedCritics(**critic_kwargs).to(self.device)
 
     def make_weight(self) -> WeightNetwork:
         kwargs = self._update_features_extractor(self.net_args.copy(), None)

@@ -13,6 +13,7 @@ are called once per iteration, and ``train/n_updates`` counts iterations.
 
 from __future__ import annotations
 
+import inspect
 from typing import Any
 
 import numpy as np
@@ -101,6 +102,7 @@ class VirtualAgentsMixin:
                 f"({model.observation_space}); got {obs_space} (observation wrappers are not supported)"
             )
         self._batched_model = model
+        self._model_takes_rng = "rng" in inspect.signature(model.step).parameters
         return model
 
     def set_env(self, env: Any, force_reset: bool = True) -> None:
@@ -128,7 +130,9 @@ class VirtualAgentsMixin:
             scaled_actions = scaled_actions + np.stack([self.action_noise() for _ in range(n)])  # type: ignore[attr-defined]
         scaled_actions = np.clip(scaled_actions, -1.0, 1.0).astype(np.float32)
         env_actions = self.policy.unscale_action(scaled_actions)  # type: ignore[attr-defined]
-        _, next_obs, rewards, terminated = model.step(states, env_actions)
+        # Models with random dynamics (the robot arm's moving goal) draw from the seeded stream too
+        step_kwargs = {"rng": rng} if self._model_takes_rng else {}
+        _, next_obs, rewards, terminated = model.step(states, env_actions, **step_kwargs)
         rewards = rewards.astype(np.float32)
         self._last_virtual_reward = float(rewards.mean())
         if vec_normalize is not None:
