@@ -1,9 +1,15 @@
-"""Updates per second of AD3 against SB3's TD3, measured side by side in one process.
+"""Updates per second, measured side by side in one process (ratios are what to compare).
 
-Each algorithm gets the same env (Pendulum-v1), network, batch size and thread count. Two
-numbers per run: ``train()`` alone on a filled replay buffer, and ``learn()`` with one env step
-per update (what a user sees). Repeats are interleaved (TD3, AD3, TD3, AD3, ...) so that load
-from other processes hits both alike; the ratio of medians is what to compare.
+1. AD3 against SB3's TD3, both with their defaults (AD3: policy_delay=1 as Algorithm 1; TD3:
+   policy_delay=2), same env (Pendulum-v1), network, batch size and thread count; also AD3 with
+   ``policy_delay=2`` (TD3's schedule) for a like-for-like count of actor updates.
+   Two numbers each: ``train()`` alone on a filled replay buffer, and ``learn()`` with one env
+   step per update (what a user sees).
+2. One UAD3 iteration (N virtual agents: sampling, actions, batched step, one AD3 update)
+   against one AD3 update at batch N, and UDDPG against SB3's DDPG likewise.
+
+Repeats are interleaved (A, B, A, B, ...) so that load from other processes hits both alike;
+the ratio of medians is reported.
 
     python benchmarks/speed.py                       # [64,64], [256,256], [400,300], batch 256
     python benchmarks/speed.py --arch 256,256 --batch 100 --updates 500 --repeats 5
@@ -22,16 +28,25 @@ from collections.abc import Callable
 
 import gymnasium as gym
 import torch as th
-from stable_baselines3 import TD3
+from stable_baselines3 import DDPG, TD3
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
-from sb3_ad3 import AD3
+from sb3_ad3 import AD3, UAD3, UDDPG
 
-ALGOS: dict[str, Callable[..., OffPolicyAlgorithm]] = {"TD3": TD3, "AD3": AD3}
+ALGOS: dict[str, Callable[..., OffPolicyAlgorithm]] = {
+    "TD3": TD3,
+    "AD3": AD3,
+    "AD3(delay=2)": lambda *a, **k: AD3(*a, policy_delay=2, **k),
+    "DDPG": DDPG,
+}
+UNBIASED: dict[str, Callable[..., OffPolicyAlgorithm]] = {"UAD3": UAD3, "UDDPG": UDDPG}
 
 
 def make_model(algo: str, arch: list[int], batch: int, seed: int = 0) -> OffPolicyAlgorithm:
     env = gym.make("Pendulum-v1")
+    if algo in UNBIASED:
+        return UNBIASED[algo]("MlpPolicy", env, n_samples=batch, policy_kwargs=dict(net_arch=arch), seed=seed,
+                              device="cpu")
     return ALGOS[algo](
         "MlpPolicy",
         env,
@@ -54,11 +69,26 @@ def time_train(model: OffPolicyAlgorithm, updates: int, batch: int) -> float:
 
 
 def time_learn(model: OffPolicyAlgorithm, updates: int) -> float:
-    """Updates per second of ``learn()``: one env step and one update per timestep."""
+    """Updates per second of ``learn()``: one env step (or one virtual-agent batch) per update."""
+    if model._n_updates == 0:
+        model.learn(getattr(model, "n_samples", 1) * 10 + model.learning_starts)  # warm-up, buffer filled
     start_updates = model._n_updates
+    timesteps = updates * getattr(model, "n_samples", 1)
     start = time.perf_counter()
-    model.learn(updates, reset_num_timesteps=False)
+    model.learn(timesteps, reset_num_timesteps=False)
     return (model._n_updates - start_updates) / (time.perf_counter() - start)
+
+
+def compare(names: list[str], mode: str, arch: list[int], args: argparse.Namespace, batch: int) -> dict[str, float]:
+    models = {name: make_model(name, arch, batch) for name in names}
+    rates: dict[str, list[float]] = {name: [] for name in names}
+    for _ in range(args.repeats):
+        for name, model in models.items():
+            if mode == "train":
+                rates[name].append(time_train(model, args.updates, batch))
+            else:
+                rates[name].append(time_learn(model, args.updates))
+    return {name: statistics.median(r) for name, r in rates.items()}
 
 
 def main() -> None:
@@ -68,29 +98,38 @@ def main() -> None:
     parser.add_argument("--updates", type=int, default=300, help="updates per timed repeat")
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--threads", type=int, default=1, help="torch threads (1 is fastest for small MLPs)")
+    parser.add_argument("--n-samples", type=int, default=200, help="N of the unbiased comparison (Table 1: 200)")
+    parser.add_argument("--skip-unbiased", action="store_true", help="only AD3 against TD3")
     parser.add_argument("--out", help="optional CSV file to append the results to")
     args = parser.parse_args()
     th.set_num_threads(args.threads)
     archs = [[int(x) for x in a.split(",")] for a in (args.arch or ["64,64", "256,256", "400,300"])]
 
     rows = []
-    print(f"torch {th.__version__}, {args.threads} thread(s), batch {args.batch}, {platform.processor() or 'cpu'}")
-    print(f"{'net_arch':>10} | {'mode':>6} | {'TD3 upd/s':>9} | {'AD3 upd/s':>9} | {'AD3/TD3':>7}")
+    print(f"torch {th.__version__}, {args.threads} thread(s), {platform.processor() or 'cpu'}, {os.cpu_count()} cpus")
+    print(f"{'comparison':>22} | {'net_arch':>10} | {'batch':>5} | {'mode':>5} | {'A upd/s':>8} | {'B upd/s':>8} | {'A/B':>5}")
+
+    def report(a: str, b: str, arch: list[int], batch: int, mode: str, rates: dict[str, float]) -> None:
+        ratio = rates[a] / rates[b]
+        label = f"{a} / {b}"
+        print(f"{label:>22} | {arch!s:>10} | {batch:5d} | {mode:>5} | {rates[a]:8.1f} | {rates[b]:8.1f} | {ratio:5.2f}")
+        rows.append(dict(a=a, b=b, net_arch=str(arch), batch=batch, mode=mode, threads=args.threads,
+                         a_updates_per_s=round(rates[a], 2), b_updates_per_s=round(rates[b], 2),
+                         ratio=round(ratio, 3), machine=platform.node(), cpus=os.cpu_count()))
+
     for arch in archs:
-        models = {name: make_model(name, arch, args.batch) for name in ALGOS}
         for mode in ("train", "learn"):
-            rates: dict[str, list[float]] = {name: [] for name in ALGOS}
-            for _ in range(args.repeats):
-                for name, model in models.items():
-                    if mode == "train":
-                        rates[name].append(time_train(model, args.updates, args.batch))
-                    else:
-                        rates[name].append(time_learn(model, args.updates))
-            td3, ad3 = (statistics.median(rates[name]) for name in ("TD3", "AD3"))
-            print(f"{arch!s:>10} | {mode:>6} | {td3:9.1f} | {ad3:9.1f} | {ad3 / td3:7.2f}")
-            rows.append(dict(net_arch=str(arch), mode=mode, batch=args.batch, threads=args.threads,
-                             td3_updates_per_s=round(td3, 2), ad3_updates_per_s=round(ad3, 2),
-                             ratio=round(ad3 / td3, 3), machine=platform.node(), cpus=os.cpu_count()))
+            rates = compare(["TD3", "AD3", "AD3(delay=2)"], mode, arch, args, args.batch)
+            report("AD3", "TD3", arch, args.batch, mode, rates)
+            report("AD3(delay=2)", "TD3", arch, args.batch, mode, rates)
+    if not args.skip_unbiased:
+        arch = archs[min(1, len(archs) - 1)]
+        n = args.n_samples
+        for a, b in (("UAD3", "AD3"), ("UDDPG", "DDPG")):
+            learn = compare([a, b], "learn", arch, args, n)
+            train_only = compare([b], "train", arch, args, n)
+            report(a, b, arch, n, "learn", learn)
+            report(a, b + " train()", arch, n, "mixed", {a: learn[a], b + " train()": train_only[b]})
     if args.out:
         os.makedirs(os.path.dirname(args.out) or ".", exist_ok=True)
         new = not os.path.exists(args.out)
