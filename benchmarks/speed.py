@@ -107,7 +107,8 @@ def main() -> None:
 
     rows = []
     print(f"torch {th.__version__}, {args.threads} thread(s), {platform.processor() or 'cpu'}, {os.cpu_count()} cpus")
-    print(f"{'comparison':>22} | {'net_arch':>10} | {'batch':>5} | {'mode':>5} | {'A upd/s':>8} | {'B upd/s':>8} | {'A/B':>5}")
+    header = ("comparison", "net_arch", "batch", "mode", "A upd/s", "B upd/s", "A/B")
+    print(" | ".join(f"{h:>{w}}" for h, w in zip(header, (22, 10, 5, 5, 8, 8, 5), strict=True)))
 
     def report(a: str, b: str, arch: list[int], batch: int, mode: str, rates: dict[str, float]) -> None:
         ratio = rates[a] / rates[b]

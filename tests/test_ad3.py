@@ -354,3 +354,32 @@ def test_fast_adam_equals_torch_fused_adam_bit_for_bit(tmp_path):
             assert th.equal(p, q)
     assert opt_a._fast is not None
     assert opt_a.state_dict()["state"][0]["step"] == opt_b.state_dict()["state"][0]["step"] == 6
+
+
+# ----- learning (slow, excluded by default: pytest -m slow) -----
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [0, 1])
+def test_ad3_learns_pendulum_with_rl_zoo_td3_hyperparameters(seed):
+    """RL-Zoo's TD3 settings for Pendulum-v1: 20,000 steps, learning from step 10,000."""
+    from stable_baselines3.common.evaluation import evaluate_policy
+    from stable_baselines3.common.monitor import Monitor
+
+    th.set_num_threads(1)
+    model = AD3(
+        "MlpPolicy",
+        "Pendulum-v1",
+        gamma=0.98,
+        buffer_size=200_000,
+        learning_starts=10_000,
+        action_noise=NormalActionNoise(np.zeros(1), 0.1 * np.ones(1)),
+        gradient_steps=1,
+        train_freq=1,
+        learning_rate=1e-3,
+        policy_kwargs=dict(net_arch=[400, 300]),
+        seed=seed,
+    )
+    model.learn(20_000)
+    mean_return, _ = evaluate_policy(model, Monitor(gym.make("Pendulum-v1")), n_eval_episodes=10)
+    assert mean_return >= -300

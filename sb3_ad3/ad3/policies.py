@@ -1,8 +1,8 @@
 """Networks of AD3: the TD3 actor and twin critics, plus the weight head lambda(s) of eqs. 5-9."""
 
-from typing import Any, Literal
-
+import itertools
 import math
+from typing import Any, Literal
 
 import torch as th
 from gymnasium import spaces
@@ -189,7 +189,7 @@ class StackedCritics(BaseModel):
         sizes = [features_dim + get_action_dim(self.action_space), *net_arch, 1]
         self.weights = nn.ParameterList()
         self.biases = nn.ParameterList()
-        for fan_in, fan_out in zip(sizes[:-1], sizes[1:], strict=True):
+        for fan_in, fan_out in itertools.pairwise(sizes):
             # nn.Linear's default initialisation, drawn independently for every critic
             bound = 1.0 / math.sqrt(fan_in)
             self.weights.append(nn.Parameter(th.empty(n_critics, fan_in, fan_out).uniform_(-bound, bound)))

@@ -82,7 +82,9 @@ class VirtualAgentsMixin:
 
     def _setup_virtual_agents(self, n_samples: int) -> None:
         if not (isinstance(n_samples, (int, np.integer)) and n_samples >= 1):
-            raise ValueError(f"n_samples (Table 1 'Sample', the number of virtual agents) must be >= 1, got {n_samples}")
+            raise ValueError(
+                f"n_samples (Table 1 'Sample', the number of virtual agents) must be >= 1, got {n_samples}"
+            )
         self.n_samples = int(n_samples)
         self._batched_model = None
         self._virtual_rng = np.random.default_rng(self.seed)  # type: ignore[attr-defined]
