@@ -114,15 +114,19 @@ def test_predict_shapes():
 
 
 def test_same_seed_same_results():
-    def run() -> tuple[np.ndarray, float]:
-        model = small_ad3(action_noise=DecayingNormalActionNoise(0.5), seed=7)
-        model.learn(120)
+    def run() -> tuple[np.ndarray, float, list[float]]:
+        env = gym.make("Pendulum-v1", max_episode_steps=50)
+        model = small_ad3(env, action_noise=DecayingNormalActionNoise(0.5), seed=7)
+        model.learn(200)
         obs = np.linspace(-1, 1, 9, dtype=np.float32).reshape(3, 3)
-        return model.predict(obs, deterministic=True)[0], float(model.logger.name_to_value["train/critic1_loss"])
+        returns = [info["r"] for info in model.ep_info_buffer]
+        critic_loss = float(model.logger.name_to_value["train/critic1_loss"])
+        return model.predict(obs, deterministic=True)[0], critic_loss, returns
 
-    (a1, l1), (a2, l2) = run(), run()
+    (a1, l1, r1), (a2, l2, r2) = run(), run()
     np.testing.assert_array_equal(a1, a2)
     assert l1 == l2
+    assert len(r1) == 4 and r1 == r2  # the same episode returns
 
 
 def test_multi_env_gradient_steps_minus_one():
