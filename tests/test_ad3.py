@@ -66,6 +66,25 @@ def test_logger_records_the_train_keys():
     assert 0.0 <= logged["train/sign_positive_frac"] <= 1.0
 
 
+def test_weight_and_sign_statistics_average_over_updates():
+    model = small_ad3(learning_starts=20)
+    seen = []
+    update = model.update
+
+    def recording_update(data, update_policy=True):
+        stats = update(data, update_policy)
+        seen.append((stats.sign_positive.item(), stats.weight_mean.item()))
+        return stats
+
+    model.update = recording_update
+    model.learn(120, log_interval=1000)  # no dump: the logged values cover every update
+    logged = model.logger.name_to_value
+    signs, weights = np.array(seen).T
+    assert len(seen) == model._n_updates == 100
+    assert logged["train/sign_positive_frac"] == pytest.approx(signs.mean())
+    assert logged["train/weight_mean"] == pytest.approx(weights.mean(), rel=1e-5)
+
+
 def test_save_load_round_trip(tmp_path):
     model = small_ad3(action_noise=DecayingNormalActionNoise(0.3))
     model.learn(150)

@@ -359,9 +359,16 @@ class AD3(OffPolicyAlgorithm):
             actor_loss, weight_loss, weight_mean, weight_std, sign_positive = means
             self.logger.record("train/actor_loss", actor_loss)
             self.logger.record("train/weight_loss", weight_loss)
-            self.logger.record("train/weight_mean", weight_mean)
-            self.logger.record("train/weight_std", weight_std)
-            self.logger.record("train/sign_positive_frac", sign_positive)
+            # Averaged over all updates since the last dump (not just the last train() call), so that
+            # with train_freq=1 the sign's frequency is a frequency, not the last update's 0 or 1.
+            n = len(full_stats)
+            logger = self.logger
+            averaged = (("weight_mean", weight_mean), ("weight_std", weight_std), ("sign_positive_frac", sign_positive))
+            for name, value in averaged:
+                key = f"train/{name}"  # SB3's record_mean, weighted by the n updates of this call
+                old, count = logger.name_to_value[key], logger.name_to_count[key]
+                logger.name_to_value[key] = (old * count + value * n) / (count + n)
+                logger.name_to_count[key] = count + n
         if sigma is not None:
             self.logger.record("train/exploration_std", sigma)
 
