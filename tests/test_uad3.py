@@ -177,6 +177,23 @@ def test_timesteps_callbacks_and_logging(algo, tmp_path):
     assert "rollout/virtual_reward_mean" in logged or "train/n_updates" in logged
 
 
+def test_progress_bar_counts_transitions(monkeypatch):
+    pytest.importorskip("rich")
+    pytest.importorskip("tqdm")
+    from sb3_ad3.common import virtual_agents
+
+    counts = []
+    end = virtual_agents._VirtualAgentsProgressBar._on_training_end
+
+    def record_then_end(self):
+        counts.append(self.pbar.n)
+        end(self)
+
+    monkeypatch.setattr(virtual_agents._VirtualAgentsProgressBar, "_on_training_end", record_then_end)
+    small(UAD3).learn(50 * 4, progress_bar=True)
+    assert counts == [200]
+
+
 @pytest.mark.parametrize("algo", [UAD3, UDDPG])
 def test_save_load_predict_determinism(algo, tmp_path):
     model = small(algo, action_noise=DecayingNormalActionNoise(0.3))

@@ -20,7 +20,7 @@ import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.buffers import BaseBuffer
-from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList, ProgressBarCallback
 from stable_baselines3.common.noise import ActionNoise, NormalActionNoise, VectorizedActionNoise
 from stable_baselines3.common.type_aliases import ReplayBufferSamples, RolloutReturn, TrainFreq
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
@@ -68,6 +68,14 @@ def _gaussian_parameters(noise: ActionNoise | None) -> tuple[np.ndarray, np.ndar
     return None
 
 
+class _VirtualAgentsProgressBar(ProgressBarCallback):
+    """SB3's progress bar, advancing by the N transitions of an iteration."""
+
+    def _on_step(self) -> bool:
+        self.pbar.update(self.model.n_samples)  # type: ignore[attr-defined]
+        return True
+
+
 class VirtualAgentsMixin:
     """Turns an SB3 off-policy algorithm into its unbiased version (Algorithm 2).
 
@@ -106,6 +114,13 @@ class VirtualAgentsMixin:
         self._batched_model = model
         self._model_takes_rng = "rng" in inspect.signature(model.step).parameters
         return model
+
+    def _init_callback(self, callback: Any, progress_bar: bool = False) -> BaseCallback:
+        callback = super()._init_callback(callback, progress_bar=False)  # type: ignore[misc]
+        if progress_bar:
+            callback = CallbackList([callback, _VirtualAgentsProgressBar()])
+            callback.init_callback(self)  # type: ignore[arg-type]
+        return callback
 
     def set_env(self, env: Any, force_reset: bool = True) -> None:
         super().set_env(env, force_reset)  # type: ignore[misc]
