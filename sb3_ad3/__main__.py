@@ -15,6 +15,7 @@ import gymnasium as gym
 import numpy as np
 import torch as th
 from stable_baselines3.common.evaluation import evaluate_policy
+from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.noise import NormalActionNoise
 
 from sb3_ad3 import AD3
@@ -66,7 +67,7 @@ def main(argv: list[str] | None = None) -> None:
     model.learn(args.timesteps, progress_bar=not args.no_progress_bar)
     elapsed = time.perf_counter() - start
     logged = model.logger.name_to_value
-    eval_env = gym.make(args.env)
+    eval_env = Monitor(gym.make(args.env))
     eval_env.reset(seed=args.seed + 1000)
     mean_return, std_return = evaluate_policy(model, eval_env, n_eval_episodes=args.eval_episodes)
     model.save(args.save_path)
