@@ -1,0 +1,180 @@
+"""Benchmark grids: which algorithms on which tasks, with which budgets, built from the shipped YAML files.
+
+Every run starts from the Table 1 entry of ``hyperparams/<algo>.yml`` for its task (the files
+``sb3-ad3-zoo`` trains with); a preset then overrides only budgets and sizes:
+
+- ``quick``: sized for a 2-core machine in under 40 minutes (see ``benchmarks/README.md``).
+- ``paper``: Table 1 as it stands: full Train_num, learning starts when the memory is full, the
+  YAML's networks, 100 test episodes and 10,000 value states every 500 updates.
+- ``tiny``: a smoke test (tests and trying the runner).
+
+Algorithm labels: ``ddpg``, ``td3`` (SB3's own, with ``NoiseDecayCallback`` from their YAML), ``ad3``,
+``uad3``, ``uddpg``, ``ad3-proof`` (AD3 with ``sign_rule="proof"``), ``tqc`` (sb3-contrib, an outside
+reference: Table 1's shared values from ``td3.yml``, TQC's own entropy-driven exploration).
+"""
+
+from __future__ import annotations
+
+import copy
+import importlib
+from dataclasses import dataclass, field
+from typing import Any
+
+import yaml
+
+from sb3_ad3.zoo import hyperparams_path
+
+#: algorithm label -> (YAML file it reads, class path, extra constructor kwargs)
+ALGORITHMS: dict[str, tuple[str, str, dict[str, Any]]] = {
+    "ddpg": ("ddpg", "stable_baselines3:DDPG", {}),
+    "td3": ("td3", "stable_baselines3:TD3", {}),
+    "ad3": ("ad3", "sb3_ad3:AD3", {}),
+    "uad3": ("uad3", "sb3_ad3:UAD3", {}),
+    "uddpg": ("uddpg", "sb3_ad3:UDDPG", {}),
+    "ad3-proof": ("ad3", "sb3_ad3:AD3", {"sign_rule": "proof"}),
+    "tqc": ("td3", "sb3_contrib:TQC", {}),
+}
+#: the algorithms the paper compares (the aggregate statistics use these)
+PAPER_ALGORITHMS = ("ddpg", "td3", "ad3", "uad3", "uddpg")
+#: algorithms trained on IID virtual agents (one iteration = n_samples timesteps)
+UNBIASED = ("uad3", "uddpg")
+#: TQC's own parameters (sb3-contrib defaults except n_critics, 5 -> 2, as many critics as TD3/AD3)
+TQC_KWARGS: dict[str, Any] = {"top_quantiles_to_drop_per_net": 2, "ent_coef": "auto"}
+TQC_POLICY_KWARGS: dict[str, Any] = {"n_critics": 2, "n_quantiles": 25}
+#: keys of the Table 1 entries that are TD3's, not TQC's
+_NOT_TQC = ("policy_delay", "target_policy_noise", "target_noise_clip", "callback", "noise_type", "noise_std",
+            "noise_std_units", "noise_decay", "noise_min_std")
+#: keys of the final step's info averaged over test episodes, per task (Fig. 4)
+INFO_KEYS: dict[str, tuple[str, ...]] = {"AD3/CartPoleContinuous-v0": ("distance", "average_velocity")}
+
+
+@dataclass(frozen=True)
+class Preset:
+    """A grid and its budgets. ``updates`` is per task (Table 1's Train_num for ``paper``)."""
+
+    name: str
+    algorithms: tuple[str, ...]
+    tasks: tuple[str, ...]
+    seeds: tuple[int, ...]
+    updates: dict[str, int]
+    #: tasks each algorithm runs on, when not all (``tqc`` and ``ad3-proof`` in ``quick``)
+    algorithm_tasks: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    eval_freq: int = 500
+    eval_episodes: int = 100
+    n_states: int = 10_000
+    #: None keeps the YAML's (Table 1: learning starts when the memory is full)
+    learning_starts: int | None = None
+    #: None keeps the YAML's networks; else actor and critic hidden layers for every algorithm
+    net_arch: tuple[int, ...] | None = None
+    description: str = ""
+
+    def grid(self) -> list[tuple[str, str, int]]:
+        """Every ``(algorithm, task, seed)`` of the preset, in a fixed order."""
+        runs = []
+        for task in self.tasks:
+            for algorithm in self.algorithms:
+                if task not in self.algorithm_tasks.get(algorithm, self.tasks):
+                    continue
+                for seed in self.seeds:
+                    runs.append((algorithm, task, seed))
+        return runs
+
+
+# Table 1's Train_num (updates) per task
+TRAIN_NUM: dict[str, int] = {
+    **{f"AD3/Maze{k}-v0": 800_000 for k in (1, 2, 3)},
+    **{f"AD3/RobotArm{k}-v0": 800_000 for k in range(2, 8)},
+    "AD3/CartPoleContinuous-v0": 100_000,
+    "AD3/AcrobotContinuous-v0": 800_000,
+    "MountainCarContinuous-v0": 800_000,
+    "Pendulum-v1": 800_000,
+}
+
+PRESETS: dict[str, Preset] = {
+    "quick": Preset(
+        name="quick",
+        algorithms=("ddpg", "td3", "ad3", "uad3", "uddpg", "tqc", "ad3-proof"),
+        tasks=("Pendulum-v1", "AD3/Maze1-v0", "AD3/RobotArm2-v0"),
+        seeds=(0, 1, 2),
+        updates={"Pendulum-v1": 8_000, "AD3/Maze1-v0": 6_000, "AD3/RobotArm2-v0": 6_000},
+        algorithm_tasks={"tqc": ("Pendulum-v1", "AD3/Maze1-v0"), "ad3-proof": ("Pendulum-v1",)},
+        eval_freq=500,
+        eval_episodes=100,
+        n_states=2_000,
+        learning_starts=1_000,
+        net_arch=(64, 64),
+        description="3 tasks, 6-8k updates (0.75-1% of Train_num), [64,64], learning from 1,000 transitions, "
+        "2,000 value states",
+    ),
+    "paper": Preset(
+        name="paper",
+        algorithms=("ddpg", "td3", "ad3", "uad3", "uddpg", "tqc", "ad3-proof"),
+        tasks=tuple(TRAIN_NUM),
+        seeds=tuple(range(5)),
+        updates=dict(TRAIN_NUM),
+        algorithm_tasks={"ad3-proof": ("Pendulum-v1", "AD3/Maze1-v0", "AD3/RobotArm2-v0")},
+        description="Table 1 as given: full Train_num, learning when the memory is full, the YAML networks",
+    ),
+    "tiny": Preset(
+        name="tiny",
+        algorithms=("ad3", "td3", "uad3"),
+        tasks=("Pendulum-v1",),
+        seeds=(0, 1),
+        updates={"Pendulum-v1": 200},
+        eval_freq=100,
+        eval_episodes=4,
+        n_states=200,
+        learning_starts=100,
+        net_arch=(16, 16),
+        description="smoke test",
+    ),
+}
+
+
+def load_class(path: str) -> type:
+    module, name = path.split(":")
+    return getattr(importlib.import_module(module), name)
+
+
+def table1_entry(algorithm: str, task: str) -> dict[str, Any]:
+    """The YAML entry (Table 1 settings) an algorithm label starts from, as a fresh dict."""
+    yaml_algo = ALGORITHMS[algorithm][0]
+    with open(hyperparams_path(yaml_algo)) as file:
+        entries = yaml.safe_load(file)
+    if task not in entries:
+        raise ValueError(f"hyperparams/{yaml_algo}.yml has no entry for {task!r}")
+    return copy.deepcopy(entries[task])
+
+
+def run_settings(preset: Preset, algorithm: str, task: str) -> dict[str, Any]:
+    """The hyperparameters of one run: the YAML entry with the preset's overrides.
+
+    The result is plain data (it goes into the results' metadata) and what :func:`benchmarks.run.build_model`
+    turns into a model. ``n_timesteps`` counts what ``learn`` needs for ``preset.updates[task]`` updates.
+    """
+    if algorithm not in ALGORITHMS:
+        raise ValueError(f"unknown algorithm {algorithm!r}; known: {sorted(ALGORITHMS)}")
+    hp = table1_entry(algorithm, task)
+    hp.update(ALGORITHMS[algorithm][2])
+    policy_kwargs = hp.get("policy_kwargs") or {}
+    if isinstance(policy_kwargs, str):  # RL-Zoo allows "dict(...)"
+        policy_kwargs = eval(policy_kwargs)  # noqa: S307 (our own shipped files)
+    policy_kwargs = dict(policy_kwargs)
+    if algorithm == "tqc":
+        for key in _NOT_TQC:
+            hp.pop(key, None)
+        hp.update(TQC_KWARGS)
+        policy_kwargs = {"net_arch": policy_kwargs.get("net_arch"), **TQC_POLICY_KWARGS}
+    if preset.net_arch is not None:
+        policy_kwargs["net_arch"] = list(preset.net_arch)
+    hp["policy_kwargs"] = policy_kwargs
+    updates = preset.updates[task]
+    if algorithm in UNBIASED:
+        hp["n_timesteps"] = updates * int(hp.get("n_samples", 200))
+    else:
+        if preset.learning_starts is not None:
+            hp["learning_starts"] = preset.learning_starts
+        # one update per env step once learning has started (train_freq 1, gradient_steps 1)
+        hp["n_timesteps"] = int(hp["learning_starts"]) + updates
+    hp["updates"] = updates
+    return hp

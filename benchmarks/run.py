@@ -1,0 +1,359 @@
+"""Run a benchmark grid (algorithm x task x seed) with the paper's evaluation protocol.
+
+    python -m benchmarks.run --preset quick --jobs 2                 # from the repository root
+    python -m benchmarks.run --preset paper --shard 3/50             # one slice of the grid (a job array)
+    python -m benchmarks.run --preset quick --algorithms ad3,td3 --tasks Pendulum-v1 --seeds 0
+    python -m benchmarks.run --preset quick --list                   # the runs, and which are done
+
+Every ``eval_freq`` updates (500): ``eval_episodes`` (100) deterministic test episodes of at most Table 1's
+Runout steps, run side by side (one batched ``predict`` per step), undiscounted; and the value estimate of
+Fig. 7 with the Monte-Carlo true return from the same states (``sb3_ad3.common.callbacks``).
+
+One tidy CSV per run, ``<out>/<preset>/<task>/<algorithm>__seed<k>.csv`` (one row per evaluation), with a
+JSON beside it holding the run's metadata (settings, versions, git commit, machine, wall time). A run whose
+CSV exists is skipped, so an interrupted grid resumes where it stopped (an interrupted run restarts; its
+rows so far are in ``*.partial.csv``). ``--shard i/n`` runs every n-th run of the grid starting at i
+(1-based), so that the n tasks of a job array cover the grid disjointly:
+
+    #SBATCH --array=1-50
+    python -m benchmarks.run --preset paper --shard ${SLURM_ARRAY_TASK_ID}/50
+
+AD3/UAD3 runs on a maze also write ``*__lambda.csv``: lambda(s) of the final agent on a grid of positions.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import datetime
+import json
+import math
+import os
+import platform
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+from typing import Any
+
+if __package__ in (None, ""):  # python benchmarks/run.py
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from benchmarks.presets import INFO_KEYS, PRESETS, UNBIASED, Preset, load_class, run_settings  # noqa: E402
+
+REPO = Path(__file__).resolve().parent.parent
+DEFAULT_OUT = REPO / "benchmarks" / "results"
+
+#: columns of every results file, in order (info_* columns follow for tasks that have them)
+COLUMNS = [
+    "algorithm", "task", "seed", "update", "timesteps", "eval_return_mean", "eval_return_std", "eval_episodes",
+    "eval_length_mean", "q_estimate", "q_true", "bias", "q1", "q2", "q_min", "bias_min", "lambda_mean",
+    "value_states", "value_states_source", "wall_s", "preset", "sb3_ad3_version", "git_commit",
+]
+
+
+def task_slug(task: str) -> str:
+    return task.replace("/", "_")
+
+
+def run_path(out: Path, preset: str, algorithm: str, task: str, seed: int) -> Path:
+    return Path(out) / preset / task_slug(task) / f"{algorithm}__seed{seed}.csv"
+
+
+def shard(runs: Sequence[Any], spec: str | None) -> list[Any]:
+    """``i/n`` (1-based): the runs ``i-1, i-1+n, i-1+2n, ...``; ``None``: all."""
+    if not spec:
+        return list(runs)
+    try:
+        i, n = (int(part) for part in spec.split("/"))
+    except ValueError:
+        raise ValueError(f"--shard takes i/n, e.g. 2/8, got {spec!r}") from None
+    if not 1 <= i <= n:
+        raise ValueError(f"--shard i/n needs 1 <= i <= n, got {spec!r}")
+    return list(runs)[i - 1 :: n]
+
+
+def git_commit() -> str:
+    try:
+        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO, capture_output=True, text=True, timeout=10)
+        commit = out.stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=REPO,
+                               capture_output=True, text=True, timeout=10).stdout.strip()
+        return (commit + ("-dirty" if dirty else "")) if commit else "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def cpu_model() -> str:
+    try:
+        with open("/proc/cpuinfo") as file:
+            for line in file:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def machine() -> dict[str, Any]:
+    import gymnasium
+    import stable_baselines3
+    import torch
+
+    import sb3_ad3
+
+    versions = {"sb3_ad3": sb3_ad3.__version__, "stable_baselines3": stable_baselines3.__version__,
+                "torch": torch.__version__, "gymnasium": gymnasium.__version__, "python": platform.python_version()}
+    try:
+        import sb3_contrib
+
+        versions["sb3_contrib"] = sb3_contrib.__version__
+    except ImportError:
+        pass
+    return {"hostname": socket.gethostname(), "cpu": cpu_model(), "cpu_count": os.cpu_count(),
+            "torch_threads": torch.get_num_threads(), "versions": versions}
+
+
+def _noise(hp: dict[str, Any], action_space: Any) -> Any:
+    """The YAML's ``noise_type: decaying-normal`` (and ``noise_std``, ``noise_std_units``, ``noise_decay``,
+    ``noise_min_std``) as the zoo front end reads them."""
+    from sb3_ad3 import DecayingNormalActionNoise
+
+    noise_type = hp.pop("noise_type", None)
+    std = hp.pop("noise_std", None)
+    units = hp.pop("noise_std_units", "scaled")
+    decay = hp.pop("noise_decay", None)
+    min_std = hp.pop("noise_min_std", None)
+    if noise_type is None:
+        return None
+    if noise_type != "decaying-normal":
+        raise ValueError(f"the benchmark runner knows noise_type decaying-normal only, got {noise_type!r}")
+    kwargs: dict[str, Any] = {}
+    if decay is not None:
+        kwargs["decay"] = float(decay)
+    if min_std is not None:
+        kwargs["min_sigma"] = min_std
+    if units == "action":
+        return DecayingNormalActionNoise(sigma=std, action_space=action_space, **kwargs)
+    return DecayingNormalActionNoise(sigma=std, **kwargs)
+
+
+def build_model(algorithm: str, task: str, settings: dict[str, Any], seed: int) -> tuple[Any, list[Any]]:
+    """The model of one run and the callbacks its YAML names (e.g. ``sb3_ad3.NoiseDecayCallback``)."""
+    from benchmarks.presets import ALGORITHMS
+    from sb3_ad3.envs import make_train_env
+
+    hp = dict(settings)
+    for key in ("n_timesteps", "updates"):
+        hp.pop(key, None)
+    env = make_train_env(task, **(hp.pop("env_kwargs", None) or {}))
+    callbacks = []
+    callback = hp.pop("callback", None)
+    for name in [callback] if isinstance(callback, str) else (callback or []):
+        module, _, attr = name.rpartition(".")
+        callbacks.append(load_class(f"{module}:{attr}")())
+    action_noise = _noise(hp, env.action_space)
+    if action_noise is not None:
+        hp["action_noise"] = action_noise
+    policy = hp.pop("policy", "MlpPolicy")
+    cls = load_class(ALGORITHMS[algorithm][1])
+    model = cls(policy, env, seed=seed, device="cpu", verbose=0, **hp)
+    return model, callbacks
+
+
+def _maze_lambda_grid(model: Any, task: str, path: Path, resolution: int = 50) -> None:
+    """lambda(s) of the agent over a grid of maze positions (observation = (x, y) in the unit square)."""
+    import numpy as np
+    import torch as th
+
+    centres = (np.arange(resolution) + 0.5) / resolution
+    xs, ys = np.meshgrid(centres, centres)
+    obs = np.stack([xs.ravel(), ys.ravel()], axis=1).astype(np.float32)
+    with th.no_grad():
+        weight = model.weight(th.as_tensor(obs)).reshape(-1).numpy()
+    tmp = path.with_suffix(".tmp")
+    with open(tmp, "w", newline="") as file:
+        writer = csv.writer(file)
+        writer.writerow(["task", "x", "y", "lambda"])
+        for (x, y), w in zip(obs, weight):
+            writer.writerow([task, f"{x:.4f}", f"{y:.4f}", f"{w:.6g}"])
+    os.replace(tmp, path)
+
+
+def execute(preset_name: str, algorithm: str, task: str, seed: int, out: str, overrides: dict[str, Any] | None = None
+            ) -> dict[str, Any]:
+    """One run: train with the protocol's evaluations, write its CSV (atomically, at the end) and JSON."""
+    import numpy as np
+    import torch as th
+    from stable_baselines3.common.callbacks import CallbackList
+
+    import sb3_ad3
+    from sb3_ad3.common.callbacks import EveryUpdates, OverestimationCallback, ParallelEvalCallback
+    from sb3_ad3.envs import get_batched_model, make_eval_env
+
+    th.set_num_threads(1)
+    preset = _preset(preset_name, overrides)
+    path = run_path(Path(out), preset.name, algorithm, task, seed)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    partial = path.with_suffix(".partial.csv")
+    settings = run_settings(preset, algorithm, task)
+    commit = git_commit()
+    started = time.time()
+    model, callbacks = build_model(algorithm, task, settings, seed)
+    info_keys = INFO_KEYS.get(task, ())
+    evaluator = ParallelEvalCallback(lambda: make_eval_env(task), eval_freq=preset.eval_freq,
+                                     n_eval_episodes=preset.eval_episodes, info_keys=info_keys,
+                                     seed=1_000_000 * (seed + 1))
+    bias = OverestimationCallback(get_batched_model(model.env), eval_freq=preset.eval_freq,
+                                  n_states=preset.n_states, seed=seed + 777)
+    columns = COLUMNS + [f"info_{key}" for key in info_keys]
+    rows: list[dict[str, Any]] = []
+
+    class Recorder(EveryUpdates):
+        """Evaluates returns and bias at the same update and appends one row."""
+
+        def _evaluate(self, updates: int) -> None:
+            evaluator.model, bias.model = self.model, self.model
+            evaluator.num_timesteps = bias.num_timesteps = self.num_timesteps
+            evaluator._evaluate(updates)
+            bias._evaluate(updates)
+            ret, value = evaluator.history[-1], bias.history[-1]
+            row = {
+                "algorithm": algorithm, "task": task, "seed": seed, "update": updates, "timesteps": self.num_timesteps,
+                "eval_return_mean": ret["return_mean"], "eval_return_std": ret["return_std"],
+                "eval_episodes": preset.eval_episodes, "eval_length_mean": ret["length_mean"],
+                "q_estimate": value["estimate"], "q_true": value["true_return"], "bias": value["bias"],
+                "q1": value.get("q1", ""), "q2": value.get("q2", ""), "q_min": value["q_min"],
+                "bias_min": value["bias_min"], "lambda_mean": value.get("lambda_mean", ""),
+                "value_states": int(value["n_states"]),
+                "value_states_source": "model" if algorithm in UNBIASED else "buffer",
+                "wall_s": round(time.time() - started, 2), "preset": preset.name,
+                "sb3_ad3_version": sb3_ad3.__version__, "git_commit": commit,
+            }
+            for key in info_keys:
+                row[f"info_{key}"] = ret[f"info_{key}"]
+            rows.append(row)
+            with open(partial, "a" if len(rows) > 1 else "w", newline="") as file:
+                writer = csv.DictWriter(file, fieldnames=columns)
+                if len(rows) == 1:
+                    writer.writeheader()
+                writer.writerow(row)
+
+    recorder = Recorder(preset.eval_freq)
+    bias.init_callback(model)
+    evaluator.init_callback(model)
+    model.learn(total_timesteps=int(settings["n_timesteps"]), callback=CallbackList([*callbacks, recorder]))
+    if hasattr(model, "weight") and task.startswith("AD3/Maze"):
+        _maze_lambda_grid(model, task, path.with_name(path.stem + "__lambda.csv"))
+    metadata = {
+        "algorithm": algorithm, "task": task, "seed": seed, "preset": preset.name,
+        "preset_description": preset.description, "updates": int(model._n_updates),
+        "eval_freq": preset.eval_freq, "eval_episodes": preset.eval_episodes, "value_states": preset.n_states,
+        "settings": {key: repr(value) if not isinstance(value, (int, float, str, list, dict, type(None))) else value
+                     for key, value in settings.items()},
+        "git_commit": commit, "machine": machine(),
+        "started": datetime.datetime.fromtimestamp(started, datetime.timezone.utc).isoformat(timespec="seconds"),
+        "wall_s": round(time.time() - started, 1),
+    }
+    with open(path.with_suffix(".json"), "w") as file:
+        json.dump(metadata, file, indent=1, default=str)
+    tmp = path.with_suffix(".tmp")
+    with open(tmp, "w", newline="") as file:
+        writer = csv.DictWriter(file, fieldnames=columns)
+        writer.writeheader()
+        writer.writerows(rows)
+    os.replace(tmp, path)
+    if partial.exists():
+        partial.unlink()
+    final = rows[-1]["eval_return_mean"] if rows else math.nan
+    return {"algorithm": algorithm, "task": task, "seed": seed, "wall_s": metadata["wall_s"], "final": final,
+            "path": str(path)}
+
+
+def _preset(name: str, overrides: dict[str, Any] | None) -> Preset:
+    preset = PRESETS[name]
+    if overrides:
+        import dataclasses
+
+        preset = dataclasses.replace(preset, **overrides)
+    return preset
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--preset", default="quick", choices=sorted(PRESETS))
+    parser.add_argument("--algorithms", help="comma-separated subset of the preset's algorithms")
+    parser.add_argument("--tasks", help="comma-separated subset of the preset's tasks")
+    parser.add_argument("--seeds", help="comma-separated seeds (default: the preset's)")
+    parser.add_argument("--updates", type=int, help="override the updates of every task")
+    parser.add_argument("--shard", help="i/n: run only every n-th run of the grid, from the i-th (1-based)")
+    parser.add_argument("--jobs", type=int, default=1, help="runs in parallel processes (1 torch thread each)")
+    parser.add_argument("--out", default=str(DEFAULT_OUT), help="results folder (default benchmarks/results)")
+    parser.add_argument("--list", action="store_true", help="list the runs of this slice and whether they are done")
+    args = parser.parse_args(argv)
+
+    preset = PRESETS[args.preset]
+    overrides: dict[str, Any] = {}
+    if args.updates:
+        overrides["updates"] = {task: args.updates for task in preset.tasks}
+    runs = preset.grid()
+    if args.algorithms:
+        wanted = args.algorithms.split(",")
+        unknown = set(wanted) - set(preset.algorithms)
+        if unknown:
+            parser.error(f"algorithms not in preset {preset.name}: {sorted(unknown)}")
+        runs = [run for run in runs if run[0] in wanted]
+    if args.tasks:
+        wanted = args.tasks.split(",")
+        runs = [run for run in runs if run[1] in wanted]
+    if args.seeds:
+        seeds = tuple(int(s) for s in args.seeds.split(","))
+        overrides["seeds"] = seeds
+        keep = {(run[0], run[1]) for run in runs}
+        runs = [run for run in _preset(preset.name, overrides).grid() if (run[0], run[1]) in keep]
+    try:
+        runs = shard(runs, args.shard)
+    except ValueError as error:
+        parser.error(str(error))
+    out = Path(args.out)
+    todo = [run for run in runs if not run_path(out, preset.name, *run).exists()]
+    if args.list:
+        for run in runs:
+            print(("done  " if run not in todo else "todo  ") + " ".join(map(str, run)))
+        return 0
+    print(f"preset {preset.name}: {len(runs)} runs in this slice, {len(runs) - len(todo)} done, {len(todo)} to run",
+          flush=True)
+    # Longest first, so that parallel workers finish together
+    weight = {"tqc": 3.0, "ad3": 2.0, "ad3-proof": 2.0, "uad3": 2.0}
+    todo.sort(key=lambda run: -weight.get(run[0], 1.0) * (overrides.get("updates") or preset.updates)[run[1]])
+    started = time.time()
+    failures = 0
+
+    def report(k: int, result: dict[str, Any]) -> None:
+        elapsed = time.time() - started
+        print(f"[{k}/{len(todo)}] {result['algorithm']} {result['task']} seed {result['seed']}: "
+              f"final return {result['final']:.2f}, {result['wall_s']:.0f} s (elapsed {elapsed / 60:.1f} min)",
+              flush=True)
+
+    if args.jobs <= 1:
+        for k, run in enumerate(todo, 1):
+            report(k, execute(preset.name, *run, str(out), overrides))
+        return 0
+    import multiprocessing
+
+    with ProcessPoolExecutor(max_workers=args.jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+        futures = {pool.submit(execute, preset.name, *run, str(out), overrides): run for run in todo}
+        for k, future in enumerate(as_completed(futures), 1):
+            try:
+                report(k, future.result())
+            except Exception as error:  # keep the rest of the grid going
+                failures += 1
+                print(f"[{k}/{len(todo)}] FAILED {futures[future]}: {type(error).__name__}: {error}", flush=True)
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
