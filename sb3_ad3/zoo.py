@@ -65,7 +65,7 @@ HYPERPARAMS_DIR = Path(sb3_ad3.hyperparams.__file__).resolve().parent
 
 NOISE_UNITS = ("scaled", "action")
 # Our noise keys, beside RL-Zoo's noise_type and noise_std
-_OUR_NOISE_KEYS = ("noise_std_units", "noise_decay", "noise_min_std")
+OUR_NOISE_KEYS = ("noise_std_units", "noise_decay", "noise_min_std")
 # Algorithms that decay a DecayingNormalActionNoise themselves; others need sb3_ad3.NoiseDecayCallback
 _SELF_DECAYING = tuple(PAPER_ALGOS)
 _COMMANDS = ("train", "enjoy", "record_video", "plot_train", "plot_from_file", "all_plots")
@@ -195,21 +195,17 @@ def _zoo_classes() -> dict[str, type]:
         def _preprocess_action_noise(
             self, hyperparams: dict[str, Any], saved_hyperparams: dict[str, Any], env: Any
         ) -> dict[str, Any]:
-            if "noise_type" not in hyperparams:
-                extra = [key for key in ("noise_std", *_OUR_NOISE_KEYS) if key in hyperparams]
-                if extra:
-                    raise ValueError(f"{extra} given without noise_type (e.g. noise_type: decaying-normal)")
-                return super()._preprocess_action_noise(hyperparams, saved_hyperparams, env)
-            noise_type = hyperparams["noise_type"]
-            units = hyperparams.pop("noise_std_units", "scaled")
+            # None means "not set" for our keys (what converters of trials without them return)
+            units = hyperparams.pop("noise_std_units", None) or "scaled"
             decay = hyperparams.pop("noise_decay", None)
             min_std = hyperparams.pop("noise_min_std", None)
-            if noise_type is None:
+            if hyperparams.get("noise_type") is None:
                 # RL-Zoo leaves noise_std behind when noise_type is None (an Optuna trial without noise):
                 # it would reach the constructor. No noise means no noise keys.
                 hyperparams.pop("noise_type", None)
                 hyperparams.pop("noise_std", None)
                 return super()._preprocess_action_noise(hyperparams, saved_hyperparams, env)
+            noise_type = hyperparams["noise_type"]
             if units not in NOISE_UNITS:
                 raise ValueError(f"noise_std_units must be one of {NOISE_UNITS}, got {units!r}")
             noise_type = noise_type.strip()
@@ -301,9 +297,46 @@ def register() -> None:
     ALGOS.update(PAPER_ALGOS)
     HYPERPARAMS_SAMPLER.update(SAMPLERS)
     HYPERPARAMS_CONVERTER.update(CONVERTERS)
+    for algo in BASELINE_ALGOS:
+        HYPERPARAMS_SAMPLER[algo] = _trial_without_noise_has_no_noise(HYPERPARAMS_SAMPLER[algo])
+        HYPERPARAMS_CONVERTER[algo] = _trial_noise_replaces_yaml_noise(HYPERPARAMS_CONVERTER[algo])
     classes = _zoo_classes()
     rl_zoo3.train.ExperimentManager = classes["ZooExperimentManager"]  # type: ignore[misc]
     rl_zoo3.exp_manager.TrialEvalCallback = classes["TrialEvalCallback"]  # type: ignore[misc]
+
+
+def _trial_noise_replaces_yaml_noise(convert: Any) -> Any:
+    """RL-Zoo's converter for td3/ddpg, reloading a trial (``--trial-id``): the trial's noise (RL-Zoo's
+    noise_type and noise_std, in scaled units) replaces the YAML's whole, our noise keys included."""
+    if getattr(convert, "_sb3_ad3", False):
+        return convert
+
+    def converter(params: dict[str, Any]) -> dict[str, Any]:
+        hyperparams = convert(params)
+        if "noise_type" in hyperparams:
+            hyperparams.update(dict.fromkeys(OUR_NOISE_KEYS))
+        return hyperparams
+
+    converter._sb3_ad3 = True  # type: ignore[attr-defined]
+    converter.__wrapped__ = convert  # type: ignore[attr-defined]
+    return converter
+
+
+def _trial_without_noise_has_no_noise(sample: Any) -> Any:
+    """RL-Zoo's td3/ddpg sampler, tuning: a trial with noise_type None runs without noise (RL-Zoo keeps
+    the YAML's noise then, while a reload of the trial has none)."""
+    if getattr(sample, "_sb3_ad3", False):
+        return sample
+
+    def sampler(trial: Any, n_actions: int, n_envs: int, additional_args: dict) -> dict[str, Any]:
+        hyperparams = sample(trial, n_actions, n_envs, additional_args)
+        if "noise_type" in trial.params:
+            hyperparams.setdefault("action_noise", None)
+        return hyperparams
+
+    sampler._sb3_ad3 = True  # type: ignore[attr-defined]
+    sampler.__wrapped__ = sample  # type: ignore[attr-defined]
+    return sampler
 
 
 class _InferenceLoader:

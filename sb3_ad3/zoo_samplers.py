@@ -64,6 +64,7 @@ def _convert_common(params: dict[str, Any]) -> dict[str, Any]:
     hyperparams["policy_kwargs"] = policy_kwargs
     hyperparams["noise_type"] = "decaying-normal"
     hyperparams["noise_std_units"] = "scaled"  # overrides the "action" units of our YAML files
+    hyperparams["noise_min_std"] = None  # and a floor the YAML entry might set
     return hyperparams
 
 
@@ -72,7 +73,7 @@ def _with_noise_object(hyperparams: dict[str, Any], n_actions: int) -> dict[str,
     hyperparams = dict(hyperparams)
     std = hyperparams.pop("noise_std")
     decay = hyperparams.pop("noise_decay")
-    del hyperparams["noise_type"], hyperparams["noise_std_units"]
+    del hyperparams["noise_type"], hyperparams["noise_std_units"], hyperparams["noise_min_std"]
     hyperparams["action_noise"] = DecayingNormalActionNoise(sigma=np.full(n_actions, std), decay=decay)
     return hyperparams
 
