@@ -147,6 +147,7 @@ def build_model(algorithm: str, task: str, settings: dict[str, Any], seed: int) 
     from sb3_ad3.envs import make_train_env
 
     hp = dict(settings)
+    hp["policy_kwargs"] = dict(hp.get("policy_kwargs") or {})  # SB3 adds keys to it
     for key in ("n_timesteps", "updates"):
         hp.pop(key, None)
     env = make_train_env(task, **(hp.pop("env_kwargs", None) or {}))
