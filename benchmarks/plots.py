@@ -1,0 +1,449 @@
+"""Figures and tables from the results files of :mod:`benchmarks.run` (matplotlib, Agg backend).
+
+    python -m benchmarks.plots benchmarks/results/quick            # figures in benchmarks/results/quick/figures
+    python -m benchmarks.plots results_a results_b --out figs      # merged results of several machines
+
+Figures (those the results have data for):
+
+- ``fig2_maze.png``, ``fig3_arm.png``, ``fig5_classic.png`` (Pendulum, Acrobot, MountainCar): mean test return
+  against update periods (one period = 500 updates), mean over seeds with a band of +/- one standard deviation;
+- ``fig4_cartpole.png``: return, average velocity and distance of the CartPole test episodes;
+- ``fig7_value.png``: the value estimate (mean Q at the policy's action over the measured states), dashed the
+  Monte-Carlo true return of the same states;
+- ``bias.png``: bias = estimate - true return, all algorithms side by side per task;
+  ``bias_ad3_critics.png``: for AD3/UAD3, the bias of Q1, Q2, min(Q1, Q2) and the combined value;
+- ``aggregate_iqm.png``, ``performance_profile.png``: rliable's IQM and performance profiles of normalised scores;
+- ``lambda_maze.png``: lambda(s) of trained AD3/UAD3 agents over the maze's positions, obstacles marked;
+- ``sign_rule.png``: AD3 with the "text" and the "proof" sign rule (return, bias, mean lambda).
+
+Scores: each run's *final score* is the mean test return of its last 3 evaluations; its *AUC score* the
+mean over all its evaluations (a measure of learning speed). Both are normalised per task, min-max over every
+evaluation of every run of that task in the results (so 0 = the worst test return seen on the task, 1 = the
+best). Interval estimates: IQM (rliable's ``aggregate_iqm``) with 95% percentile intervals of a stratified
+bootstrap over runs (runs resampled within each task, 2,000 resamples), as rliable's ``get_interval_estimates``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+if __package__ in (None, ""):
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+PERIOD = 500  # the paper's update period
+LAST = 3  # evaluations averaged into a run's final score
+ORDER = ["ddpg", "td3", "ad3", "uad3", "uddpg", "ad3-proof", "tqc"]
+COLORS = {"ddpg": "tab:blue", "td3": "tab:orange", "ad3": "tab:red", "uad3": "tab:purple", "uddpg": "tab:green",
+          "ad3-proof": "tab:brown", "tqc": "tab:gray"}
+LABELS = {"ddpg": "DDPG", "td3": "TD3", "ad3": "AD3", "uad3": "UAD3", "uddpg": "UDDPG",
+          "ad3-proof": "AD3 (proof sign)", "tqc": "TQC (sb3-contrib)"}
+PAPER = ("ddpg", "td3", "ad3", "uad3", "uddpg")
+FIGURE_TASKS = {
+    "fig2_maze": ["AD3/Maze1-v0", "AD3/Maze2-v0", "AD3/Maze3-v0"],
+    "fig3_arm": [f"AD3/RobotArm{k}-v0" for k in range(2, 8)],
+    "fig5_classic": ["Pendulum-v1", "AD3/AcrobotContinuous-v0", "MountainCarContinuous-v0"],
+}
+
+
+def _algorithms(frame: pd.DataFrame) -> list[str]:
+    present = list(dict.fromkeys(frame["algorithm"]))
+    return [a for a in ORDER if a in present] + [a for a in present if a not in ORDER]
+
+
+def load_results(folders: Sequence[str | Path]) -> pd.DataFrame:
+    """Every finished run's CSV under ``folders`` (not ``*.partial.csv`` nor ``*__lambda.csv``), concatenated."""
+    frames = []
+    for folder in folders:
+        for path in sorted(Path(folder).rglob("*.csv")):
+            name = path.name
+            if name.endswith(".partial.csv") or name.endswith("__lambda.csv") or "__seed" not in name:
+                continue
+            frames.append(pd.read_csv(path))
+    if not frames:
+        raise FileNotFoundError(f"no results files under {list(map(str, folders))}")
+    frame = pd.concat(frames, ignore_index=True)
+    return frame.drop_duplicates(subset=["algorithm", "task", "seed", "update"], keep="last")
+
+
+def load_lambda_grids(folders: Sequence[str | Path]) -> pd.DataFrame | None:
+    frames = []
+    for folder in folders:
+        for path in sorted(Path(folder).rglob("*__lambda.csv")):
+            frame = pd.read_csv(path)
+            algorithm, seed = path.name[: -len("__lambda.csv")].split("__seed")
+            frame["algorithm"], frame["seed"] = algorithm, int(seed)
+            frames.append(frame)
+    return pd.concat(frames, ignore_index=True) if frames else None
+
+
+def _band(ax, frame: pd.DataFrame, column: str, algorithm: str, linestyle: str = "-", label: str | None = None,
+          color: str | None = None) -> None:
+    data = frame[frame["algorithm"] == algorithm].dropna(subset=[column])
+    if data.empty:
+        return
+    stats = data.groupby("update")[column].agg(["mean", "std", "count"]).sort_index()
+    x = stats.index.to_numpy() / PERIOD
+    mean, std = stats["mean"].to_numpy(), stats["std"].fillna(0.0).to_numpy()
+    color = color or COLORS.get(algorithm)
+    ax.plot(x, mean, linestyle, color=color, label=label if label is not None else LABELS.get(algorithm, algorithm),
+            lw=1.4)
+    if linestyle == "-":
+        ax.fill_between(x, mean - std, mean + std, color=color, alpha=0.15, lw=0)
+
+
+def _task_grid(frame: pd.DataFrame, tasks: list[str], column: str, ylabel: str, path: Path, title: str,
+               algorithms: list[str] | None = None) -> bool:
+    tasks = [t for t in tasks if t in set(frame["task"])]
+    if not tasks:
+        return False
+    fig, axes = plt.subplots(1, len(tasks), figsize=(4.6 * len(tasks), 3.6), squeeze=False)
+    for ax, task in zip(axes[0], tasks):
+        data = frame[frame["task"] == task]
+        for algorithm in algorithms or _algorithms(data):
+            _band(ax, data, column, algorithm)
+        seeds = data.groupby("algorithm")["seed"].nunique().max()
+        ax.set_title(f"{task} ({seeds} seeds)", fontsize=10)
+        ax.set_xlabel(f"update periods ({PERIOD} updates)")
+        ax.set_ylabel(ylabel)
+        ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=8)
+    fig.suptitle(title, fontsize=11)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return True
+
+
+def learning_curves(frame: pd.DataFrame, out: Path) -> list[str]:
+    written = []
+    for name, tasks in FIGURE_TASKS.items():
+        if _task_grid(frame, tasks, "eval_return_mean", "mean test return", out / f"{name}.png",
+                      "Test return (deterministic policy, mean over seeds +/- 1 std)"):
+            written.append(f"{name}.png")
+    task = "AD3/CartPoleContinuous-v0"
+    data = frame[frame["task"] == task]
+    if not data.empty:
+        columns = [("eval_return_mean", "return"), ("info_average_velocity", "average velocity"),
+                   ("info_distance", "distance")]
+        fig, axes = plt.subplots(1, 3, figsize=(13.8, 3.6))
+        for ax, (column, label) in zip(axes, columns):
+            if column in data:
+                for algorithm in _algorithms(data):
+                    _band(ax, data, column, algorithm)
+            ax.set_title(f"{task}: {label}", fontsize=10)
+            ax.set_xlabel(f"update periods ({PERIOD} updates)")
+            ax.grid(alpha=0.3)
+        axes[0].legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(out / "fig4_cartpole.png", dpi=110)
+        plt.close(fig)
+        written.append("fig4_cartpole.png")
+    return written
+
+
+def value_and_bias(frame: pd.DataFrame, out: Path) -> list[str]:
+    tasks = list(dict.fromkeys(frame["task"]))
+    written = []
+    fig, axes = plt.subplots(1, len(tasks), figsize=(4.6 * len(tasks), 3.6), squeeze=False)
+    for ax, task in zip(axes[0], tasks):
+        data = frame[frame["task"] == task]
+        for algorithm in _algorithms(data):
+            _band(ax, data, "q_estimate", algorithm)
+            _band(ax, data, "q_true", algorithm, linestyle="--", label="")
+        ax.set_title(f"{task}: value estimate (solid), true return (dashed)", fontsize=9)
+        ax.set_xlabel(f"update periods ({PERIOD} updates)")
+        ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "fig7_value.png", dpi=110)
+    plt.close(fig)
+    written.append("fig7_value.png")
+    if _task_grid(frame, tasks, "bias", "estimate - true return", out / "bias.png",
+                  "Overestimation: value estimate minus Monte-Carlo return of the same states (mean +/- 1 std)"):
+        written.append("bias.png")
+    weighted = frame[frame["algorithm"].isin(["ad3", "uad3", "ad3-proof"])].copy()
+    if not weighted.empty:
+        weighted["bias_q1"] = weighted["q1"] - weighted["q_true"]
+        weighted["bias_q2"] = weighted["q2"] - weighted["q_true"]
+        pairs = [(t, a) for t in tasks for a in _algorithms(weighted[weighted["task"] == t])]
+        fig, axes = plt.subplots(1, len(pairs), figsize=(4.2 * len(pairs), 3.5), squeeze=False)
+        for ax, (task, algorithm) in zip(axes[0], pairs):
+            data = weighted[(weighted["task"] == task) & (weighted["algorithm"] == algorithm)]
+            for column, label, color in [("bias_q1", "Q1", "tab:blue"), ("bias_q2", "Q2", "tab:orange"),
+                                         ("bias_min", "min(Q1,Q2)", "tab:green"),
+                                         ("bias", "combined (lambda)", "tab:red")]:
+                _band(ax, data, column, algorithm, label=label, color=color)
+            ax.axhline(0, color="k", lw=0.6)
+            ax.set_title(f"{LABELS.get(algorithm, algorithm)} on {task}", fontsize=9)
+            ax.set_xlabel("update periods")
+            ax.grid(alpha=0.3)
+        axes[0][0].set_ylabel("estimate - true return")
+        axes[0][0].legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(out / "bias_ad3_critics.png", dpi=100)
+        plt.close(fig)
+        written.append("bias_ad3_critics.png")
+    return written
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Scores and aggregates
+# ---------------------------------------------------------------------------------------------------------
+
+
+def run_scores(frame: pd.DataFrame) -> pd.DataFrame:
+    """One row per run: raw and normalised final and AUC scores, final bias, seed-level stability inputs."""
+    bounds = frame.groupby("task")["eval_return_mean"].agg(["min", "max"])
+    rows = []
+    for (algorithm, task, seed), data in frame.groupby(["algorithm", "task", "seed"]):
+        data = data.sort_values("update")
+        low, high = bounds.loc[task, "min"], bounds.loc[task, "max"]
+        span = high - low if high > low else 1.0
+        returns = data["eval_return_mean"].to_numpy()
+        final = returns[-LAST:].mean()
+        rows.append({
+            "algorithm": algorithm, "task": task, "seed": seed, "updates": int(data["update"].max()),
+            "final_return": final, "final_score": (final - low) / span,
+            "auc_score": ((returns - low) / span).mean(),
+            "final_bias": data["bias"].to_numpy()[-LAST:].mean(),
+            "final_bias_min": data["bias_min"].to_numpy()[-LAST:].mean(),
+            "final_estimate": data["q_estimate"].to_numpy()[-LAST:].mean(),
+            "final_true": data["q_true"].to_numpy()[-LAST:].mean(),
+            # stability: mean absolute change of the test return between consecutive evaluations, 2nd half
+            "late_jitter": float(np.abs(np.diff(returns[len(returns) // 2 :])).mean() / span)
+            if len(returns) > 3 else np.nan,
+        })
+    return pd.DataFrame(rows)
+
+
+def score_matrix(scores: pd.DataFrame, algorithm: str, tasks: list[str], column: str) -> np.ndarray | None:
+    """(runs, tasks) array of one algorithm's scores, seeds present on every task only."""
+    data = scores[(scores["algorithm"] == algorithm) & scores["task"].isin(tasks)]
+    if set(data["task"]) != set(tasks):
+        return None
+    table = data.pivot(index="seed", columns="task", values=column)[tasks].dropna()
+    return table.to_numpy() if len(table) else None
+
+
+def interval_estimates(matrices: dict[str, np.ndarray], func=None, reps: int = 2000, seed: int = 0
+                       ) -> dict[str, tuple[float, float, float]]:
+    """``func`` (default rliable's IQM) with a 95% percentile interval of a stratified bootstrap (runs
+    resampled within each task), as ``rliable.library.get_interval_estimates``."""
+    from rliable import metrics
+
+    func = func or metrics.aggregate_iqm
+    rng = np.random.default_rng(seed)
+    result = {}
+    for algorithm, matrix in matrices.items():
+        n_runs, n_tasks = matrix.shape
+        point = float(func(matrix))
+        samples = np.empty(reps)
+        for r in range(reps):
+            index = rng.integers(0, n_runs, size=(n_runs, n_tasks))
+            samples[r] = func(np.take_along_axis(matrix, index, axis=0))
+        low, high = np.percentile(samples, [2.5, 97.5])
+        result[algorithm] = (point, float(low), float(high))
+    return result
+
+
+def performance_profile(matrices: dict[str, np.ndarray], taus: np.ndarray, reps: int = 2000, seed: int = 0
+                        ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """Fraction of runs with normalised score > tau, with stratified-bootstrap 95% intervals."""
+    rng = np.random.default_rng(seed)
+    profiles, intervals = {}, {}
+    for algorithm, matrix in matrices.items():
+        n_runs, n_tasks = matrix.shape
+        profiles[algorithm] = np.array([(matrix > tau).mean() for tau in taus])
+        samples = np.empty((reps, len(taus)))
+        for r in range(reps):
+            boot = np.take_along_axis(matrix, rng.integers(0, n_runs, size=(n_runs, n_tasks)), axis=0)
+            samples[r] = [(boot > tau).mean() for tau in taus]
+        intervals[algorithm] = np.percentile(samples, [2.5, 97.5], axis=0)
+    return profiles, intervals
+
+
+def aggregates(scores: pd.DataFrame, out: Path) -> tuple[list[str], list[str]]:
+    """IQM tables (markdown lines) and figures of the paper's algorithms over all tasks, and of every algorithm
+    over the tasks they all ran."""
+    from rliable import metrics, plot_utils
+
+    lines: list[str] = []
+    written: list[str] = []
+    all_tasks = list(dict.fromkeys(scores["task"]))
+    groups = []
+    paper = [a for a in PAPER if a in set(scores["algorithm"])]
+    if paper:
+        groups.append(("paper algorithms, all tasks", paper, all_tasks))
+    everyone = _algorithms(scores)
+    common = [t for t in all_tasks if all(((scores["algorithm"] == a) & (scores["task"] == t)).any()
+                                          for a in everyone)]
+    if common and everyone != paper:
+        groups.append(("every algorithm, tasks all ran", everyone, common))
+    for title, algorithms, tasks in groups:
+        lines.append(f"**{title}** ({', '.join(tasks)}); IQM [95% CI] of normalised scores, mean final bias")
+        lines.append("")
+        lines.append("| algorithm | runs | IQM final score | IQM AUC score | mean final score | final bias |")
+        lines.append("|---|---|---|---|---|---|")
+        finals, aucs = {}, {}
+        for algorithm in algorithms:
+            final = score_matrix(scores, algorithm, tasks, "final_score")
+            auc = score_matrix(scores, algorithm, tasks, "auc_score")
+            if final is not None and auc is not None:
+                finals[algorithm], aucs[algorithm] = final, auc
+        iqm_final = interval_estimates(finals)
+        iqm_auc = interval_estimates(aucs)
+        mean_final = interval_estimates(finals, func=metrics.aggregate_mean)
+        for algorithm in finals:
+            bias = scores[(scores["algorithm"] == algorithm) & scores["task"].isin(tasks)]["final_bias"].mean()
+            f, a, m = iqm_final[algorithm], iqm_auc[algorithm], mean_final[algorithm]
+            lines.append(f"| {LABELS.get(algorithm, algorithm)} | {finals[algorithm].size} | "
+                         f"{f[0]:.3f} [{f[1]:.3f}, {f[2]:.3f}] | {a[0]:.3f} [{a[1]:.3f}, {a[2]:.3f}] | "
+                         f"{m[0]:.3f} [{m[1]:.3f}, {m[2]:.3f}] | {bias:.2f} |")
+        lines.append("")
+        if title.startswith("paper") and finals:
+            fig, axes = plt.subplots(1, 2, figsize=(10, 0.6 * len(finals) + 1.6))
+            for ax, (name, estimates) in zip(axes, [("final score", iqm_final), ("AUC score", iqm_auc)]):
+                names = list(estimates)
+                y = np.arange(len(names))
+                points = np.array([estimates[n][0] for n in names])
+                errors = np.array([[estimates[n][0] - estimates[n][1], estimates[n][2] - estimates[n][0]]
+                                   for n in names]).T
+                ax.errorbar(points, y, xerr=errors, fmt="o", color="k", ecolor=[COLORS.get(n, "k") for n in names],
+                            elinewidth=6, alpha=0.8)
+                ax.set_yticks(y, [LABELS.get(n, n) for n in names])
+                ax.set_xlabel(f"IQM of normalised {name} (95% CI)")
+                ax.grid(alpha=0.3, axis="x")
+            fig.tight_layout()
+            fig.savefig(out / "aggregate_iqm.png", dpi=110)
+            plt.close(fig)
+            written.append("aggregate_iqm.png")
+            taus = np.linspace(0.0, 1.0, 41)
+            profiles, intervals = performance_profile(finals, taus)
+            fig, ax = plt.subplots(figsize=(6.4, 4.2))
+            plot_utils.plot_performance_profiles(
+                profiles, taus, performance_profile_cis=intervals, ax=ax,
+                colors={a: COLORS.get(a, "k") for a in profiles}, xlabel="normalised final score $\\tau$",
+                ylabel="fraction of runs with score > $\\tau$")
+            ax.legend([LABELS.get(a, a) for a in profiles], fontsize=8, loc="lower left")
+            fig.tight_layout()
+            fig.savefig(out / "performance_profile.png", dpi=110)
+            plt.close(fig)
+            written.append("performance_profile.png")
+    return lines, written
+
+
+def per_task_table(scores: pd.DataFrame) -> list[str]:
+    lines = ["| task | algorithm | seeds | final return (mean +/- std over seeds) | final estimate | final true "
+             "return | final bias | late jitter |", "|---|---|---|---|---|---|---|---|"]
+    for task in dict.fromkeys(scores["task"]):
+        data = scores[scores["task"] == task]
+        for algorithm in _algorithms(data):
+            d = data[data["algorithm"] == algorithm]
+            lines.append(
+                f"| {task} | {LABELS.get(algorithm, algorithm)} | {len(d)} | {d['final_return'].mean():.2f} +/- "
+                f"{d['final_return'].std(ddof=1) if len(d) > 1 else 0.0:.2f} | {d['final_estimate'].mean():.2f} | "
+                f"{d['final_true'].mean():.2f} | {d['final_bias'].mean():.2f} | {d['late_jitter'].mean():.3f} |")
+    return lines
+
+
+def lambda_maze(grids: pd.DataFrame, out: Path) -> str | None:
+    from sb3_ad3.envs.maze import CELL, GOAL_CELL, START_CELL, barrier_boxes
+
+    panels = list(grids.groupby(["task", "algorithm", "seed"]).groups)
+    if not panels:
+        return None
+    panels = panels[:6]
+    fig, axes = plt.subplots(1, len(panels), figsize=(3.9 * len(panels), 3.6), squeeze=False)
+    for ax, (task, algorithm, seed) in zip(axes[0], panels):
+        data = grids[(grids["task"] == task) & (grids["algorithm"] == algorithm) & (grids["seed"] == seed)]
+        xs, ys = np.sort(data["x"].unique()), np.sort(data["y"].unique())
+        table = data.pivot_table(index="y", columns="x", values="lambda").loc[ys, xs].to_numpy()
+        image = ax.imshow(table, origin="lower", extent=(0, 1, 0, 1), vmin=0, vmax=1, cmap="coolwarm")
+        lines = int(task.split("Maze")[1][0])
+        for x0, y0, x1, y1 in barrier_boxes(lines):
+            ax.add_patch(plt.Rectangle((x0, y0), x1 - x0, y1 - y0, facecolor="none", edgecolor="k", hatch="///",
+                                       lw=1.0))
+        for (column, row), text in ((GOAL_CELL, "G"), (START_CELL, "S")):
+            ax.add_patch(plt.Rectangle((column * CELL, row * CELL), CELL, CELL, facecolor="none", edgecolor="gold",
+                                       lw=1.5))
+            ax.text((column + 0.5) * CELL, (row + 0.5) * CELL, text, ha="center", va="center", fontsize=8)
+        ax.set_title(f"{LABELS.get(algorithm, algorithm)} seed {seed}, {task}", fontsize=8)
+        ax.set_xlabel("x")
+    axes[0][0].set_ylabel("y")
+    fig.colorbar(image, ax=axes[0].tolist(), label="lambda(s): weight of Q2", shrink=0.9)
+    fig.savefig(out / "lambda_maze.png", dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return "lambda_maze.png"
+
+
+def sign_rule(frame: pd.DataFrame, out: Path) -> str | None:
+    tasks = [t for t in dict.fromkeys(frame[frame["algorithm"] == "ad3-proof"]["task"])]
+    if not tasks or not (frame["algorithm"] == "ad3").any():
+        return None
+    task = tasks[0]
+    data = frame[(frame["task"] == task) & frame["algorithm"].isin(["ad3", "ad3-proof"])].copy()
+    data["critic_gap"] = (data["q1"] - data["q2"]).abs()
+    fig, axes = plt.subplots(1, 4, figsize=(17, 3.5))
+    for ax, (column, label) in zip(axes, [("eval_return_mean", "test return"), ("bias", "bias (combined)"),
+                                          ("lambda_mean", "mean lambda(s)"), ("critic_gap", "|mean Q1 - mean Q2|")]):
+        for algorithm in ("ad3", "ad3-proof"):
+            _band(ax, data, column, algorithm, label="AD3, text rule" if algorithm == "ad3" else "AD3, proof rule")
+        ax.set_title(f"{task}: {label}", fontsize=9)
+        ax.set_xlabel("update periods")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "sign_rule.png", dpi=110)
+    plt.close(fig)
+    return "sign_rule.png"
+
+
+def make_all(folders: Sequence[str | Path], out: str | Path | None = None) -> dict[str, object]:
+    """Every figure and ``summary.md`` (tables) into ``out`` (default ``<first folder>/figures``)."""
+    frame = load_results(folders)
+    out = Path(out) if out is not None else Path(folders[0]) / "figures"
+    out.mkdir(parents=True, exist_ok=True)
+    written = learning_curves(frame, out) + value_and_bias(frame, out)
+    scores = run_scores(frame)
+    scores.to_csv(out / "run_scores.csv", index=False)
+    lines, figures = aggregates(scores, out)
+    written += figures
+    grids = load_lambda_grids(folders)
+    if grids is not None:
+        name = lambda_maze(grids, out)
+        if name:
+            written.append(name)
+    name = sign_rule(frame, out)
+    if name:
+        written.append(name)
+    summary = ["# Summary of the results", "",
+               f"{frame.groupby(['algorithm', 'task', 'seed']).ngroups} runs; final = mean of the last {LAST} "
+               "evaluations; scores normalised per task (min-max over every evaluation of that task).", "",
+               *lines, "## Per task", "", *per_task_table(scores), ""]
+    (out / "summary.md").write_text("\n".join(summary))
+    return {"figures": written, "scores": scores, "summary": out / "summary.md"}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("results", nargs="+", help="results folders (searched recursively for run CSVs)")
+    parser.add_argument("--out", help="figures folder (default <first results folder>/figures)")
+    args = parser.parse_args(argv)
+    result = make_all(args.results, args.out)
+    print("wrote", ", ".join(result["figures"]), "and", os.fspath(result["summary"]))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
