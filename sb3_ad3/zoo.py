@@ -237,9 +237,9 @@ def _zoo_classes() -> dict[str, type]:
                 noise = DecayingNormalActionNoise(sigma=np.broadcast_to(std, shape).astype(np.float64), **kwargs)
             hyperparams["action_noise"] = noise
             print(f"Applying {noise!r} (std {std} in {units} units)")
-            callbacks = self.specified_callbacks if isinstance(self.specified_callbacks, list) else [
-                self.specified_callbacks
-            ]
+            callbacks = (
+                self.specified_callbacks if isinstance(self.specified_callbacks, list) else [self.specified_callbacks]
+            )
             if self.algo not in _SELF_DECAYING and not any("NoiseDecayCallback" in str(c) for c in callbacks):
                 _warn(
                     f"{self.algo} does not decay a decaying-normal noise by itself: add "
@@ -434,9 +434,23 @@ def main(argv: Sequence[str] | None = None) -> None:
         with inference_loading():
             _run(prog, enjoy_argv(rest), lambda: runpy.run_module("rl_zoo3.record_video", run_name="__main__"))
     else:
+        _disable_broken_rliable()
         from rl_zoo3 import plots
 
         _run(prog, rest, getattr(plots, command))
+
+
+def _disable_broken_rliable() -> None:
+    """RL-Zoo's plots use rliable when it imports; an installed but broken rliable (e.g. its ``arch``
+    dependency against a newer pandas raises TypeError on import) would stop every plotting command."""
+    try:
+        import rliable.library  # noqa: F401
+    except ImportError:
+        return
+    except Exception as error:  # a broken install, not a missing one
+        _warn(f"rliable fails to import ({type(error).__name__}: {error}); plotting without rliable's plots")
+        for name in ("rliable", "rliable.library", "rliable.metrics", "rliable.plot_utils"):
+            sys.modules[name] = None  # type: ignore[assignment]  (imports of it now raise ImportError)
 
 
 if __name__ == "__main__":

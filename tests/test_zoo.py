@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 import re
+import shlex
 from pathlib import Path
 from typing import Any
 
@@ -16,14 +17,19 @@ import yaml
 
 pytest.importorskip("rl_zoo3")
 
-from rl_zoo3.hyperparams_opt import HYPERPARAMS_CONVERTER, HYPERPARAMS_SAMPLER  # noqa: E402
-from rl_zoo3.utils import ALGOS  # noqa: E402
-from stable_baselines3.common.noise import NormalActionNoise  # noqa: E402
+from rl_zoo3.hyperparams_opt import HYPERPARAMS_CONVERTER, HYPERPARAMS_SAMPLER
+from rl_zoo3.utils import ALGOS
+from stable_baselines3.common.noise import NormalActionNoise
 
-from sb3_ad3 import AD3, UAD3, UDDPG, DecayingNormalActionNoise  # noqa: E402
-from sb3_ad3 import zoo  # noqa: E402
-from sb3_ad3.envs import EVAL_MAX_EPISODE_STEPS, TRAIN_MAX_EPISODE_STEPS  # noqa: E402
-from sb3_ad3.zoo_samplers import CONVERTERS, SAMPLERS  # noqa: E402
+from sb3_ad3 import (
+    AD3,
+    UAD3,
+    UDDPG,
+    DecayingNormalActionNoise,
+    zoo,
+)
+from sb3_ad3.envs import EVAL_MAX_EPISODE_STEPS, TRAIN_MAX_EPISODE_STEPS
+from sb3_ad3.zoo_samplers import CONVERTERS, SAMPLERS
 
 th.set_num_threads(1)
 zoo.register()
@@ -49,8 +55,15 @@ REPLAY_ALGOS = ("ad3", "td3", "ddpg")
 UNBIASED_ALGOS = ("uad3", "uddpg")
 ALL_FILES = REPLAY_ALGOS + UNBIASED_ALGOS
 # Every key of our files that the paper does not give, and how its comment must say so
-NOT_FROM_PAPER = ("net_arch", "weight_net_arch", "weight_init", "policy_delay", "target_policy_noise",
-                  "target_noise_clip", "sign_rule")
+NOT_FROM_PAPER = (
+    "net_arch",
+    "weight_net_arch",
+    "weight_init",
+    "policy_delay",
+    "target_policy_noise",
+    "target_noise_clip",
+    "sign_rule",
+)
 
 
 def load_yaml(algo: str) -> dict[str, Any]:
@@ -69,8 +82,9 @@ def manager(tmp_path: Path, algo: str, env_id: str, hyperparams: dict[str, Any] 
     return manager_class(argparse.Namespace(), algo, env_id, str(tmp_path), hyperparams=hyperparams, **kwargs)
 
 
-def run_zoo(*argv: str) -> None:
-    zoo.main([str(arg) for arg in argv])
+def run_zoo(command_line: str) -> None:
+    """``sb3-ad3-zoo COMMAND_LINE``, in this process."""
+    zoo.main(shlex.split(command_line))
 
 
 def config_of(run_folder: Path, env_id: str) -> dict[str, Any]:
@@ -88,7 +102,7 @@ def test_registered_in_rl_zoo():
         assert HYPERPARAMS_CONVERTER[algo] is CONVERTERS[algo]
     import rl_zoo3.train
 
-    assert issubclass(rl_zoo3.train.ExperimentManager, zoo._zoo_classes()["ZooExperimentManager"].__mro__[1])
+    assert rl_zoo3.train.ExperimentManager is zoo._zoo_classes()["ZooExperimentManager"]
     zoo.register()  # idempotent: the baselines' wrappers are not stacked
     assert not getattr(HYPERPARAMS_CONVERTER["td3"].__wrapped__, "_sb3_ad3", False)
 
@@ -147,7 +161,10 @@ def test_file_is_table_1(algo):
         variance, memory, train_num = TABLE_1[env_id]
         assert entry["learning_rate"] == 0.001 and entry["tau"] == 0.01 and entry["gamma"] == 0.9, env_id
         assert (entry["noise_type"], entry["noise_std"], entry["noise_std_units"]) == (
-            "decaying-normal", variance, "action"), env_id
+            "decaying-normal",
+            variance,
+            "action",
+        ), env_id
         assert entry["noise_decay"] == 0.9995, env_id
         if algo in ("ad3", "uad3"):
             assert entry["weight_learning_rate"] == 0.001, env_id
@@ -204,14 +221,28 @@ def test_every_entry_builds_and_trains(tmp_path, algo):
 
 
 def test_noise_keys(tmp_path):
-    exp = manager(tmp_path, "td3", "Pendulum-v1", hyperparams={
-        "noise_type": "normal", "noise_std": 1.0, "noise_decay": None, "noise_min_std": None,
-        "buffer_size": 64, "learning_starts": 16})
+    exp = manager(
+        tmp_path,
+        "td3",
+        "Pendulum-v1",
+        hyperparams={
+            "noise_type": "normal",
+            "noise_std": 1.0,
+            "noise_decay": None,
+            "noise_min_std": None,
+            "buffer_size": 64,
+            "learning_starts": 16,
+        },
+    )
     model, _ = exp.setup_experiment()
     assert isinstance(model.action_noise, NormalActionNoise)
     assert np.allclose(model.action_noise._sigma, 0.5)  # 1.0 in action units on [-2, 2]
-    exp = manager(tmp_path, "ad3", "Pendulum-v1", hyperparams={
-        "noise_std": 0.2, "noise_std_units": "scaled", "noise_min_std": 0.1, "noise_decay": 0.5})
+    exp = manager(
+        tmp_path,
+        "ad3",
+        "Pendulum-v1",
+        hyperparams={"noise_std": 0.2, "noise_std_units": "scaled", "noise_min_std": 0.1, "noise_decay": 0.5},
+    )
     model, _ = exp.setup_experiment()
     noise = model.action_noise
     assert np.allclose(noise.sigma, 0.2) and noise._decay == 0.5
@@ -230,8 +261,10 @@ def test_noise_keys(tmp_path):
 def ad3_run(tmp_path_factory) -> Path:
     """``train --algo ad3 --env Pendulum-v1`` from our YAML, short, with the paper's evaluation."""
     logs = tmp_path_factory.mktemp("logs")
-    run_zoo("train", "--algo", "ad3", "--env", "Pendulum-v1", "-n", 600, "-params", "learning_starts:100",
-            "buffer_size:600", "--eval-freq", 300, "--eval-episodes", 2, "--seed", 0, "-f", logs, "--num-threads", 1)
+    run_zoo(
+        "train --algo ad3 --env Pendulum-v1 -n 600 -params learning_starts:100 buffer_size:600 "
+        f"--eval-freq 300 --eval-episodes 2 --seed 0 -f {logs} --num-threads 1"
+    )
     return logs
 
 
@@ -258,17 +291,25 @@ def test_enjoy_loads_ad3_with_one_slot_buffer(ad3_run, monkeypatch, capsys):
         return model
 
     monkeypatch.setattr(AD3, "load", classmethod(spy))
-    run_zoo("enjoy", "--algo", "ad3", "--env", "Pendulum-v1", "-f", ad3_run, "--no-render", "-n", 250,
-            "--num-threads", 1)
+    run_zoo(f"enjoy --algo ad3 --env Pendulum-v1 -f {ad3_run} --no-render -n 250 --num-threads 1")
     assert seen["buffer_size"] == 1 and seen["buffer"] == 1  # RL-Zoo does this only for the algorithms it lists
     out = capsys.readouterr().out
     assert "Episode Reward" in out and "Mean reward" in out
     assert ALGOS["ad3"] is AD3  # restored after enjoy
 
 
+def test_record_video_of_ad3(ad3_run, tmp_path):
+    pytest.importorskip("moviepy")
+    pytest.importorskip("pygame")
+    run_zoo(f"record_video --algo ad3 --env Pendulum-v1 -f {ad3_run} -n 30 -o {tmp_path}")
+    assert [path.suffix for path in tmp_path.iterdir()] == [".mp4"]
+
+
 def test_train_uad3_maze_without_conf_file(tmp_path, capsys):
-    run_zoo("train", "--algo", "uad3", "--env", "AD3/Maze1-v0", "-n", 4000, "-params", "n_samples:100",
-            "--eval-freq", 20, "--eval-episodes", 3, "--seed", 0, "-f", tmp_path, "--num-threads", 1)
+    run_zoo(
+        "train --algo uad3 --env AD3/Maze1-v0 -n 4000 -params n_samples:100 --eval-freq 20 --eval-episodes 3 "
+        f"--seed 0 -f {tmp_path} --num-threads 1"
+    )
     out = capsys.readouterr().out
     assert f"Loading hyperparameters from: {zoo.hyperparams_path('uad3')}" in out
     run = tmp_path / "uad3" / "AD3-Maze1-v0_1"
@@ -280,8 +321,10 @@ def test_train_uad3_maze_without_conf_file(tmp_path, capsys):
     assert (evaluations["ep_lengths"] <= EVAL_MAX_EPISODE_STEPS["AD3/Maze1-v0"]).all()
     model = UAD3.load(run / "AD3-Maze1-v0.zip")
     assert model._n_updates == 40
-    run_zoo("enjoy", "--algo", "uad3", "--env", "AD3/Maze1-v0", "-f", tmp_path, "--no-render", "-n", 120,
-            "--env-kwargs", "max_episode_steps:50")
+    # RL-Zoo's plots from evaluations.npz (run folders spell the id with "-")
+    run_zoo(f"all_plots -a uad3 -e AD3-Maze1-v0 -f {tmp_path} --no-display -o {tmp_path}/plot")
+    assert (tmp_path / "plot.pkl").is_file()
+    run_zoo(f"enjoy --algo uad3 --env AD3/Maze1-v0 -f {tmp_path} --no-render -n 120 --env-kwargs max_episode_steps:50")
     assert "Episode Reward" in capsys.readouterr().out
 
 
@@ -291,10 +334,22 @@ def test_train_uad3_maze_without_conf_file(tmp_path, capsys):
 def test_samplers_match_converters():
     """A trial reloaded with --trial-id (converter) builds the model that was tuned (sampler)."""
     for algo, sample in SAMPLERS.items():
-        trial = optuna.trial.FixedTrial({
-            "one_minus_gamma": 0.1, "learning_rate": 1e-3, "tau": 0.01, "net_arch": "big", "noise_std": 5.0,
-            "noise_decay": 0.9995, "weight_learning_rate": 2e-3, "weight_net_arch": "small", "weight_type": "state",
-            "weight_squash": "sigmoid", "batch_size": 200, "n_samples": 200})
+        trial = optuna.trial.FixedTrial(
+            {
+                "one_minus_gamma": 0.1,
+                "learning_rate": 1e-3,
+                "tau": 0.01,
+                "net_arch": "big",
+                "noise_std": 5.0,
+                "noise_decay": 0.9995,
+                "weight_learning_rate": 2e-3,
+                "weight_net_arch": "small",
+                "weight_type": "state",
+                "weight_squash": "sigmoid",
+                "batch_size": 200,
+                "n_samples": 200,
+            }
+        )
         sampled = sample(trial, 2, 1, {})
         converted = CONVERTERS[algo](trial.params)
         noise = sampled.pop("action_noise")
@@ -317,9 +372,11 @@ def test_optimize_two_jobs_journal_and_reload(tmp_path, capsys):
     """-optimize with two parallel jobs on a journal file; UAD3 trials are evaluated (its callbacks run
     once per iteration); the best trial reloads with --trial-id."""
     storage = tmp_path / "study.log"
-    run_zoo("train", "--algo", "uad3", "--env", "AD3/Maze1-v0", "-n", 1600, "-optimize", "--n-trials", 4,
-            "--n-jobs", 2, "--storage", storage, "--study-name", "maze", "--seed", 1, "--no-optim-plots",
-            "-f", tmp_path / "logs", "--num-threads", 1, "--eval-episodes", 2)
+    run_zoo(
+        "train --algo uad3 --env AD3/Maze1-v0 -n 1600 -optimize --n-trials 4 --n-jobs 2 "
+        f"--storage {storage} --study-name maze --seed 1 --no-optim-plots -f {tmp_path}/logs --num-threads 1 "
+        "--eval-episodes 2"
+    )
     out = capsys.readouterr().out
     study = optuna.load_study(storage=_journal(storage), study_name="maze")
     complete = study.get_trials(states=[optuna.trial.TrialState.COMPLETE])
@@ -327,9 +384,10 @@ def test_optimize_two_jobs_journal_and_reload(tmp_path, capsys):
     assert all(np.isfinite(trial.value) for trial in complete)  # evaluated, not RL-Zoo's -inf
     best = study.best_trial
     assert f"Best trial number: {best.number}" in out
-    run_zoo("train", "--algo", "uad3", "--env", "AD3/Maze1-v0", "-n", 800, "--storage", storage,
-            "--study-name", "maze", "--trial-id", best.number, "--eval-freq", -1, "-f", tmp_path / "reload",
-            "--num-threads", 1)
+    run_zoo(
+        f"train --algo uad3 --env AD3/Maze1-v0 -n 800 --storage {storage} --study-name maze "
+        f"--trial-id {best.number} --eval-freq -1 -f {tmp_path}/reload --num-threads 1"
+    )
     config = config_of(tmp_path / "reload" / "uad3" / "AD3-Maze1-v0_1", "AD3/Maze1-v0")
     for key in ("learning_rate", "weight_learning_rate", "tau", "n_samples", "noise_std", "noise_decay"):
         assert config[key] == best.params[key], key
@@ -354,14 +412,23 @@ def test_reload_td3_trials_with_and_without_noise(tmp_path):
         "net_arch": optuna.distributions.CategoricalDistribution(["small", "medium", "big"]),
     }
     for number, noise_type in enumerate(("normal", None)):
-        params = {"one_minus_gamma": 0.01, "batch_size_pow": 5, "learning_rate": [3e-4, 5e-4][number],
-                  "train_freq": 1, "tau": 0.02, "noise_type": noise_type, "noise_std": 0.3, "net_arch": "small"}
+        params = {
+            "one_minus_gamma": 0.01,
+            "batch_size_pow": 5,
+            "learning_rate": [3e-4, 5e-4][number],
+            "train_freq": 1,
+            "tau": 0.02,
+            "noise_type": noise_type,
+            "noise_std": 0.3,
+            "net_arch": "small",
+        }
         study.add_trial(optuna.trial.create_trial(params=params, distributions=distributions, value=float(number)))
     for number in (0, 1):
         logs = tmp_path / f"logs{number}"
-        run_zoo("train", "--algo", "td3", "--env", "Pendulum-v1", "-n", 40, "--storage", storage,
-                "--study-name", "td3", "--trial-id", number, "-params", "buffer_size:100", "learning_starts:20",
-                "--eval-freq", -1, "-f", logs, "--num-threads", 1, "--seed", 0)
+        run_zoo(
+            f"train --algo td3 --env Pendulum-v1 -n 40 --storage {storage} --study-name td3 --trial-id {number} "
+            f"-params buffer_size:100 learning_starts:20 --eval-freq -1 -f {logs} --num-threads 1 --seed 0"
+        )
         model_path = logs / "td3" / "Pendulum-v1_1" / "Pendulum-v1.zip"
         model = ALGOS["td3"].load(model_path)
         assert model.lr_schedule(1.0) == [3e-4, 5e-4][number] and model.batch_size == 32
@@ -373,7 +440,16 @@ def test_reload_td3_trials_with_and_without_noise(tmp_path):
 
 
 def test_td3_sampler_without_noise_tunes_without_noise():
-    trial = optuna.trial.FixedTrial({"one_minus_gamma": 0.01, "batch_size_pow": 5, "learning_rate": 1e-3,
-                                     "train_freq": 1, "tau": 0.01, "noise_type": None, "noise_std": 0.1,
-                                     "net_arch": "small"})
+    trial = optuna.trial.FixedTrial(
+        {
+            "one_minus_gamma": 0.01,
+            "batch_size_pow": 5,
+            "learning_rate": 1e-3,
+            "train_freq": 1,
+            "tau": 0.01,
+            "noise_type": None,
+            "noise_std": 0.1,
+            "net_arch": "small",
+        }
+    )
     assert HYPERPARAMS_SAMPLER["td3"](trial, 1, 1, {"using_her_replay_buffer": False})["action_noise"] is None

@@ -58,9 +58,30 @@ def test_two_workers_share_a_postgres_study(tmp_path):
     # Create the study once before starting workers (as docs/zoo.md says): workers then load it
     optuna.create_study(storage=URL, study_name=study_name, direction="maximize")
     try:
-        common = ["train", "--algo", "ad3", "--env", "Pendulum-v1", "-n", 300, "-optimize", "--n-trials", 2,
-                  "--storage", URL, "--study-name", study_name, "--no-optim-plots", "--num-threads", 1,
-                  "--eval-episodes", 1, "-params", "learning_starts:100", "buffer_size:300"]
+        common = [
+            "train",
+            "--algo",
+            "ad3",
+            "--env",
+            "Pendulum-v1",
+            "-n",
+            300,
+            "-optimize",
+            "--n-trials",
+            2,
+            "--storage",
+            URL,
+            "--study-name",
+            study_name,
+            "--no-optim-plots",
+            "--num-threads",
+            1,
+            "--eval-episodes",
+            1,
+            "-params",
+            "learning_starts:100",
+            "buffer_size:300",
+        ]
         workers = [
             _zoo(*common, "--seed", seed, "-f", tmp_path / f"worker{seed}", log=tmp_path / f"worker{seed}.txt")
             for seed in (1, 2)
@@ -76,10 +97,31 @@ def test_two_workers_share_a_postgres_study(tmp_path):
 
         best = study.best_trial
         log = tmp_path / "reload.txt"
-        reload = _zoo("train", "--algo", "ad3", "--env", "Pendulum-v1", "-n", 150, "--storage", URL,
-                      "--study-name", study_name, "--trial-id", best.number, "--eval-freq", -1,
-                      "-params", "learning_starts:100", "buffer_size:300", "--num-threads", 1,
-                      "-f", tmp_path / "reload", log=log)
+        reload = _zoo(
+            "train",
+            "--algo",
+            "ad3",
+            "--env",
+            "Pendulum-v1",
+            "-n",
+            150,
+            "--storage",
+            URL,
+            "--study-name",
+            study_name,
+            "--trial-id",
+            best.number,
+            "--eval-freq",
+            -1,
+            "-params",
+            "learning_starts:100",
+            "buffer_size:300",
+            "--num-threads",
+            1,
+            "-f",
+            tmp_path / "reload",
+            log=log,
+        )
         assert reload.wait(timeout=120) == 0, log.read_text()[-3000:]
         with open(tmp_path / "reload" / "ad3" / "Pendulum-v1_1" / "Pendulum-v1" / "config.yml") as file:
             config = dict(yaml.load(file, Loader=yaml.UnsafeLoader))
