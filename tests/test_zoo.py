@@ -396,6 +396,17 @@ def test_optimize_two_jobs_journal_and_reload(tmp_path, capsys):
     assert np.allclose(model.action_noise._initial_sigma, best.params["noise_std"])  # scaled units
 
 
+def test_optimize_in_memory_two_jobs(tmp_path, capsys):
+    """-optimize with RL-Zoo's default storage (in memory) and two parallel jobs, UDDPG's sampler."""
+    run_zoo(
+        "train --algo uddpg --env Pendulum-v1 -n 800 -optimize --n-trials 2 --n-jobs 2 --seed 2 "
+        f"--no-optim-plots -f {tmp_path} --num-threads 1 --eval-episodes 1"
+    )
+    out = capsys.readouterr().out
+    assert "Number of finished trials:  2" in out and "Best trial number:" in out
+    assert "Value:  -inf" not in out
+
+
 def test_reload_td3_trials_with_and_without_noise(tmp_path):
     """RL-Zoo's td3 sampler draws noise_type None; reloading such a trial used to pass noise_std to TD3.
     Trial 0 also checks that --trial-id 0 is not ignored (RL-Zoo skips a falsy id)."""
