@@ -401,6 +401,8 @@ def test_ad3_learns_pendulum_with_rl_zoo_td3_hyperparameters(seed):
         train_freq=1,
         learning_rate=1e-3,
         policy_kwargs=dict(net_arch=[400, 300]),
+        tau=0.005,  # the file relies on TD3's defaults for these two
+        batch_size=256,
         seed=seed,
     )
     model.learn(20_000)

@@ -278,11 +278,12 @@ def test_uad3_learns_pendulum():
         env,
         n_samples=200,
         gamma=0.98,
+        tau=0.01,
         learning_rate=1e-3,
         action_noise=DecayingNormalActionNoise(1.0, decay=0.9995, min_sigma=0.1, action_space=env.action_space),
         policy_kwargs=dict(net_arch=[256, 256]),
         seed=0,
     )
-    model.learn(200 * 8000)
+    model.learn(200 * 4000)
     mean_return, _ = evaluate_policy(model, gym.make("Pendulum-v1"), n_eval_episodes=20)
     assert mean_return >= -300

@@ -63,18 +63,22 @@ class AD3(OffPolicyAlgorithm):
     policy (eq. 7), where Sign compares the pessimistic new value with the old combined value
     (eq. 8). All four targets are soft-updated (eq. 10).
 
+    Defaults are Table 1's shared values where the paper gives one (learning rates 0.001,
+    tau 0.01, gamma 0.9, batch 200) and SB3's TD3 defaults elsewhere; the per-task values
+    (memory, noise, budgets) are in the shipped RL-Zoo files ``hyperparams/ad3.yml``.
+
     :param policy: The policy model to use (MlpPolicy, CnnPolicy, MultiInputPolicy)
     :param env: The environment to learn from (if registered in Gym, can be str)
-    :param learning_rate: learning rate of the actor and both critics (LR_a, LR_c1, LR_c2);
+    :param learning_rate: learning rate of the actor and both critics (LR_a, LR_c1, LR_c2; Table 1: 0.001);
         it can be a function of the current progress remaining (from 1 to 0)
     :param weight_learning_rate: learning rate of the weight head (LR_lambda); ``None`` uses
         ``learning_rate``
     :param buffer_size: size of the replay buffer (Table 1 "Memory")
     :param learning_starts: how many steps of the model to collect transitions for before
         learning starts (Algorithm 1 starts when the buffer is full: ``buffer_size``)
-    :param batch_size: Minibatch size for each gradient update (Table 1 "Batch")
-    :param tau: the soft update coefficient of all four targets (eq. 10), in (0, 1]
-    :param gamma: the discount factor, in [0, 1]
+    :param batch_size: Minibatch size for each gradient update (Table 1 "Batch": 200)
+    :param tau: the soft update coefficient of all four targets (eq. 10), in (0, 1]; Table 1: 0.01
+    :param gamma: the discount factor, in [0, 1]; Table 1: 0.9
     :param train_freq: Update the model every ``train_freq`` steps. Alternatively pass a tuple of
         frequency and unit like ``(5, "step")`` or ``(2, "episode")``.
     :param gradient_steps: How many gradient steps to do after each rollout; ``-1`` means as
@@ -122,9 +126,9 @@ class AD3(OffPolicyAlgorithm):
         weight_learning_rate: float | Schedule | None = None,
         buffer_size: int = 1_000_000,
         learning_starts: int = 100,
-        batch_size: int = 256,
-        tau: float = 0.005,
-        gamma: float = 0.99,
+        batch_size: int = 200,
+        tau: float = 0.01,
+        gamma: float = 0.9,
         train_freq: int | tuple[int, str] = 1,
         gradient_steps: int = 1,
         action_noise: ActionNoise | None = None,

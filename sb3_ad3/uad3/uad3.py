@@ -32,8 +32,8 @@ class UAD3(VirtualAgentsMixin, AD3):
     :param n_samples: number of IID virtual agents per iteration (Table 1 "Sample" = 200)
     :param learning_rate: learning rate of the actor and both critics
     :param weight_learning_rate: learning rate of the weight head; ``None`` uses ``learning_rate``
-    :param tau: the soft update coefficient of all four targets (eq. 10)
-    :param gamma: the discount factor
+    :param tau: the soft update coefficient of all four targets (eq. 10); Table 1: 0.01
+    :param gamma: the discount factor; Table 1: 0.9
     :param action_noise: exploration noise, e.g. :class:`sb3_ad3.DecayingNormalActionNoise`
         (Gaussian noise is drawn for all agents at once; other noises are called once per agent)
     :param policy_delay: see AD3
@@ -63,8 +63,8 @@ class UAD3(VirtualAgentsMixin, AD3):
         n_samples: int = 200,
         learning_rate: float | Schedule = 1e-3,
         weight_learning_rate: float | Schedule | None = None,
-        tau: float = 0.005,
-        gamma: float = 0.99,
+        tau: float = 0.01,
+        gamma: float = 0.9,
         action_noise: ActionNoise | None = None,
         policy_delay: int = 1,
         target_policy_noise: float = 0.0,

@@ -27,8 +27,8 @@ class UDDPG(VirtualAgentsMixin, DDPG):
     :param env: The environment; it must have a batched model
     :param n_samples: number of IID virtual agents per iteration (Table 1 "Sample" = 200)
     :param learning_rate: learning rate of the actor and the critic (LR_a, LR_c)
-    :param tau: the soft update coefficient
-    :param gamma: the discount factor
+    :param tau: the soft update coefficient; Table 1: 0.01
+    :param gamma: the discount factor; Table 1: 0.9
     :param action_noise: exploration noise, e.g. :class:`sb3_ad3.DecayingNormalActionNoise`
         (decayed per update here, as Table 1's Var_dr)
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
@@ -52,8 +52,8 @@ class UDDPG(VirtualAgentsMixin, DDPG):
         env: GymEnv | str,
         n_samples: int = 200,
         learning_rate: float | Schedule = 1e-3,
-        tau: float = 0.005,
-        gamma: float = 0.99,
+        tau: float = 0.01,
+        gamma: float = 0.9,
         action_noise: ActionNoise | None = None,
         tensorboard_log: str | None = None,
         policy_kwargs: dict[str, Any] | None = None,
