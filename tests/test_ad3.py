@@ -83,6 +83,8 @@ def test_weight_and_sign_statistics_average_over_updates():
     assert len(seen) == model._n_updates == 100
     assert logged["train/sign_positive_frac"] == pytest.approx(signs.mean())
     assert logged["train/weight_mean"] == pytest.approx(weights.mean(), rel=1e-5)
+    model.logger.dump()  # and the averaged keys reach every output format
+    assert "train/weight_mean" not in model.logger.name_to_value
 
 
 def test_save_load_round_trip(tmp_path):

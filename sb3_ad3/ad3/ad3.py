@@ -373,6 +373,7 @@ class AD3(OffPolicyAlgorithm):
                 old, count = logger.name_to_value[key], logger.name_to_count[key]
                 logger.name_to_value[key] = (old * count + value * n) / (count + n)
                 logger.name_to_count[key] = count + n
+                logger.name_to_excluded[key] = logger.to_tuple(None)
         if sigma is not None:
             self.logger.record("train/exploration_std", sigma)
 
