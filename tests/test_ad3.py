@@ -66,8 +66,11 @@ def test_logger_records_the_train_keys():
     assert 0.0 <= logged["train/sign_positive_frac"] <= 1.0
 
 
-def test_weight_and_sign_statistics_average_over_updates():
+def test_weight_and_sign_statistics_average_over_updates(tmp_path):
+    from stable_baselines3.common.logger import configure
+
     model = small_ad3(learning_starts=20)
+    model.set_logger(configure(str(tmp_path), ["csv"]))
     seen = []
     update = model.update
 
