@@ -70,7 +70,7 @@ def test_weight_and_sign_statistics_average_over_updates(tmp_path):
     from stable_baselines3.common.logger import configure
 
     model = small_ad3(learning_starts=20)
-    model.set_logger(configure(str(tmp_path), ["csv"]))
+    model.set_logger(configure(str(tmp_path), ["log", "csv"]))
     seen = []
     update = model.update
 
