@@ -285,11 +285,13 @@ def aggregates(scores: pd.DataFrame, out: Path) -> tuple[list[str], list[str]]:
     paper = [a for a in PAPER if a in set(scores["algorithm"])]
     if paper:
         groups.append(("paper algorithms, all tasks", paper, all_tasks))
-    everyone = _algorithms(scores)
-    common = [t for t in all_tasks if all(((scores["algorithm"] == a) & (scores["task"] == t)).any()
-                                          for a in everyone)]
-    if common and everyone != paper:
-        groups.append(("every algorithm, tasks all ran", everyone, common))
+    if "tqc" in set(scores["algorithm"]) and paper:
+        # the outside reference, on the tasks it ran (and every paper algorithm ran)
+        with_tqc = [*paper, "tqc"]
+        common = [t for t in all_tasks if all(((scores["algorithm"] == a) & (scores["task"] == t)).any()
+                                              for a in with_tqc)]
+        if common:
+            groups.append(("with TQC as outside reference, the tasks TQC ran", with_tqc, common))
     for title, algorithms, tasks in groups:
         lines.append(f"**{title}** ({', '.join(tasks)}); IQM [95% CI] of normalised scores, mean final bias")
         lines.append("")
@@ -335,7 +337,10 @@ def aggregates(scores: pd.DataFrame, out: Path) -> tuple[list[str], list[str]]:
                 profiles, taus, performance_profile_cis=intervals, ax=ax,
                 colors={a: COLORS.get(a, "k") for a in profiles}, xlabel="normalised final score $\\tau$",
                 ylabel="fraction of runs with score > $\\tau$")
-            ax.legend([LABELS.get(a, a) for a in profiles], fontsize=8, loc="lower left")
+            from matplotlib.lines import Line2D
+
+            ax.legend([Line2D([0], [0], color=COLORS.get(a, "k"), lw=2) for a in profiles],
+                      [LABELS.get(a, a) for a in profiles], fontsize=8, loc="lower left")
             fig.tight_layout()
             fig.savefig(out / "performance_profile.png", dpi=110)
             plt.close(fig)
