@@ -34,9 +34,9 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
 
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
@@ -108,7 +108,7 @@ def _task_grid(frame: pd.DataFrame, tasks: list[str], column: str, ylabel: str, 
     if not tasks:
         return False
     fig, axes = plt.subplots(1, len(tasks), figsize=(4.6 * len(tasks), 3.6), squeeze=False)
-    for ax, task in zip(axes[0], tasks):
+    for ax, task in zip(axes[0], tasks, strict=False):
         data = frame[frame["task"] == task]
         for algorithm in algorithms or _algorithms(data):
             _band(ax, data, column, algorithm)
@@ -137,7 +137,7 @@ def learning_curves(frame: pd.DataFrame, out: Path) -> list[str]:
         columns = [("eval_return_mean", "return"), ("info_average_velocity", "average velocity"),
                    ("info_distance", "distance")]
         fig, axes = plt.subplots(1, 3, figsize=(13.8, 3.6))
-        for ax, (column, label) in zip(axes, columns):
+        for ax, (column, label) in zip(axes, columns, strict=False):
             if column in data:
                 for algorithm in _algorithms(data):
                     _band(ax, data, column, algorithm)
@@ -156,7 +156,7 @@ def value_and_bias(frame: pd.DataFrame, out: Path) -> list[str]:
     tasks = list(dict.fromkeys(frame["task"]))
     written = []
     fig, axes = plt.subplots(1, len(tasks), figsize=(4.6 * len(tasks), 3.6), squeeze=False)
-    for ax, task in zip(axes[0], tasks):
+    for ax, task in zip(axes[0], tasks, strict=False):
         data = frame[frame["task"] == task]
         for algorithm in _algorithms(data):
             _band(ax, data, "q_estimate", algorithm)
@@ -178,7 +178,7 @@ def value_and_bias(frame: pd.DataFrame, out: Path) -> list[str]:
         weighted["bias_q2"] = weighted["q2"] - weighted["q_true"]
         pairs = [(t, a) for t in tasks for a in _algorithms(weighted[weighted["task"] == t])]
         fig, axes = plt.subplots(1, len(pairs), figsize=(4.2 * len(pairs), 3.5), squeeze=False)
-        for ax, (task, algorithm) in zip(axes[0], pairs):
+        for ax, (task, algorithm) in zip(axes[0], pairs, strict=False):
             data = weighted[(weighted["task"] == task) & (weighted["algorithm"] == algorithm)]
             for column, label, color in [("bias_q1", "Q1", "tab:blue"), ("bias_q2", "Q2", "tab:orange"),
                                          ("bias_min", "min(Q1,Q2)", "tab:green"),
@@ -315,7 +315,7 @@ def aggregates(scores: pd.DataFrame, out: Path) -> tuple[list[str], list[str]]:
         lines.append("")
         if title.startswith("paper") and finals:
             fig, axes = plt.subplots(1, 2, figsize=(10, 0.6 * len(finals) + 1.6))
-            for ax, (name, estimates) in zip(axes, [("final score", iqm_final), ("AUC score", iqm_auc)]):
+            for ax, (name, estimates) in zip(axes, [("final score", iqm_final), ("AUC score", iqm_auc)], strict=False):
                 names = list(estimates)
                 y = np.arange(len(names))
                 points = np.array([estimates[n][0] for n in names])
@@ -370,7 +370,7 @@ def lambda_maze(grids: pd.DataFrame, out: Path) -> str | None:
         return None
     panels = panels[:6]
     fig, axes = plt.subplots(1, len(panels), figsize=(3.9 * len(panels), 3.6), squeeze=False)
-    for ax, (task, algorithm, seed) in zip(axes[0], panels):
+    for ax, (task, algorithm, seed) in zip(axes[0], panels, strict=False):
         data = grids[(grids["task"] == task) & (grids["algorithm"] == algorithm) & (grids["seed"] == seed)]
         xs, ys = np.sort(data["x"].unique()), np.sort(data["y"].unique())
         table = data.pivot_table(index="y", columns="x", values="lambda").loc[ys, xs].to_numpy()
@@ -400,8 +400,9 @@ def sign_rule(frame: pd.DataFrame, out: Path) -> str | None:
     data = frame[(frame["task"] == task) & frame["algorithm"].isin(["ad3", "ad3-proof"])].copy()
     data["critic_gap"] = (data["q1"] - data["q2"]).abs()
     fig, axes = plt.subplots(1, 4, figsize=(17, 3.5))
-    for ax, (column, label) in zip(axes, [("eval_return_mean", "test return"), ("bias", "bias (combined)"),
-                                          ("lambda_mean", "mean lambda(s)"), ("critic_gap", "|mean Q1 - mean Q2|")]):
+    panels = [("eval_return_mean", "test return"), ("bias", "bias (combined)"), ("lambda_mean", "mean lambda(s)"),
+              ("critic_gap", "|mean Q1 - mean Q2|")]
+    for ax, (column, label) in zip(axes, panels, strict=False):
         for algorithm in ("ad3", "ad3-proof"):
             _band(ax, data, column, algorithm, label="AD3, text rule" if algorithm == "ad3" else "AD3, proof rule")
         ax.set_title(f"{task}: {label}", fontsize=9)

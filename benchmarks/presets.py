@@ -158,7 +158,7 @@ def run_settings(preset: Preset, algorithm: str, task: str) -> dict[str, Any]:
     hp.update(ALGORITHMS[algorithm][2])
     policy_kwargs = hp.get("policy_kwargs") or {}
     if isinstance(policy_kwargs, str):  # RL-Zoo allows "dict(...)"
-        policy_kwargs = eval(policy_kwargs)  # noqa: S307 (our own shipped files)
+        policy_kwargs = eval(policy_kwargs)
     policy_kwargs = dict(policy_kwargs)
     if algorithm == "tqc":
         for key in _NOT_TQC:

@@ -42,7 +42,7 @@ from typing import Any
 if __package__ in (None, ""):  # python benchmarks/run.py
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from benchmarks.presets import INFO_KEYS, PRESETS, UNBIASED, Preset, load_class, run_settings  # noqa: E402
+from benchmarks.presets import INFO_KEYS, PRESETS, UNBIASED, Preset, load_class, run_settings
 
 REPO = Path(__file__).resolve().parent.parent
 DEFAULT_OUT = REPO / "benchmarks" / "results"
@@ -179,7 +179,7 @@ def _maze_lambda_grid(model: Any, task: str, path: Path, resolution: int = 50) -
     with open(tmp, "w", newline="") as file:
         writer = csv.writer(file)
         writer.writerow(["task", "x", "y", "lambda"])
-        for (x, y), w in zip(obs, weight):
+        for (x, y), w in zip(obs, weight, strict=False):
             writer.writerow([task, f"{x:.4f}", f"{y:.4f}", f"{w:.6g}"])
     os.replace(tmp, path)
 
@@ -187,7 +187,6 @@ def _maze_lambda_grid(model: Any, task: str, path: Path, resolution: int = 50) -
 def execute(preset_name: str, algorithm: str, task: str, seed: int, out: str, overrides: dict[str, Any] | None = None
             ) -> dict[str, Any]:
     """One run: train with the protocol's evaluations, write its CSV (atomically, at the end) and JSON."""
-    import numpy as np
     import torch as th
     from stable_baselines3.common.callbacks import CallbackList
 

@@ -9,8 +9,8 @@ import torch as th
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from benchmarks import plots, run  # noqa: E402
-from benchmarks.presets import PRESETS, run_settings  # noqa: E402
+from benchmarks import plots, run
+from benchmarks.presets import PRESETS, run_settings
 
 th.set_num_threads(1)
 

@@ -72,7 +72,7 @@ def test_monte_carlo_return_equals_a_hand_rolled_rollout(fixture, request):
     batched = get_batched_model(model.env)
     states = batched.sample_states(4, np.random.default_rng(1))
     returns = monte_carlo_returns(model, batched, states, np.random.default_rng(2), gamma=0.9)
-    for state, value in zip(states, returns):
+    for state, value in zip(states, returns, strict=False):
         assert value == pytest.approx(_hand_rolled_return(model, state, 0.9, 66), rel=1e-4, abs=1e-4)
 
 
