@@ -15,6 +15,7 @@ import time
 
 import gymnasium as gym
 import numpy as np
+
 from sb3_ad3.envs import ENV_IDS, get_batched_model
 
 

@@ -20,7 +20,7 @@ Scores: each run's *final score* is the mean test return of its last 3 evaluatio
 mean over all its evaluations (a measure of learning speed). Both are normalised per task, min-max over every
 evaluation of every run of that task in the results (so 0 = the worst test return seen on the task, 1 = the
 best). Interval estimates: IQM (rliable's ``aggregate_iqm``) with 95% percentile intervals of a stratified
-bootstrap over runs (runs resampled within each task, 2,000 resamples), as rliable's ``get_interval_estimates``.
+bootstrap over runs (runs resampled within each task, 2,000 resamples): rliable's ``get_interval_estimates``.
 """
 
 from __future__ import annotations
@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -238,39 +239,27 @@ def score_matrix(scores: pd.DataFrame, algorithm: str, tasks: list[str], column:
 
 def interval_estimates(matrices: dict[str, np.ndarray], func=None, reps: int = 2000, seed: int = 0
                        ) -> dict[str, tuple[float, float, float]]:
-    """``func`` (default rliable's IQM) with a 95% percentile interval of a stratified bootstrap (runs
-    resampled within each task), as ``rliable.library.get_interval_estimates``."""
-    from rliable import metrics
+    """``func`` (default rliable's IQM) with rliable's 95% percentile interval of a stratified bootstrap
+    (runs resampled within each task): ``(point, low, high)`` per algorithm."""
+    from rliable import library, metrics
 
     func = func or metrics.aggregate_iqm
-    rng = np.random.default_rng(seed)
-    result = {}
-    for algorithm, matrix in matrices.items():
-        n_runs, n_tasks = matrix.shape
-        point = float(func(matrix))
-        samples = np.empty(reps)
-        for r in range(reps):
-            index = rng.integers(0, n_runs, size=(n_runs, n_tasks))
-            samples[r] = func(np.take_along_axis(matrix, index, axis=0))
-        low, high = np.percentile(samples, [2.5, 97.5])
-        result[algorithm] = (point, float(low), float(high))
-    return result
+    with warnings.catch_warnings():  # arch deprecates the RandomState that rliable passes on
+        warnings.simplefilter("ignore", FutureWarning)
+        np.random.seed(seed)
+        points, intervals = library.get_interval_estimates(
+            matrices, lambda x: np.array([func(x)]), reps=reps, random_state=np.random.RandomState(seed)
+        )
+    return {a: (float(points[a][0]), float(intervals[a][0, 0]), float(intervals[a][1, 0])) for a in matrices}
 
 
 def performance_profile(matrices: dict[str, np.ndarray], taus: np.ndarray, reps: int = 2000, seed: int = 0
                         ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
-    """Fraction of runs with normalised score > tau, with stratified-bootstrap 95% intervals."""
-    rng = np.random.default_rng(seed)
-    profiles, intervals = {}, {}
-    for algorithm, matrix in matrices.items():
-        n_runs, n_tasks = matrix.shape
-        profiles[algorithm] = np.array([(matrix > tau).mean() for tau in taus])
-        samples = np.empty((reps, len(taus)))
-        for r in range(reps):
-            boot = np.take_along_axis(matrix, rng.integers(0, n_runs, size=(n_runs, n_tasks)), axis=0)
-            samples[r] = [(boot > tau).mean() for tau in taus]
-        intervals[algorithm] = np.percentile(samples, [2.5, 97.5], axis=0)
-    return profiles, intervals
+    """Fraction of runs with normalised score > tau, with rliable's stratified-bootstrap 95% intervals."""
+    from rliable import library
+
+    np.random.seed(seed)  # rliable's profiles draw from numpy's global generator
+    return library.create_performance_profile(matrices, taus, reps=reps)
 
 
 def aggregates(scores: pd.DataFrame, out: Path) -> tuple[list[str], list[str]]:

@@ -119,8 +119,8 @@ def machine() -> dict[str, Any]:
 
 def _noise(hp: dict[str, Any], action_space: Any) -> Any:
     """The YAML's ``noise_type: decaying-normal`` (and ``noise_std``, ``noise_std_units``, ``noise_decay``,
-    ``noise_min_std``) as the zoo front end reads them."""
-    from sb3_ad3 import DecayingNormalActionNoise
+    ``noise_min_std``), built as the zoo front end builds it."""
+    from sb3_ad3.zoo import decaying_noise
 
     noise_type = hp.pop("noise_type", None)
     std = hp.pop("noise_std", None)
@@ -131,14 +131,7 @@ def _noise(hp: dict[str, Any], action_space: Any) -> Any:
         return None
     if noise_type != "decaying-normal":
         raise ValueError(f"the benchmark runner knows noise_type decaying-normal only, got {noise_type!r}")
-    kwargs: dict[str, Any] = {}
-    if decay is not None:
-        kwargs["decay"] = float(decay)
-    if min_std is not None:
-        kwargs["min_sigma"] = min_std
-    if units == "action":
-        return DecayingNormalActionNoise(sigma=std, action_space=action_space, **kwargs)
-    return DecayingNormalActionNoise(sigma=std, **kwargs)
+    return decaying_noise(std, action_space, units, decay, min_std)
 
 
 def build_model(algorithm: str, task: str, settings: dict[str, Any], seed: int) -> tuple[Any, list[Any]]:

@@ -10,6 +10,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pygame
+
 from sb3_ad3.envs.batched import SCALAR  # importing sb3_ad3.envs registers the environments
 
 DOCS = Path(__file__).resolve().parent

@@ -2,6 +2,7 @@ import os
 
 from sb3_ad3 import envs  # noqa: F401  (registers the paper's environments with gymnasium)
 from sb3_ad3.ad3 import AD3
+from sb3_ad3.common.callbacks import OverestimationCallback, ParallelEvalCallback
 from sb3_ad3.common.noise import DecayingNormalActionNoise, NoiseDecayCallback
 from sb3_ad3.uad3 import UAD3
 from sb3_ad3.uddpg import UDDPG
@@ -9,4 +10,13 @@ from sb3_ad3.uddpg import UDDPG
 with open(os.path.join(os.path.dirname(__file__), "version.txt")) as file_handler:
     __version__ = file_handler.read().strip()
 
-__all__ = ["AD3", "UAD3", "UDDPG", "DecayingNormalActionNoise", "NoiseDecayCallback", "__version__"]
+__all__ = [
+    "AD3",
+    "UAD3",
+    "UDDPG",
+    "DecayingNormalActionNoise",
+    "NoiseDecayCallback",
+    "OverestimationCallback",
+    "ParallelEvalCallback",
+    "__version__",
+]

@@ -127,6 +127,24 @@ def _half_range(action_space: spaces.Space) -> np.ndarray:
 _CLASSES: dict[str, type] = {}
 
 
+def decaying_noise(
+    std: Any, action_space: spaces.Space, units: str = "scaled", decay: float | None = None, min_std: Any = None
+) -> DecayingNormalActionNoise:
+    """The :class:`DecayingNormalActionNoise` of a hyperparameter entry with ``noise_type: decaying-normal``:
+    ``noise_std`` in ``units`` ("action": the env's action units, Table 1's convention; "scaled": SB3's [-1, 1]),
+    ``noise_decay`` (Var_dr) and ``noise_min_std``."""
+    if units not in NOISE_UNITS:
+        raise ValueError(f"noise_std_units must be one of {NOISE_UNITS}, got {units!r}")
+    if not isinstance(action_space, spaces.Box):
+        raise ValueError(f"Action noise needs a Box action space, got {action_space}")
+    kwargs: dict[str, Any] = {} if decay is None else {"decay": float(decay)}
+    if min_std is not None:
+        kwargs["min_sigma"] = min_std
+    if units == "action":  # Table 1's "Initial variance": a std in the env's action units
+        return DecayingNormalActionNoise(sigma=std, action_space=action_space, **kwargs)
+    return DecayingNormalActionNoise(sigma=np.broadcast_to(std, action_space.shape).astype(np.float64), **kwargs)
+
+
 def _zoo_classes() -> dict[str, type]:
     if _CLASSES:
         return _CLASSES
@@ -225,16 +243,7 @@ def _zoo_classes() -> dict[str, type]:
         ) -> None:
             del hyperparams["noise_type"]
             std = hyperparams.pop("noise_std")
-            kwargs: dict[str, Any] = {} if decay is None else {"decay": float(decay)}
-            if min_std is not None:
-                kwargs["min_sigma"] = min_std
-            if not isinstance(env.action_space, spaces.Box):
-                raise ValueError(f"Action noise needs a Box action space, got {env.action_space}")
-            if units == "action":  # Table 1's "Initial variance": a std in the env's action units
-                noise = DecayingNormalActionNoise(sigma=std, action_space=env.action_space, **kwargs)
-            else:
-                shape = env.action_space.shape
-                noise = DecayingNormalActionNoise(sigma=np.broadcast_to(std, shape).astype(np.float64), **kwargs)
+            noise = decaying_noise(std, env.action_space, units, decay, min_std)
             hyperparams["action_noise"] = noise
             print(f"Applying {noise!r} (std {std} in {units} units)")
             callbacks = (

@@ -12,6 +12,10 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor, VecNormalize
+
 from sb3_ad3.envs import (
     ENV_IDS,
     EVAL_MAX_EPISODE_STEPS,
@@ -30,9 +34,6 @@ from sb3_ad3.envs import (
 )
 from sb3_ad3.envs.batched import ARRAY
 from sb3_ad3.envs.maze import CELL, barrier_boxes, barrier_cells, segment_meets_box
-from stable_baselines3.common.env_checker import check_env as sb3_check_env
-from stable_baselines3.common.monitor import Monitor
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor, VecNormalize
 
 # gymnasium's checker also opens each env in "human" mode: let pygame do that without a display
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
