@@ -44,6 +44,16 @@ def test_learn_with_noise(noise):
         np.testing.assert_allclose(noise.sigma, 0.5 * 0.99**model._n_updates)
 
 
+def test_n_step_returns():
+    model = small_ad3(n_steps=3)
+    assert type(model.replay_buffer).__name__ == "NStepReplayBuffer"
+    data = model.replay_buffer
+    model.learn(80)
+    batch = data.sample(16)
+    assert batch.discounts is not None and th.all(batch.discounts <= model.gamma)
+    assert model._n_updates > 0
+
+
 def test_logger_records_the_train_keys():
     model = small_ad3(action_noise=DecayingNormalActionNoise(0.5))
     model.learn(100)
