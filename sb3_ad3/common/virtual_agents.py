@@ -22,7 +22,7 @@ from gymnasium import spaces
 from stable_baselines3.common.buffers import BaseBuffer
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList, ProgressBarCallback
 from stable_baselines3.common.noise import ActionNoise, NormalActionNoise, VectorizedActionNoise
-from stable_baselines3.common.type_aliases import ReplayBufferSamples, RolloutReturn, TrainFreq
+from stable_baselines3.common.type_aliases import MaybeCallback, ReplayBufferSamples, RolloutReturn, TrainFreq
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 from sb3_ad3.common.noise import DecayingNormalActionNoise, set_noise_num_updates
@@ -196,6 +196,26 @@ class VirtualAgentsMixin:
         sigma = set_noise_num_updates(self.action_noise, self._n_updates)  # type: ignore[attr-defined]
         if sigma is not None:
             self.logger.record("train/exploration_std", sigma)  # type: ignore[attr-defined]
+
+    def learn(
+        self,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        log_interval: int = 500,
+        tb_log_name: str | None = None,
+        reset_num_timesteps: bool = True,
+        progress_bar: bool = False,
+    ) -> Any:
+        """Train for ``total_timesteps`` transitions (``n_samples`` per iteration, one update each);
+        logs are written every ``log_interval`` iterations."""
+        return super().learn(  # type: ignore[misc]
+            total_timesteps=total_timesteps,
+            callback=callback,
+            log_interval=log_interval,
+            tb_log_name=tb_log_name or type(self).__name__,
+            reset_num_timesteps=reset_num_timesteps,
+            progress_bar=progress_bar,
+        )
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "_batched_model"]  # type: ignore[misc]

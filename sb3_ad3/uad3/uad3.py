@@ -1,15 +1,13 @@
-from typing import Any, ClassVar, TypeVar
+from typing import Any, ClassVar
 
 import torch as th
 from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.policies import BasePolicy
-from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.type_aliases import GymEnv, Schedule
 
 from sb3_ad3.ad3.ad3 import AD3, SignRule
 from sb3_ad3.common.virtual_agents import VIRTUAL_AGENT_SETTINGS, VirtualAgentsMixin
 from sb3_ad3.uad3.policies import AD3Policy, CnnPolicy, MlpPolicy, MultiInputPolicy
-
-SelfUAD3 = TypeVar("SelfUAD3", bound="UAD3")
 
 
 class UAD3(VirtualAgentsMixin, AD3):
@@ -104,23 +102,3 @@ class UAD3(VirtualAgentsMixin, AD3):
         self._setup_virtual_agents(n_samples)
         if _init_setup_model:
             self._setup_model()
-
-    def learn(
-        self: SelfUAD3,
-        total_timesteps: int,
-        callback: MaybeCallback = None,
-        log_interval: int = 500,
-        tb_log_name: str = "UAD3",
-        reset_num_timesteps: bool = True,
-        progress_bar: bool = False,
-    ) -> SelfUAD3:
-        """Train for ``total_timesteps`` transitions (``n_samples`` per iteration); logs are
-        written every ``log_interval`` iterations."""
-        return super().learn(
-            total_timesteps=total_timesteps,
-            callback=callback,
-            log_interval=log_interval,
-            tb_log_name=tb_log_name,
-            reset_num_timesteps=reset_num_timesteps,
-            progress_bar=progress_bar,
-        )
