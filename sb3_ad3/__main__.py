@@ -8,6 +8,7 @@
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import os
 import time
 
@@ -64,7 +65,11 @@ def main(argv: list[str] | None = None) -> None:
     )
     print(f"Training AD3 on {args.env} for {args.timesteps} steps ({args.threads} torch thread(s), seed {args.seed})")
     start = time.perf_counter()
-    model.learn(args.timesteps, progress_bar=not args.no_progress_bar)
+    progress_bar = not args.no_progress_bar
+    if progress_bar and not all(importlib.util.find_spec(name) for name in ("tqdm", "rich")):
+        print("(no progress bar: install tqdm and rich, e.g. pip install 'sb3-ad3[progress]')")
+        progress_bar = False
+    model.learn(args.timesteps, progress_bar=progress_bar)
     elapsed = time.perf_counter() - start
     logged = model.logger.name_to_value
     eval_env = Monitor(gym.make(args.env))
