@@ -284,6 +284,8 @@ def test_uad3_learns_pendulum():
         policy_kwargs=dict(net_arch=[256, 256]),
         seed=0,
     )
-    model.learn(200 * 4000)
-    mean_return, _ = evaluate_policy(model, gym.make("Pendulum-v1"), n_eval_episodes=20)
+    model.learn(200 * 6000)  # 6,000 iterations (Pendulum's returns settle after about 2,000)
+    eval_env = Monitor(gym.make("Pendulum-v1"))
+    eval_env.reset(seed=0)
+    mean_return, _ = evaluate_policy(model, eval_env, n_eval_episodes=20)
     assert mean_return >= -300
