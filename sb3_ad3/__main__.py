@@ -69,7 +69,8 @@ def main(argv: list[str] | None = None) -> None:
     if progress_bar and not all(importlib.util.find_spec(name) for name in ("tqdm", "rich")):
         print("(no progress bar: install tqdm and rich, e.g. pip install 'sb3-ad3[progress]')")
         progress_bar = False
-    model.learn(args.timesteps, progress_bar=progress_bar)
+    # No log dumps during training: the logged sign frequency then covers every update of the run
+    model.learn(args.timesteps, progress_bar=progress_bar, log_interval=None)  # type: ignore[arg-type]
     elapsed = time.perf_counter() - start
     logged = model.logger.name_to_value
     eval_env = Monitor(gym.make(args.env))
@@ -78,10 +79,15 @@ def main(argv: list[str] | None = None) -> None:
     model.save(args.save_path)
     path = os.path.abspath(args.save_path if args.save_path.endswith(".zip") else args.save_path + ".zip")
     print(f"Trained in {elapsed:.0f} s ({model._n_updates / max(elapsed, 1e-9):.0f} updates/s)")
-    if "train/weight_mean" in logged:
+    if "train/sign_positive_frac" in logged:
+        # lambda(s) of the final weight head over (up to) 10,000 states of the replay buffer
+        states = model.replay_buffer.sample(min(10_000, model.replay_buffer.size())).observations  # type: ignore[union-attr]
+        with th.no_grad():
+            weight = model.weight(states)
         print(
-            f"Weight lambda(s): mean {logged['train/weight_mean']:.3f}, std {logged['train/weight_std']:.3f}; "
-            f"sign positive in {100 * logged['train/sign_positive_frac']:.0f}% of the last updates"
+            f"Weight lambda(s) at the end, over {len(weight)} replay states: mean {weight.mean():.3f}, "
+            f"std {weight.std():.3f}; Sign (eq. 8) was +1 in {100 * logged['train/sign_positive_frac']:.1f}% "
+            f"of all {model._n_updates} updates"
         )
     print(f"Mean return over {args.eval_episodes} episodes: {mean_return:.1f} +/- {std_return:.1f}")
     print(f"Model saved to {path}")

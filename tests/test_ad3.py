@@ -199,6 +199,31 @@ def _continuous_multi_obs_env() -> gym.Env:
     return ContinuousMultiObs()
 
 
+def test_shared_features_extractor_learns_from_the_actor():
+    from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+
+    class LinearFeatures(BaseFeaturesExtractor):
+        def __init__(self, observation_space):
+            super().__init__(observation_space, features_dim=8)
+            self.linear = th.nn.Linear(3, 8)
+
+        def forward(self, obs):
+            return th.relu(self.linear(obs))
+
+    model = small_ad3(
+        policy_kwargs=dict(net_arch=[8], weight_net_arch=[4], share_features_extractor=True,
+                           features_extractor_class=LinearFeatures)
+    )
+    shared = model.actor.features_extractor.linear.weight
+    assert model.critic.features_extractor is model.actor.features_extractor
+    before = shared.detach().clone()
+    model.learn(100)
+    assert not th.equal(shared, before)  # trained by the actor loss (SB3's convention)
+    assert all(p.requires_grad for p in model.policy.parameters())
+    # every parameter soft-updated once per update, the shared one included
+    assert len({id(p) for p in model._polyak_online}) == len(model._polyak_online)
+
+
 def test_targets_in_eval_mode():
     model = small_ad3()
     model.learn(60)
@@ -308,6 +333,7 @@ def test_discrete_action_space_refused():
         (dict(policy_delay=0), "policy_delay"),
         (dict(sign_rule="nope"), "sign_rule"),
         (dict(target_policy_noise=-0.1), "target_policy_noise"),
+        (dict(target_policy_noise=0.2), "target_noise_clip"),
         (dict(policy_kwargs=dict(weight_init=1.5)), "weight_init"),
         (dict(policy_kwargs=dict(weight_squash="tanh")), "weight_squash"),
         (dict(policy_kwargs=dict(n_critics=3)), "two critics"),
@@ -368,6 +394,34 @@ def test_corrupt_save_file(tmp_path):
 
 
 # ----- the optimizer -----
+
+
+@pytest.mark.parametrize("case", ["decoupled_weight_decay", "grad_scaler"])
+def test_fast_adam_falls_back_where_its_fast_path_does_not_apply(case):
+    from sb3_ad3.common.optim import FastAdam
+
+    th.manual_seed(0)
+    nets = [th.nn.Linear(3, 2) for _ in range(2)]
+    nets[1].load_state_dict(nets[0].state_dict())
+    kwargs = {"decoupled_weight_decay": True, "weight_decay": 0.1} if case == "decoupled_weight_decay" else {}
+    opts = [FastAdam(nets[0].parameters(), lr=1e-2, **kwargs),
+            th.optim.Adam(nets[1].parameters(), lr=1e-2, fused=True, **kwargs)]
+    scalers = [th.amp.GradScaler("cpu"), th.amp.GradScaler("cpu")] if case == "grad_scaler" else [None, None]
+    x = th.randn(8, 3)
+    for step in range(5):
+        for net, opt, scaler in zip(nets, opts, scalers, strict=True):
+            opt.zero_grad()
+            loss = (net(x) ** 2).sum() * (float("inf") if step == 2 and scaler else 1.0)
+            if scaler:
+                scaler.scale(loss).backward()
+                scaler.step(opt)
+                scaler.update()
+            else:
+                loss.backward()
+                opt.step()
+    for p, q in zip(nets[0].parameters(), nets[1].parameters(), strict=True):
+        assert th.isfinite(p).all()
+        th.testing.assert_close(p, q)
 
 
 def test_fast_adam_equals_torch_fused_adam_bit_for_bit(tmp_path):

@@ -228,6 +228,11 @@ def test_wrapped_envs():
     model = small(UAD3, venv)
     model.learn(50 * 2)
     assert model._n_updates == 2
+    # the observation statistics learn from the virtual agents (the env itself is never stepped)
+    assert venv.obs_rms.count > 100
+    np.testing.assert_allclose(venv.obs_rms.var[2], 64 / 3, rtol=0.5)  # thetadot ~ U(-8, 8)
+    with pytest.raises(ValueError, match="norm_reward"):
+        small(UAD3, VecNormalize(make_vec_env("Pendulum-v1", n_envs=1)))
     assert model.predict(venv.reset())[0].shape == (2, 1)
     model = small(UDDPG, DummyVecEnv([lambda: Monitor(gym.make("Pendulum-v1"))]))
     model.learn(100)

@@ -217,11 +217,23 @@ class AD3(OffPolicyAlgorithm):
             + get_parameters_by_name(self.weight_target, ["running_"])
         )
         # Flat lists for one fused Polyak update of all four targets (eq. 10)
-        online = [*self.critic.parameters(), *self.actor.parameters(), *self.weight.parameters()]
-        target = [*self.critic_target.parameters(), *self.actor_target.parameters(), *self.weight_target.parameters()]
-        self._polyak_online = online
-        self._polyak_target = target
-        self._critic_params = list(self.critic.parameters())
+        # (each parameter once: with share_features_extractor the actor's extractor is also the critic's)
+        pairs = dict(
+            zip(
+                (*self.critic.parameters(), *self.actor.parameters(), *self.weight.parameters()),
+                (*self.critic_target.parameters(), *self.actor_target.parameters(), *self.weight_target.parameters()),
+                strict=True,
+            )
+        )
+        self._polyak_online = list(pairs)
+        self._polyak_target = list(pairs.values())
+        # The critics' own parameters: frozen while the actor's loss passes through them (step 2).
+        # A features extractor shared with the actor is the actor's, and must keep its gradient.
+        self._critic_params = [
+            param
+            for name, param in self.critic.named_parameters()
+            if not (self.critic.share_features_extractor and name.startswith("features_extractor."))
+        ]
 
     def _create_aliases(self) -> None:
         self.actor = self.policy.actor
@@ -488,6 +500,11 @@ def _check_hyperparameters(
         raise ValueError(
             f"target_policy_noise and target_noise_clip must be non-negative, got {target_policy_noise}, "
             f"{target_noise_clip}"
+        )
+    if target_policy_noise > 0 and target_noise_clip == 0:
+        raise ValueError(
+            f"target_policy_noise={target_policy_noise} with target_noise_clip=0 would clip the noise away: "
+            "set target_noise_clip (TD3 uses 0.5)"
         )
     if sign_rule not in SIGN_RULES:
         raise ValueError(f"sign_rule must be one of {SIGN_RULES}, got {sign_rule!r}")

@@ -31,9 +31,10 @@ class _ClipWithReturn(th.autograd.Function):
 
     The lambda loss (eq. 7) is linear in lambda, so its optimum is always at a bound. With a
     plain ``clamp`` the gradient is exactly zero once the raw output leaves [0, 1], and lambda
-    freezes there forever. Here the forward value is the paper's clipping, unchanged; the raw
-    output can overshoot a bound by at most about one optimizer step (the outward gradient is
-    blocked), and as soon as the sign of eq. 8 flips, the inward gradient moves it back.
+    freezes there forever. Here the forward value is the paper's clipping, unchanged; a state's
+    own outward gradient is blocked (other states and the optimizer's momentum can still move its
+    raw output further, since the head's parameters are shared), and as soon as the sign of
+    eq. 8 flips, the inward gradient passes and moves lambda back.
     """
 
     @staticmethod

@@ -87,7 +87,8 @@ def evaluate_parallel(
     running = np.ones(n, dtype=bool)
     finals: dict[str, np.ndarray] = {key: np.full(n, np.nan) for key in info_keys}
     while running.any():
-        actions, _ = model.predict(obs, deterministic=deterministic)  # type: ignore[arg-type]
+        # as SB3's EvalCallback sees it: the training env's observation normalisation, if any
+        actions, _ = model.predict(_normalize(model, obs), deterministic=deterministic)  # type: ignore[arg-type]
         obs, rewards, dones, infos = vec_env.step(actions)
         returns[running] += rewards[running]
         lengths[running] += 1

@@ -31,7 +31,13 @@ class FastAdam(th.optim.Adam):
         if len(self.param_groups) != 1:
             return None
         group = self.param_groups[0]
-        if not group.get("fused") or group["amsgrad"] or group["capturable"] or group["differentiable"]:
+        if (
+            not group.get("fused")
+            or group["amsgrad"]
+            or group["capturable"]
+            or group["differentiable"]
+            or group.get("decoupled_weight_decay", False)
+        ):
             return None
         params = list(group["params"])
         if not all(p in self.state and "exp_avg" in self.state[p] for p in params):
@@ -47,7 +53,9 @@ class FastAdam(th.optim.Adam):
 
     @th.no_grad()
     def step(self, closure: Callable[[], float] | None = None) -> float | None:  # type: ignore[override]
-        fast = None if closure is not None else self._fast_lists()
+        # AMP's GradScaler hands fused optimizers its scale and inf flag through these attributes
+        amp = getattr(self, "grad_scale", None) is not None or getattr(self, "found_inf", None) is not None
+        fast = None if closure is not None or amp else self._fast_lists()
         if fast is None:
             return super().step(closure)
         params, exp_avgs, exp_avg_sqs, steps = fast

@@ -105,6 +105,12 @@ class VirtualAgentsMixin:
             model = get_batched_model(env)
         except NoBatchedModelError as error:
             raise NoBatchedModelError(f"{type(self).__name__} cannot sample IID virtual agents: {error}") from error
+        vec_normalize = self._vec_normalize_env  # type: ignore[attr-defined]
+        if vec_normalize is not None and vec_normalize.norm_reward:
+            raise ValueError(
+                f"{type(self).__name__} cannot use VecNormalize(norm_reward=True): reward normalisation follows "
+                "the discounted return along episodes, and IID virtual agents have none (use norm_reward=False)"
+            )
         obs_space = self.observation_space  # type: ignore[attr-defined]
         if not isinstance(obs_space, spaces.Box) or obs_space.shape != model.observation_space.shape:
             raise ValueError(
@@ -134,6 +140,9 @@ class VirtualAgentsMixin:
         vec_normalize: VecNormalize | None = self._vec_normalize_env  # type: ignore[attr-defined]
         states = model.sample_states(n, rng)
         obs = model.observe(states)
+        if vec_normalize is not None and vec_normalize.training and vec_normalize.norm_obs:
+            # The env is never stepped: the observation statistics learn from the virtual agents
+            vec_normalize.obs_rms.update(obs)
         policy_obs = vec_normalize.normalize_obs(obs) if vec_normalize is not None else obs
         device = self.device  # type: ignore[attr-defined]
         obs_tensor = th.as_tensor(policy_obs, device=device)
@@ -154,7 +163,6 @@ class VirtualAgentsMixin:
         self._last_virtual_reward = float(rewards.mean())
         if vec_normalize is not None:
             next_obs = vec_normalize.normalize_obs(next_obs)
-            rewards = vec_normalize.normalize_reward(rewards).astype(np.float32)
         return ReplayBufferSamples(
             observations=obs_tensor,
             actions=th.as_tensor(scaled_actions, device=device),
