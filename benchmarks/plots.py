@@ -51,7 +51,7 @@ LABELS = {"ddpg": "DDPG", "td3": "TD3", "ad3": "AD3", "uad3": "UAD3", "uddpg": "
           "ad3-proof": "AD3 (proof sign)", "tqc": "TQC (sb3-contrib)"}
 PAPER = ("ddpg", "td3", "ad3", "uad3", "uddpg")
 FIGURE_TASKS = {
-    "fig2_maze": ["AD3/Maze1-v0", "AD3/Maze2-v0", "AD3/Maze3-v0"],
+    "fig2_maze": ["AD3/Maze1-v1", "AD3/Maze2-v1", "AD3/Maze3-v1"],
     "fig3_arm": [f"AD3/RobotArm{k}-v0" for k in range(2, 8)],
     "fig5_classic": ["Pendulum-v1", "AD3/AcrobotContinuous-v0", "MountainCarContinuous-v0"],
 }

@@ -82,7 +82,7 @@ class Preset:
 
 # Table 1's Train_num (updates) per task
 TRAIN_NUM: dict[str, int] = {
-    **{f"AD3/Maze{k}-v0": 800_000 for k in (1, 2, 3)},
+    **{f"AD3/Maze{k}-v1": 800_000 for k in (1, 2, 3)},
     **{f"AD3/RobotArm{k}-v0": 800_000 for k in range(2, 8)},
     "AD3/CartPoleContinuous-v0": 100_000,
     "AD3/AcrobotContinuous-v0": 800_000,
@@ -94,10 +94,10 @@ PRESETS: dict[str, Preset] = {
     "quick": Preset(
         name="quick",
         algorithms=("ddpg", "td3", "ad3", "uad3", "uddpg", "tqc", "ad3-proof"),
-        tasks=("Pendulum-v1", "AD3/Maze1-v0", "AD3/RobotArm2-v0"),
+        tasks=("Pendulum-v1", "AD3/Maze1-v1", "AD3/RobotArm2-v0"),
         seeds=(0, 1, 2),
-        updates={"Pendulum-v1": 8_000, "AD3/Maze1-v0": 6_000, "AD3/RobotArm2-v0": 6_000},
-        algorithm_tasks={"tqc": ("Pendulum-v1", "AD3/Maze1-v0"), "ad3-proof": ("Pendulum-v1",)},
+        updates={"Pendulum-v1": 8_000, "AD3/Maze1-v1": 6_000, "AD3/RobotArm2-v0": 6_000},
+        algorithm_tasks={"tqc": ("Pendulum-v1", "AD3/Maze1-v1"), "ad3-proof": ("Pendulum-v1",)},
         eval_freq=500,
         eval_episodes=100,
         n_states=2_000,
@@ -112,7 +112,7 @@ PRESETS: dict[str, Preset] = {
         tasks=tuple(TRAIN_NUM),
         seeds=tuple(range(5)),
         updates=dict(TRAIN_NUM),
-        algorithm_tasks={"ad3-proof": ("Pendulum-v1", "AD3/Maze1-v0", "AD3/RobotArm2-v0")},
+        algorithm_tasks={"ad3-proof": ("Pendulum-v1", "AD3/Maze1-v1", "AD3/RobotArm2-v0")},
         description="Table 1 as given: full Train_num, learning when the memory is full, the YAML networks",
     ),
     "tiny": Preset(

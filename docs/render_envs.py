@@ -17,9 +17,9 @@ DOCS = Path(__file__).resolve().parent
 
 # picture -> (env id, seed of reset, joint angles of the arm or None)
 PICTURES = {
-    "maze1.png": ("AD3/Maze1-v0", 0, None),
-    "maze2.png": ("AD3/Maze2-v0", 0, None),
-    "maze3.png": ("AD3/Maze3-v0", 0, None),
+    "maze1.png": ("AD3/Maze1-v1", 0, None),
+    "maze2.png": ("AD3/Maze2-v1", 0, None),
+    "maze3.png": ("AD3/Maze3-v1", 0, None),
     "robot_arm2.png": ("AD3/RobotArm2-v0", 0, [0.3, 1.4]),
     "robot_arm7.png": ("AD3/RobotArm7-v0", 0, [0.2, 0.35, 0.35, 0.35, 0.35, 0.35, 0.35]),
 }

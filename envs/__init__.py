@@ -1,6 +1,6 @@
 """The paper's environments, registered with gymnasium when ``sb3_ad3`` is imported.
 
-``gym.make("AD3/Maze1-v0")`` etc. gives the training episode limit (Table 1's Max_EPS);
+``gym.make("AD3/Maze1-v1")`` etc. gives the training episode limit (Table 1's Max_EPS);
 :func:`make_eval_env` gives the evaluation limit (Table 1's Runout). Every environment,
 and gymnasium's Pendulum-v1 and MountainCarContinuous-v0, has a vectorised model for UAD3
 and UDDPG: :func:`get_batched_model`.
@@ -48,7 +48,7 @@ _MAZE, _ARM, _CARTPOLE, _ACROBOT_MOUNTAINCAR, _PENDULUM = (500, 100), (200, 100)
 
 # id -> (entry point, constructor kwargs, (Max_EPS, Runout))
 _OUR_ENVS: dict[str, tuple[str, dict[str, Any], tuple[int, int]]] = {
-    **{f"AD3/Maze{k}-v0": ("sb3_ad3.envs.maze:ContinuousMazeEnv", {"lines": k}, _MAZE) for k in (1, 2, 3)},
+    **{f"AD3/Maze{k}-v1": ("sb3_ad3.envs.maze:ContinuousMazeEnv", {"lines": k}, _MAZE) for k in (1, 2, 3)},
     **{f"AD3/RobotArm{k}-v0": ("sb3_ad3.envs.robot_arm:RobotArmEnv", {"sections": k}, _ARM) for k in range(2, 8)},
     "AD3/CartPoleContinuous-v0": ("sb3_ad3.envs.cartpole_continuous:CartPoleContinuousEnv", {}, _CARTPOLE),
     "AD3/AcrobotContinuous-v0": ("sb3_ad3.envs.acrobot_continuous:AcrobotContinuousEnv", {}, _ACROBOT_MOUNTAINCAR),

@@ -207,10 +207,10 @@ class ContinuousMazeEnv(ModelEnv):
 
     ```python
     >>> import gymnasium as gym, sb3_ad3
-    >>> env = gym.make("AD3/Maze3-v0", render_mode="rgb_array", step_size=0.1)
+    >>> env = gym.make("AD3/Maze3-v1", render_mode="rgb_array", step_size=0.1)
     ```
 
-    - `lines`: number of lines of barriers, 0 to 3 (`AD3/Maze1-v0` ... `AD3/Maze3-v0`;
+    - `lines`: number of lines of barriers, 0 to 3 (`AD3/Maze1-v1` ... `AD3/Maze3-v1`;
       0, an open square, is a sanity check). Default 1.
     - `step_size`: the longest move per step, in (0, 1]. Default 0.1 (one cell).
     - `goal_reward`, `jam_reward`: the rewards above (defaults 100 and -2).

@@ -14,7 +14,7 @@
 # Exploration: sb3_ad3.DecayingNormalActionNoise, through the zoo's noise_type: decaying-normal.
 
 # Maze, 1 line of barriers: Table 1 Max_EPS 500, Runout 100, memory 10000, Train_num 800000
-AD3/Maze1-v0:
+AD3/Maze1-v1:
   n_timesteps: 810000          # memory 10000 + Train_num 800000 updates
   policy: MlpPolicy
   learning_rate: 0.001         # Table 1: LR_a = LR_c
@@ -38,7 +38,7 @@ AD3/Maze1-v0:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
 
 # Maze, 2 lines of barriers: Table 1 Max_EPS 500, Runout 100, memory 10000, Train_num 800000
-AD3/Maze2-v0:
+AD3/Maze2-v1:
   n_timesteps: 810000          # memory 10000 + Train_num 800000 updates
   policy: MlpPolicy
   learning_rate: 0.001         # Table 1: LR_a = LR_c
@@ -62,7 +62,7 @@ AD3/Maze2-v0:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
 
 # Maze, 3 lines of barriers: Table 1 Max_EPS 500, Runout 100, memory 10000, Train_num 800000
-AD3/Maze3-v0:
+AD3/Maze3-v1:
   n_timesteps: 810000          # memory 10000 + Train_num 800000 updates
   policy: MlpPolicy
   learning_rate: 0.001         # Table 1: LR_a = LR_c

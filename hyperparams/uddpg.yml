@@ -14,7 +14,7 @@
 # --save-freq count iterations (= updates). Exploration: sb3_ad3.DecayingNormalActionNoise, decayed per update.
 
 # Maze, 1 line of barriers: Table 1 Runout 100, Train_num 800000
-AD3/Maze1-v0:
+AD3/Maze1-v1:
   n_timesteps: 160000000       # Train_num 800000 updates x Sample 200
   policy: MlpPolicy
   n_samples: 200               # Table 1: Sample, virtual agents per update
@@ -31,7 +31,7 @@ AD3/Maze1-v0:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
 
 # Maze, 2 lines of barriers: Table 1 Runout 100, Train_num 800000
-AD3/Maze2-v0:
+AD3/Maze2-v1:
   n_timesteps: 160000000       # Train_num 800000 updates x Sample 200
   policy: MlpPolicy
   n_samples: 200               # Table 1: Sample, virtual agents per update
@@ -48,7 +48,7 @@ AD3/Maze2-v0:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
 
 # Maze, 3 lines of barriers: Table 1 Runout 100, Train_num 800000
-AD3/Maze3-v0:
+AD3/Maze3-v1:
   n_timesteps: 160000000       # Train_num 800000 updates x Sample 200
   policy: MlpPolicy
   n_samples: 200               # Table 1: Sample, virtual agents per update

@@ -1,7 +1,7 @@
 """RL-Zoo front end: AD3, UAD3 and UDDPG as RL-Zoo algorithms, with the paper's Table 1 as YAML.
 
     sb3-ad3-zoo train --algo ad3 --env Pendulum-v1                 # Table 1 settings, the paper's evaluation
-    sb3-ad3-zoo train --algo uad3 --env AD3/Maze1-v0 -n 200000
+    sb3-ad3-zoo train --algo uad3 --env AD3/Maze1-v1 -n 200000
     sb3-ad3-zoo train --algo td3 --env AD3/RobotArm3-v0            # the baseline, also from Table 1
     sb3-ad3-zoo train --algo ad3 --env Pendulum-v1 -optimize --n-trials 50 --n-jobs 2
     sb3-ad3-zoo enjoy --algo ad3 --env Pendulum-v1 --no-render

@@ -69,8 +69,8 @@ def test_settings_come_from_the_yaml_with_the_preset_overrides():
     assert td3["callback"] == "sb3_ad3.NoiseDecayCallback" and td3["gamma"] == 0.9 and td3["batch_size"] == 200
     assert td3["learning_starts"] == 1000 and td3["n_timesteps"] == 1000 + quick.updates["Pendulum-v1"]
     assert td3["policy_kwargs"]["net_arch"] == [64, 64]
-    uad3 = run_settings(quick, "uad3", "AD3/Maze1-v0")
-    assert uad3["n_timesteps"] == 200 * quick.updates["AD3/Maze1-v0"]
+    uad3 = run_settings(quick, "uad3", "AD3/Maze1-v1")
+    assert uad3["n_timesteps"] == 200 * quick.updates["AD3/Maze1-v1"]
     tqc = run_settings(quick, "tqc", "Pendulum-v1")
     assert "noise_type" not in tqc and "policy_delay" not in tqc and tqc["policy_kwargs"]["n_critics"] == 2
     assert run_settings(quick, "ad3-proof", "Pendulum-v1")["sign_rule"] == "proof"

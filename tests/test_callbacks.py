@@ -177,8 +177,8 @@ def test_evaluate_parallel_equals_episodes_one_by_one(td3):
 
 
 def test_evaluate_parallel_ignores_steps_after_an_episode_ends():
-    model = TD3("MlpPolicy", "AD3/Maze1-v0", learning_starts=10, **SMALL)
-    vec_env = make_parallel_eval_env(lambda: make_eval_env("AD3/Maze1-v0"), 4)
+    model = TD3("MlpPolicy", "AD3/Maze1-v1", learning_starts=10, **SMALL)
+    vec_env = make_parallel_eval_env(lambda: make_eval_env("AD3/Maze1-v1"), 4)
     result = evaluate_parallel(model, vec_env, seed=0)
     assert np.all(result["lengths"] <= 100)
 

@@ -52,7 +52,7 @@ def random_actions(space: gym.spaces.Box, n: int, rng: np.random.Generator, over
 # ----------------------------------------------------------------------------------------
 def test_ids_and_limits():
     assert ENV_IDS == (
-        "AD3/Maze1-v0", "AD3/Maze2-v0", "AD3/Maze3-v0",
+        "AD3/Maze1-v1", "AD3/Maze2-v1", "AD3/Maze3-v1",
         *(f"AD3/RobotArm{k}-v0" for k in range(2, 8)),
         "AD3/CartPoleContinuous-v0", "AD3/AcrobotContinuous-v0",
     )  # fmt: skip
@@ -84,7 +84,7 @@ def test_make_eval_and_train_env(env_id):
 
 
 def test_env_kwargs_reach_the_env_and_its_model():
-    env = gym.make("AD3/Maze2-v0", step_size=0.05)
+    env = gym.make("AD3/Maze2-v1", step_size=0.05)
     model = get_batched_model(env)
     assert env.unwrapped.lines == model.lines == 2 and model.step_size == 0.05
     arm = gym.make("AD3/RobotArm5-v0", hold_steps=7, goal_speed=0.0)
@@ -507,9 +507,9 @@ class BareEnv(gym.Env):
 
 
 def test_get_batched_model_through_wrappers_and_vec_envs():
-    maze = lambda: gym.make("AD3/Maze2-v0", step_size=0.07)  # noqa: E731
+    maze = lambda: gym.make("AD3/Maze2-v1", step_size=0.07)  # noqa: E731
     candidates = [
-        "AD3/Maze2-v0",
+        "AD3/Maze2-v1",
         maze(),
         Monitor(maze()),
         DummyVecEnv([maze]),
@@ -642,7 +642,7 @@ def test_bad_arguments_through_gym_make():
 # rendering
 # ----------------------------------------------------------------------------------------
 def test_render_maze_and_arm():
-    env = gym.make("AD3/Maze3-v0", render_mode="rgb_array")
+    env = gym.make("AD3/Maze3-v1", render_mode="rgb_array")
     env.reset(seed=0)
     frame = env.render()
     assert frame.shape == (500, 500, 3) and frame.dtype == np.uint8
@@ -685,7 +685,7 @@ def per_step_seconds(env_id, steps=3000):
     return best / steps
 
 
-@pytest.mark.parametrize("env_id", ["AD3/Maze3-v0", "AD3/RobotArm7-v0", "AD3/AcrobotContinuous-v0"])
+@pytest.mark.parametrize("env_id", ["AD3/Maze3-v1", "AD3/RobotArm7-v0", "AD3/AcrobotContinuous-v0"])
 def test_speed(env_id):
     single = per_step_seconds(env_id)
     # no slower than Pendulum-v1 (measured ~0.6-0.9x); 2x here so a busy machine does not fail it

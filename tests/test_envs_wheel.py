@@ -26,7 +26,7 @@ for env_id in ENV_IDS:
     env.reset(seed=0)
     env.step(env.action_space.sample())
     assert gym.spec(env_id).entry_point.startswith("sb3_ad3.envs."), gym.spec(env_id).entry_point
-assert make_eval_env("AD3/Maze1-v0").spec.max_episode_steps == 100
+assert make_eval_env("AD3/Maze1-v1").spec.max_episode_steps == 100
 print("ok", len(ENV_IDS))
 """
 

@@ -215,7 +215,7 @@ def test_save_load_predict_determinism(algo, tmp_path):
     np.testing.assert_array_equal(again.predict(obs, deterministic=True)[0], actions)
 
 
-@pytest.mark.parametrize("env_id", ["AD3/Maze1-v0", "AD3/RobotArm2-v0"])
+@pytest.mark.parametrize("env_id", ["AD3/Maze1-v1", "AD3/RobotArm2-v0"])
 def test_runs_on_the_papers_envs(env_id):
     for algo in (UAD3, UDDPG):
         model = small(algo, env_id)

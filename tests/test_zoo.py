@@ -36,7 +36,7 @@ zoo.register()
 
 # Table 1, written out again here (not read from the package): (initial variance, memory, Train_num)
 TABLE_1 = {
-    **{f"AD3/Maze{k}-v0": (10.0, 10_000, 800_000) for k in (1, 2, 3)},
+    **{f"AD3/Maze{k}-v1": (10.0, 10_000, 800_000) for k in (1, 2, 3)},
     **{f"AD3/RobotArm{k}-v0": (1.0, 30_000, 800_000) for k in range(2, 8)},
     "AD3/CartPoleContinuous-v0": (10.0, 50_000, 100_000),
     "AD3/AcrobotContinuous-v0": (10.0, 10_000, 800_000),
@@ -44,7 +44,7 @@ TABLE_1 = {
     "Pendulum-v1": (10.0, 30_000, 800_000),
 }
 MAX_EPS = {
-    **{f"AD3/Maze{k}-v0": 500 for k in (1, 2, 3)},
+    **{f"AD3/Maze{k}-v1": 500 for k in (1, 2, 3)},
     **{f"AD3/RobotArm{k}-v0": 200 for k in range(2, 8)},
     "AD3/CartPoleContinuous-v0": 500,
     "AD3/AcrobotContinuous-v0": 500,
@@ -110,7 +110,7 @@ def test_registered_in_rl_zoo():
 def test_which_hyperparameter_file():
     ours = zoo.hyperparams_path
     assert zoo.resolve_config("ad3", "Pendulum-v1", None) == (ours("ad3"), True)
-    assert zoo.resolve_config("uad3", "AD3/Maze1-v0", None) == (ours("uad3"), True)
+    assert zoo.resolve_config("uad3", "AD3/Maze1-v1", None) == (ours("uad3"), True)
     assert zoo.resolve_config("ad3", "LunarLanderContinuous-v3", None) == (ours("ad3"), True)
     # td3/ddpg: ours on the paper's tasks, RL-Zoo's elsewhere; an explicit choice wins
     assert zoo.resolve_config("td3", "AD3/RobotArm3-v0", None) == (ours("td3"), True)
@@ -307,24 +307,24 @@ def test_record_video_of_ad3(ad3_run, tmp_path):
 
 def test_train_uad3_maze_without_conf_file(tmp_path, capsys):
     run_zoo(
-        "train --algo uad3 --env AD3/Maze1-v0 -n 4000 -params n_samples:100 --eval-freq 20 --eval-episodes 3 "
+        "train --algo uad3 --env AD3/Maze1-v1 -n 4000 -params n_samples:100 --eval-freq 20 --eval-episodes 3 "
         f"--seed 0 -f {tmp_path} --num-threads 1"
     )
     out = capsys.readouterr().out
     assert f"Loading hyperparameters from: {zoo.hyperparams_path('uad3')}" in out
-    run = tmp_path / "uad3" / "AD3-Maze1-v0_1"
-    config = config_of(run, "AD3/Maze1-v0")
+    run = tmp_path / "uad3" / "AD3-Maze1-v1_1"
+    config = config_of(run, "AD3/Maze1-v1")
     assert config["n_samples"] == 100 and config["noise_std"] == 10.0
     evaluations = np.load(run / "evaluations.npz")
     # eval_freq counts iterations (= updates) of 100 transitions: every 20 updates = 2000 timesteps
     assert list(evaluations["timesteps"]) == [2000, 4000]
-    assert (evaluations["ep_lengths"] <= EVAL_MAX_EPISODE_STEPS["AD3/Maze1-v0"]).all()
-    model = UAD3.load(run / "AD3-Maze1-v0.zip")
+    assert (evaluations["ep_lengths"] <= EVAL_MAX_EPISODE_STEPS["AD3/Maze1-v1"]).all()
+    model = UAD3.load(run / "AD3-Maze1-v1.zip")
     assert model._n_updates == 40
     # RL-Zoo's plots from evaluations.npz (run folders spell the id with "-")
-    run_zoo(f"all_plots -a uad3 -e AD3-Maze1-v0 -f {tmp_path} --no-display -o {tmp_path}/plot")
+    run_zoo(f"all_plots -a uad3 -e AD3-Maze1-v1 -f {tmp_path} --no-display -o {tmp_path}/plot")
     assert (tmp_path / "plot.pkl").is_file()
-    run_zoo(f"enjoy --algo uad3 --env AD3/Maze1-v0 -f {tmp_path} --no-render -n 120 --env-kwargs max_episode_steps:50")
+    run_zoo(f"enjoy --algo uad3 --env AD3/Maze1-v1 -f {tmp_path} --no-render -n 120 --env-kwargs max_episode_steps:50")
     assert "Episode Reward" in capsys.readouterr().out
 
 
@@ -361,7 +361,7 @@ def test_samplers_match_converters():
         assert math.isclose(sampled["gamma"], 0.9)
         assert sampled["policy_kwargs"]["net_arch"] == [400, 300]
         ctor = {"ad3": AD3, "uad3": UAD3, "uddpg": UDDPG}[algo]
-        ctor("MlpPolicy", "AD3/Maze1-v0", **sampled)  # every key is a constructor argument
+        ctor("MlpPolicy", "AD3/Maze1-v1", **sampled)  # every key is a constructor argument
 
 
 def _journal(path: Path) -> optuna.storages.JournalStorage:
@@ -373,7 +373,7 @@ def test_optimize_two_jobs_journal_and_reload(tmp_path, capsys):
     once per iteration); the best trial reloads with --trial-id."""
     storage = tmp_path / "study.log"
     run_zoo(
-        "train --algo uad3 --env AD3/Maze1-v0 -n 1600 -optimize --n-trials 4 --n-jobs 2 "
+        "train --algo uad3 --env AD3/Maze1-v1 -n 1600 -optimize --n-trials 4 --n-jobs 2 "
         f"--storage {storage} --study-name maze --seed 1 --no-optim-plots -f {tmp_path}/logs --num-threads 1 "
         "--eval-episodes 2"
     )
@@ -385,14 +385,14 @@ def test_optimize_two_jobs_journal_and_reload(tmp_path, capsys):
     best = study.best_trial
     assert f"Best trial number: {best.number}" in out
     run_zoo(
-        f"train --algo uad3 --env AD3/Maze1-v0 -n 800 --storage {storage} --study-name maze "
+        f"train --algo uad3 --env AD3/Maze1-v1 -n 800 --storage {storage} --study-name maze "
         f"--trial-id {best.number} --eval-freq -1 -f {tmp_path}/reload --num-threads 1"
     )
-    config = config_of(tmp_path / "reload" / "uad3" / "AD3-Maze1-v0_1", "AD3/Maze1-v0")
+    config = config_of(tmp_path / "reload" / "uad3" / "AD3-Maze1-v1_1", "AD3/Maze1-v1")
     for key in ("learning_rate", "weight_learning_rate", "tau", "n_samples", "noise_std", "noise_decay"):
         assert config[key] == best.params[key], key
     assert config["policy_kwargs"]["weight_type"] == best.params["weight_type"]
-    model = UAD3.load(tmp_path / "reload" / "uad3" / "AD3-Maze1-v0_1" / "AD3-Maze1-v0.zip")
+    model = UAD3.load(tmp_path / "reload" / "uad3" / "AD3-Maze1-v1_1" / "AD3-Maze1-v1.zip")
     assert np.allclose(model.action_noise._initial_sigma, best.params["noise_std"])  # scaled units
 
 
