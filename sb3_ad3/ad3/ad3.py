@@ -77,7 +77,7 @@ class AD3(OffPolicyAlgorithm):
     :param learning_starts: how many steps of the model to collect transitions for before
         learning starts (Algorithm 1 starts when the buffer is full: ``buffer_size``)
     :param batch_size: Minibatch size for each gradient update (Table 1 "Batch": 200)
-    :param tau: the soft update coefficient of all four targets (eq. 10), in (0, 1]; Table 1: 0.01
+    :param tau: the soft update coefficient of all four targets (eq. 10), in [0, 1]; Table 1: 0.01
     :param gamma: the discount factor, in [0, 1]; Table 1: 0.9
     :param train_freq: Update the model every ``train_freq`` steps. Alternatively pass a tuple of
         frequency and unit like ``(5, "step")`` or ``(2, "episode")``.
@@ -484,8 +484,8 @@ def _check_hyperparameters(
         start = value(1.0) if callable(value) else value
         if not (isinstance(start, (int, float)) and np.isfinite(start) and start > 0):
             raise ValueError(f"{name} must be a positive number (or a schedule starting positive), got {start!r}")
-    if not 0.0 < tau <= 1.0:
-        raise ValueError(f"tau must lie in (0, 1], got {tau}")
+    if not 0.0 <= tau <= 1.0:  # SB3's range: tau = 0 keeps the targets fixed
+        raise ValueError(f"tau must lie in [0, 1], got {tau}")
     if not 0.0 <= gamma <= 1.0:
         raise ValueError(f"gamma must lie in [0, 1], got {gamma}")
     if buffer_size < 1:
