@@ -9,8 +9,9 @@ Every run starts from the Table 1 entry of ``hyperparams/<algo>.yml`` for its ta
 - ``tiny``: a smoke test (tests and trying the runner).
 
 Algorithm labels: ``ddpg``, ``td3`` (SB3's own, with ``NoiseDecayCallback`` from their YAML), ``ad3``,
-``uad3``, ``uddpg``, ``ad3-proof`` (AD3 with ``sign_rule="proof"``), ``tqc`` (sb3-contrib, an outside
-reference: Table 1's shared values from ``td3.yml``, TQC's own entropy-driven exploration).
+``uad3``, ``uddpg``, ``utd3`` (TD3 on the virtual agents, not one of the paper's five), ``ad3-proof``
+(AD3 with ``sign_rule="proof"``), ``tqc`` (sb3-contrib, an outside reference: Table 1's shared values from
+``td3.yml``, TQC's own entropy-driven exploration).
 """
 
 from __future__ import annotations
@@ -31,13 +32,14 @@ ALGORITHMS: dict[str, tuple[str, str, dict[str, Any]]] = {
     "ad3": ("ad3", "sb3_ad3:AD3", {}),
     "uad3": ("uad3", "sb3_ad3:UAD3", {}),
     "uddpg": ("uddpg", "sb3_ad3:UDDPG", {}),
+    "utd3": ("utd3", "sb3_ad3:UTD3", {}),
     "ad3-proof": ("ad3", "sb3_ad3:AD3", {"sign_rule": "proof"}),
     "tqc": ("td3", "sb3_contrib:TQC", {}),
 }
 #: the algorithms the paper compares (the aggregate statistics use these)
 PAPER_ALGORITHMS = ("ddpg", "td3", "ad3", "uad3", "uddpg")
 #: algorithms trained on IID virtual agents (one iteration = n_samples timesteps)
-UNBIASED = ("uad3", "uddpg")
+UNBIASED = ("uad3", "uddpg", "utd3")
 #: TQC's own parameters (sb3-contrib defaults except n_critics, 5 -> 2, as many critics as TD3/AD3)
 TQC_KWARGS: dict[str, Any] = {"top_quantiles_to_drop_per_net": 2, "ent_coef": "auto"}
 TQC_POLICY_KWARGS: dict[str, Any] = {"n_critics": 2, "n_quantiles": 25}

@@ -6,6 +6,7 @@ from sb3_ad3.common.callbacks import OverestimationCallback, ParallelEvalCallbac
 from sb3_ad3.common.noise import DecayingNormalActionNoise, NoiseDecayCallback
 from sb3_ad3.uad3 import UAD3
 from sb3_ad3.uddpg import UDDPG
+from sb3_ad3.utd3 import UTD3
 
 with open(os.path.join(os.path.dirname(__file__), "version.txt")) as file_handler:
     __version__ = file_handler.read().strip()
@@ -14,6 +15,7 @@ __all__ = [
     "AD3",
     "UAD3",
     "UDDPG",
+    "UTD3",
     "DecayingNormalActionNoise",
     "NoiseDecayCallback",
     "OverestimationCallback",

@@ -1,0 +1,102 @@
+from typing import Any, ClassVar
+
+import torch as th
+from stable_baselines3 import TD3
+from stable_baselines3.common.noise import ActionNoise
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import GymEnv, Schedule
+
+from sb3_ad3.ad3.ad3 import _check_hyperparameters
+from sb3_ad3.common.virtual_agents import VIRTUAL_AGENT_SETTINGS, VirtualAgentsMixin
+from sb3_ad3.utd3.policies import CnnPolicy, MlpPolicy, MultiInputPolicy, TD3Policy
+
+
+class UTD3(VirtualAgentsMixin, TD3):
+    """
+    Unbiased TD3 (UTD3): SB3's TD3 update (clipped double-Q target, delayed actor and target
+    updates, target policy smoothing) on IID virtual agents instead of a replay buffer
+    (Algorithm 2's data source; Zhang & Huang, "Unbiased Deep Reinforcement Learning",
+    arXiv 2005.07782). Not one of the paper's algorithms: a baseline for the unbiased family.
+
+    Same data source and counting as :class:`sb3_ad3.UAD3` and :class:`sb3_ad3.UDDPG`: one
+    iteration samples ``n_samples`` IID states, acts with the current actor plus noise, steps
+    each once, and does one TD3 update on exactly those transitions; it counts ``n_samples``
+    timesteps. ``policy_delay`` counts iterations: with the default 2, the actor and the targets
+    move every second iteration.
+
+    :param policy: The policy model to use (MlpPolicy, ...), TD3's policies
+    :param env: The environment; it must have a batched model
+    :param n_samples: number of IID virtual agents per iteration (Table 1 "Sample" = 200)
+    :param learning_rate: learning rate of the actor and the critics (LR_a, LR_c)
+    :param tau: the soft update coefficient, in [0, 1]; Table 1: 0.01
+    :param gamma: the discount factor; Table 1: 0.9
+    :param action_noise: exploration noise, e.g. :class:`sb3_ad3.DecayingNormalActionNoise`
+        (decayed per update here, as Table 1's Var_dr)
+    :param policy_delay: the actor and the targets are updated every ``policy_delay`` iterations (TD3: 2)
+    :param target_policy_noise: std of the Gaussian noise added to the target action (TD3: 0.2)
+    :param target_noise_clip: limit of that noise's absolute value (TD3: 0.5)
+    :param stats_window_size: Window size for the rollout logging
+    :param tensorboard_log: the log location for tensorboard (if None, no logging)
+    :param policy_kwargs: additional arguments to be passed to the policy on creation
+    :param verbose: Verbosity level
+    :param seed: Seed for the pseudo random generators (the virtual agents' states included)
+    :param device: Device (cpu, cuda, ...) on which the code should be run.
+    :param _init_setup_model: Whether or not to build the network at the creation of the instance
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
+        "MlpPolicy": MlpPolicy,
+        "CnnPolicy": CnnPolicy,
+        "MultiInputPolicy": MultiInputPolicy,
+    }
+    policy: TD3Policy
+
+    def __init__(
+        self,
+        policy: str | type[TD3Policy],
+        env: GymEnv | str,
+        n_samples: int = 200,
+        learning_rate: float | Schedule = 1e-3,
+        tau: float = 0.01,
+        gamma: float = 0.9,
+        action_noise: ActionNoise | None = None,
+        policy_delay: int = 2,
+        target_policy_noise: float = 0.2,
+        target_noise_clip: float = 0.5,
+        stats_window_size: int = 100,
+        tensorboard_log: str | None = None,
+        policy_kwargs: dict[str, Any] | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: th.device | str = "auto",
+        _init_setup_model: bool = True,
+    ):
+        _check_hyperparameters(
+            learning_rate=learning_rate, weight_learning_rate=None, buffer_size=1, learning_starts=0,
+            batch_size=1, tau=tau, gamma=gamma, policy_delay=policy_delay, target_policy_noise=target_policy_noise,
+            target_noise_clip=target_noise_clip, sign_rule="text",
+        )
+        super().__init__(
+            policy,
+            env,
+            learning_rate=learning_rate,
+            buffer_size=max(int(n_samples), 1),
+            batch_size=max(int(n_samples), 1),
+            tau=tau,
+            gamma=gamma,
+            action_noise=action_noise,
+            policy_delay=policy_delay,
+            target_policy_noise=target_policy_noise,
+            target_noise_clip=target_noise_clip,
+            stats_window_size=stats_window_size,
+            tensorboard_log=tensorboard_log,
+            policy_kwargs=policy_kwargs,
+            verbose=verbose,
+            seed=seed,
+            device=device,
+            _init_setup_model=False,
+            **VIRTUAL_AGENT_SETTINGS,  # type: ignore[arg-type]
+        )
+        self._setup_virtual_agents(n_samples)
+        if _init_setup_model:
+            self._setup_model()
