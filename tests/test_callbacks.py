@@ -19,6 +19,7 @@ from sb3_ad3.common.callbacks import (
     measure_overestimation,
     monte_carlo_returns,
     q_estimates,
+    sample_states,
 )
 from sb3_ad3.envs import get_batched_model, make_eval_env
 
@@ -176,11 +177,111 @@ def test_evaluate_parallel_equals_episodes_one_by_one(td3):
     assert result["length_mean"] == 100  # Table 1's Runout for Pendulum
 
 
+class _EndsAtChosenSteps(gym.Env):
+    """Episodes whose length the reset seed chooses: terminated after ``length`` steps, unless the time
+    limit cuts them first; an unseeded reset (``DummyVecEnv``'s automatic one) starts a 2-step episode, so
+    an env that finished early finishes again while the others still run. The reward grows along the
+    episode and depends on the action, so a step counted after the end, or a step of the next episode,
+    changes the sums."""
+
+    observation_space = gym.spaces.Box(-np.inf, np.inf, (2,), np.float32)
+    action_space = gym.spaces.Box(-1, 1, (1,), np.float32)
+
+    def reset(self, seed=None, options=None):
+        super().reset(seed=seed)
+        self.length, self.t = (2 if seed is None else int(self.np_random.integers(2, 14))), 0
+        return self._obs(), {}
+
+    def _obs(self):
+        return np.array([self.t, self.length], np.float32) / 10
+
+    def step(self, action):
+        self.t += 1
+        reward = self.t + float(action[0])
+        return self._obs(), reward, self.t >= self.length, False, {"t": self.t, "length": self.length}
+
+
+def _chosen_steps_env():
+    return gym.wrappers.TimeLimit(_EndsAtChosenSteps(), max_episode_steps=10)
+
+
 def test_evaluate_parallel_ignores_steps_after_an_episode_ends():
-    model = TD3("MlpPolicy", "AD3/Maze1-v1", learning_starts=10, **SMALL)
-    vec_env = make_parallel_eval_env(lambda: make_eval_env("AD3/Maze1-v1"), 4)
-    result = evaluate_parallel(model, vec_env, seed=0)
-    assert np.all(result["lengths"] <= 100)
+    model = TD3("MlpPolicy", _chosen_steps_env(), **SMALL)
+    n, seed = 6, 7
+    result = evaluate_parallel(model, make_parallel_eval_env(_chosen_steps_env, n), seed=seed, info_keys=("t", "none"))
+    returns, lengths, last_t = [], [], []
+    for i in range(n):
+        env = _chosen_steps_env()
+        obs, _ = env.reset(seed=seed + i)
+        total, steps, done = 0.0, 0, False
+        while not done:
+            action, _ = model.predict(obs, deterministic=True)
+            obs, reward, terminated, truncated, info = env.step(action)
+            total, steps, done = total + reward, steps + 1, terminated or truncated
+        returns.append(total)
+        lengths.append(steps)
+        last_t.append(info["t"])
+    # the case in the name happens: episodes end at different steps, some terminated, some cut at 10 steps
+    assert len(set(lengths)) >= 3 and min(lengths) < 10 and lengths.count(10) >= 1
+    np.testing.assert_array_equal(result["lengths"], lengths)
+    np.testing.assert_allclose(result["returns"], returns, rtol=1e-6)
+    assert result["return_mean"] == pytest.approx(np.mean(returns)) and result["length_mean"] == np.mean(lengths)
+    # info keys are read at each episode's own last step, not at a later episode's
+    assert result["info_t"] == pytest.approx(np.mean(last_t))
+    assert math.isnan(result["info_none"])
+
+
+def test_evaluate_parallel_info_keys_of_the_cartpole():
+    """Fig. 4's distance and average velocity: the means over episodes of their values at the last step."""
+    env_id = "AD3/CartPoleContinuous-v0"
+    model = TD3("MlpPolicy", env_id, **SMALL)
+    keys = ("distance", "average_velocity")
+    result = evaluate_parallel(model, make_parallel_eval_env(lambda: make_eval_env(env_id), 4), seed=0, info_keys=keys)
+    finals, lengths = {key: [] for key in keys}, []
+    for i in range(4):
+        env = make_eval_env(env_id)
+        obs, _ = env.reset(seed=i)
+        done, steps = False, 0
+        while not done:
+            obs, _, terminated, truncated, info = env.step(model.predict(obs, deterministic=True)[0])
+            done, steps = terminated or truncated, steps + 1
+        lengths.append(steps)
+        for key in keys:
+            finals[key].append(info[key])
+    assert len(set(lengths)) > 1  # the episodes end at different steps
+    np.testing.assert_array_equal(result["lengths"], lengths)
+    for key in keys:
+        assert result[f"info_{key}"] == pytest.approx(np.mean(finals[key]), rel=1e-6)
+        assert result[f"info_{key}"] > 0
+
+
+def test_sample_states_sources_and_errors(td3):
+    batched = get_batched_model(td3.env)
+    held = td3.replay_buffer.observations[: td3.replay_buffer.size(), 0]
+    obs, source = sample_states(td3, batched, 30, np.random.default_rng(0), source="buffer")
+    assert source == "buffer" and obs.shape == (30, 3)
+    assert all((held == row).all(axis=1).any() for row in obs)  # rows of the replay buffer ...
+    assert len(np.unique(obs, axis=0)) == 30  # ... drawn without replacement
+    # more states than the buffer holds: all of them, once each
+    obs, _ = sample_states(td3, batched, 10_000, np.random.default_rng(0), source="buffer")
+    assert len(obs) == td3.replay_buffer.size() == len(np.unique(obs, axis=0))
+    assert sample_states(td3, batched, 30, np.random.default_rng(0))[1] == "buffer"  # auto, with a buffer
+    # the model's IID states, for any algorithm
+    obs, source = sample_states(td3, batched, 30, np.random.default_rng(1), source="model")
+    assert source == "model"
+    np.testing.assert_array_equal(obs, batched.observe(batched.sample_states(30, np.random.default_rng(1))))
+    with pytest.raises(ValueError, match="source must be"):
+        sample_states(td3, batched, 30, np.random.default_rng(0), source="replay")
+    # an empty buffer: auto falls back to the model; asking for the buffer is an error
+    empty = TD3("MlpPolicy", "Pendulum-v1", **SMALL)
+    assert sample_states(empty, batched, 5, np.random.default_rng(0))[1] == "model"
+    with pytest.raises(ValueError, match="empty"):
+        sample_states(empty, batched, 5, np.random.default_rng(0), source="buffer")
+    # the unbiased algorithms keep no past transitions
+    uad3 = UAD3("MlpPolicy", "Pendulum-v1", n_samples=10, **SMALL)
+    assert sample_states(uad3, batched, 5, np.random.default_rng(0))[1] == "model"
+    with pytest.raises(ValueError, match="no replay buffer"):
+        sample_states(uad3, batched, 5, np.random.default_rng(0), source="buffer")
 
 
 def test_parallel_eval_callback_history():
