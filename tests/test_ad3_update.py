@@ -90,8 +90,13 @@ def q_values(critic, obs, actions):
     return q_net(critic, 0, inputs), q_net(critic, 1, inputs)
 
 
-def reference_step(model: AD3, data: ReplayBufferSamples, sign_rule: str) -> dict[str, th.nn.Module]:
-    """The paper's iteration, written out: returns the updated copies of all eight networks."""
+def reference_step(
+    model: AD3, data: ReplayBufferSamples, sign_rule: str, target_noise: th.Tensor | None = None
+) -> dict[str, th.nn.Module]:
+    """The paper's iteration, written out: returns the updated copies of all eight networks.
+
+    ``target_noise``: TD3's target smoothing (not in the paper), the noise already scaled and clipped,
+    added to the target actor's actions of eqs. 3, 4 before they are clipped to [-1, 1]."""
     actor, actor_t = copy.deepcopy(model.actor), copy.deepcopy(model.actor_target)
     critic, critic_t = copy.deepcopy(model.critic), copy.deepcopy(model.critic_target)
     weight, weight_t = copy.deepcopy(model.weight), copy.deepcopy(model.weight_target)
@@ -110,6 +115,8 @@ def reference_step(model: AD3, data: ReplayBufferSamples, sign_rule: str) -> dic
     # Eqs. 3, 4: each critic against its own target.
     with th.no_grad():
         a2 = actor_t.mu(s2)
+        if target_noise is not None:
+            a2 = (a2 + target_noise).clamp(-1.0, 1.0)
         y1 = r + GAMMA * (1 - d) * q_net(critic_t, 0, th.cat([s2, a2], 1))
         y2 = r + GAMMA * (1 - d) * q_net(critic_t, 1, th.cat([s2, a2], 1))
     q1, q2 = q_values(critic, s, a)
@@ -180,7 +187,8 @@ def test_one_update_matches_equations(sign_rule, weight_type, reward_shift):
     stats = model.update(data)
     assert changed(model.policy, before)
     assert_networks_equal(model, expected)
-    assert stats.sign_positive.item() in (0.0, 1.0)
+    # the fixture's x of eq. 8 is negative without the reward shift and non-negative with it
+    assert stats.sign_positive.item() == float((reward_shift == 0.0) == (sign_rule == "text"))
 
 
 @pytest.mark.parametrize("sign_rule", ["text", "proof"])
@@ -241,20 +249,54 @@ def test_policy_delay_skips_actor_weight_and_targets():
 
 
 def test_critic_parameters_get_no_gradient_from_the_actor_step():
+    """Step 2 (eq. 6) moves the actor only: the critics' parameters get a gradient once per update, from
+    their own losses (eqs. 3, 4), and nothing from the actor's loss passing through them."""
     model = make_model("text")
-    model.update(make_batch())
-    assert all(p.requires_grad for p in model.critic.parameters())
-
-
-def test_target_policy_noise_changes_only_the_targets_of_the_critics():
-    model = make_model("text")
-    model.target_policy_noise, model.target_noise_clip = 0.5, 0.5
     data = make_batch()
-    expected = reference_step(model, data, "text")  # no target noise in the reference
+    # the gradient of eqs. 3 + 4 alone, on copies of the networks before the update
+    critic, critic_t, actor_t = (copy.deepcopy(m) for m in (model.critic, model.critic_target, model.actor_target))
+    s, a, r, s2, d = data.observations, data.actions, data.rewards, data.next_observations, data.dones
+    with th.no_grad():
+        a2 = actor_t.mu(s2)
+        y1 = r + GAMMA * (1 - d) * q_net(critic_t, 0, th.cat([s2, a2], 1))
+        y2 = r + GAMMA * (1 - d) * q_net(critic_t, 1, th.cat([s2, a2], 1))
+    q1, q2 = q_values(critic, s, a)
+    expected = th.autograd.grad(((y1 - q1) ** 2).mean() + ((y2 - q2) ** 2).mean(), list(critic.parameters()))
+    calls = [0]
+    hooks = [p.register_hook(lambda grad: calls.__setitem__(0, calls[0] + 1)) for p in model.critic.parameters()]
+    try:
+        model.update(data)
+    finally:
+        for hook in hooks:
+            hook.remove()
+    assert calls[0] == len(expected)  # one gradient per parameter: the critic loss's backward only
+    for param, grad in zip(model.critic.parameters(), expected, strict=True):
+        th.testing.assert_close(param.grad, grad, rtol=1e-5, atol=1e-7)
+    assert all(p.requires_grad for p in model.critic.parameters())  # and the freeze is lifted afterwards
+
+
+@pytest.mark.parametrize("clip", [0.5, 10.0])
+def test_target_policy_noise_changes_only_the_targets_of_the_critics(clip):
+    """TD3's smoothing: eps ~ N(0, sigma), clipped to [-c, c], added to the target actor's actions of eqs.
+    3, 4, which are clipped to [-1, 1]; the same draws written out give the same networks."""
+    model = make_model("text")
+    sigma = 0.8
+    model.target_policy_noise, model.target_noise_clip = sigma, clip
+    data = make_batch()
+    th.manual_seed(5)
+    noise = (sigma * th.randn(BATCH, 1)).clamp(-clip, clip)  # the update's first (and only) draw
+    with th.no_grad():
+        noisy = model.actor_target(data.next_observations) + noise
+    clipped = noise.abs() == clip
+    assert clipped.any() == (clip < 1) and not clipped.all()  # the clip acts, in the first case only
+    assert (noisy.abs() > 1).any() == (clip > 1)  # the clip of the noisy action to [-1, 1], in the second
+    expected = reference_step(model, data, "text", target_noise=noise)
+    without = reference_step(model, data, "text")
     th.manual_seed(5)
     model.update(data)
-    with pytest.raises(AssertionError):
-        assert_networks_equal(model, expected)
+    assert_networks_equal(model, expected)
+    with pytest.raises(AssertionError):  # the noise made a difference
+        assert_networks_equal(model, without)
 
 
 def test_sign_functions():
