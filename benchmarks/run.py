@@ -11,8 +11,12 @@ Fig. 7 with the Monte-Carlo true return from the same states (``sb3_ad3.common.c
 
 One tidy CSV per run, ``<out>/<preset>/<task>/<algorithm>__seed<k>.csv`` (one row per evaluation), with a
 JSON beside it holding the run's metadata (settings, versions, git commit, machine, wall time). A run whose
-CSV exists is skipped, so an interrupted grid resumes where it stopped (an interrupted run restarts; its
-rows so far are in ``*.partial.csv``). ``--shard i/n`` runs every n-th run of the grid starting at i
+CSV exists is skipped, so an interrupted grid resumes where it stopped. A run checkpoints itself every
+``--checkpoint-every`` updates (default: 10,000 for presets with runs of 100,000 updates or more, such as
+``paper``; none for ``quick`` and ``tiny``; 0 turns it off) into ``<algorithm>__seed<k>.checkpoints/``
+(``sb3_ad3.common.checkpoint``, the two newest kept); a restarted run continues exactly from its newest
+checkpoint, and its rows so far, ``*.partial.csv``, continue without duplicates or gaps. The checkpoints are
+removed when the run's CSV is written. ``--shard i/n`` runs every n-th run of the grid starting at i
 (1-based), so that the n tasks of a job array cover the grid disjointly:
 
     #SBATCH --array=1-50
@@ -30,6 +34,7 @@ import json
 import math
 import os
 import platform
+import shutil
 import socket
 import subprocess
 import sys
@@ -55,12 +60,27 @@ COLUMNS = [
 ]
 
 
+#: checkpoint interval (updates) of presets whose longest run has at least CHECKPOINT_FROM_UPDATES updates
+DEFAULT_CHECKPOINT_EVERY = 10_000
+CHECKPOINT_FROM_UPDATES = 100_000
+
+
+def default_checkpoint_every(preset: Preset) -> int:
+    """``DEFAULT_CHECKPOINT_EVERY`` for long presets (``paper``), 0 (none) for short ones."""
+    return DEFAULT_CHECKPOINT_EVERY if max(preset.updates.values()) >= CHECKPOINT_FROM_UPDATES else 0
+
+
 def task_slug(task: str) -> str:
     return task.replace("/", "_")
 
 
 def run_path(out: Path, preset: str, algorithm: str, task: str, seed: int) -> Path:
     return Path(out) / preset / task_slug(task) / f"{algorithm}__seed{seed}.csv"
+
+
+def checkpoint_dir(path: Path) -> Path:
+    """The checkpoints of the run whose results file is ``path``."""
+    return path.with_suffix(".checkpoints")
 
 
 def shard(runs: Sequence[Any], spec: str | None) -> list[Any]:
@@ -134,6 +154,16 @@ def _noise(hp: dict[str, Any], action_space: Any) -> Any:
     return decaying_noise(std, action_space, units, decay, min_std)
 
 
+def build_callbacks(settings: dict[str, Any]) -> list[Any]:
+    """The callbacks a run's YAML names (e.g. ``sb3_ad3.NoiseDecayCallback``)."""
+    callback = settings.get("callback")
+    callbacks = []
+    for name in [callback] if isinstance(callback, str) else (callback or []):
+        module, _, attr = name.rpartition(".")
+        callbacks.append(load_class(f"{module}:{attr}")())
+    return callbacks
+
+
 def build_model(algorithm: str, task: str, settings: dict[str, Any], seed: int) -> tuple[Any, list[Any]]:
     """The model of one run and the callbacks its YAML names (e.g. ``sb3_ad3.NoiseDecayCallback``)."""
     from benchmarks.presets import ALGORITHMS
@@ -144,11 +174,8 @@ def build_model(algorithm: str, task: str, settings: dict[str, Any], seed: int) 
     for key in ("n_timesteps", "updates"):
         hp.pop(key, None)
     env = make_train_env(task, **(hp.pop("env_kwargs", None) or {}))
-    callbacks = []
-    callback = hp.pop("callback", None)
-    for name in [callback] if isinstance(callback, str) else (callback or []):
-        module, _, attr = name.rpartition(".")
-        callbacks.append(load_class(f"{module}:{attr}")())
+    callbacks = build_callbacks(settings)
+    hp.pop("callback", None)
     action_noise = _noise(hp, env.action_space)
     if action_noise is not None:
         hp["action_noise"] = action_noise
@@ -177,14 +204,19 @@ def _maze_lambda_grid(model: Any, task: str, path: Path, resolution: int = 50) -
     os.replace(tmp, path)
 
 
-def execute(preset_name: str, algorithm: str, task: str, seed: int, out: str, overrides: dict[str, Any] | None = None
-            ) -> dict[str, Any]:
-    """One run: train with the protocol's evaluations, write its CSV (atomically, at the end) and JSON."""
+def execute(preset_name: str, algorithm: str, task: str, seed: int, out: str, overrides: dict[str, Any] | None = None,
+            checkpoint_every: int | None = None) -> dict[str, Any]:
+    """One run: train with the protocol's evaluations, write its CSV (atomically, at the end) and JSON.
+
+    Checkpoints every ``checkpoint_every`` updates (None: the preset's default, 0: none); a run with a
+    checkpoint continues from its newest one.
+    """
     import torch as th
     from stable_baselines3.common.callbacks import CallbackList
 
     import sb3_ad3
     from sb3_ad3.common.callbacks import EveryUpdates, OverestimationCallback, ParallelEvalCallback
+    from sb3_ad3.common.checkpoint import TrainingCheckpointCallback, find_checkpoints, load_checkpoint
     from sb3_ad3.envs import get_batched_model, make_eval_env
 
     th.set_num_threads(1)
@@ -195,7 +227,21 @@ def execute(preset_name: str, algorithm: str, task: str, seed: int, out: str, ov
     settings = run_settings(preset, algorithm, task)
     commit = git_commit()
     started = time.time()
-    model, callbacks = build_model(algorithm, task, settings, seed)
+    every = default_checkpoint_every(preset) if checkpoint_every is None else int(checkpoint_every)
+    if every < 0:
+        raise ValueError(f"checkpoint_every must be >= 0 (0: no checkpoints), got {every}")
+    checkpoints = checkpoint_dir(path)
+    checkpoint = None
+    if find_checkpoints(checkpoints):
+        model, checkpoint = load_checkpoint(checkpoints, device="cpu")
+        if checkpoint.total_timesteps != int(settings["n_timesteps"]):
+            raise ValueError(
+                f"{checkpoint.path} is of a run of {checkpoint.total_timesteps} timesteps, this one has "
+                f"{settings['n_timesteps']}: remove {checkpoints} to start it again"
+            )
+        callbacks = build_callbacks(settings)
+    else:
+        model, callbacks = build_model(algorithm, task, settings, seed)
     info_keys = INFO_KEYS.get(task, ())
     evaluator = ParallelEvalCallback(lambda: make_eval_env(task), eval_freq=preset.eval_freq,
                                      n_eval_episodes=preset.eval_episodes, info_keys=info_keys,
@@ -204,9 +250,29 @@ def execute(preset_name: str, algorithm: str, task: str, seed: int, out: str, ov
                                   n_states=preset.n_states, seed=seed + 777)
     columns = COLUMNS + [f"info_{key}" for key in info_keys]
     rows: list[dict[str, Any]] = []
+    resumed: list[int] = []
+
+    def write_partial() -> None:
+        tmp = partial.with_suffix(".tmp")
+        with open(tmp, "w", newline="") as file:
+            writer = csv.DictWriter(file, fieldnames=columns)
+            writer.writeheader()
+            writer.writerows(rows)
+        os.replace(tmp, partial)
 
     class Recorder(EveryUpdates):
         """Evaluates returns and bias at the same update and appends one row."""
+
+        def state_dict(self) -> dict[str, Any]:
+            return {**super().state_dict(), "rows": [dict(row) for row in rows], "resumed": list(resumed),
+                    "wall_s": time.time() - started}
+
+        def load_state_dict(self, state: dict[str, Any]) -> None:
+            nonlocal started
+            super().load_state_dict(state)
+            rows[:] = [dict(row) for row in state["rows"]]
+            resumed[:] = state["resumed"]
+            started = time.time() - state["wall_s"]  # wall_s counts the time spent training
 
         def _evaluate(self, updates: int) -> None:
             evaluator.model, bias.model = self.model, self.model
@@ -236,15 +302,29 @@ def execute(preset_name: str, algorithm: str, task: str, seed: int, out: str, ov
                 writer.writerow(row)
 
     recorder = Recorder(preset.eval_freq)
+    track = {"evaluator": evaluator, "bias": bias, "recorder": recorder,
+             **{f"callback{k}": callback for k, callback in enumerate(callbacks)}}
+    keeper = []
+    if every or checkpoint is not None:
+        keeper.append(TrainingCheckpointCallback(checkpoints, every or 2**62, keep=2, track=track,
+                                                 resume_from=checkpoint))
+    if checkpoint is not None:
+        resumed.append(checkpoint.n_updates)
+        write_partial()  # its rows up to the checkpoint; the later ones come again, identical
     bias.init_callback(model)
     evaluator.init_callback(model)
-    model.learn(total_timesteps=int(settings["n_timesteps"]), callback=CallbackList([*callbacks, recorder]))
+    callback = CallbackList([*callbacks, recorder, *keeper])
+    if checkpoint is None:
+        model.learn(total_timesteps=int(settings["n_timesteps"]), callback=callback)
+    else:
+        model.learn(total_timesteps=checkpoint.remaining_timesteps, callback=callback, reset_num_timesteps=False)
     if hasattr(model, "weight") and task.startswith("AD3/Maze"):
         _maze_lambda_grid(model, task, path.with_name(path.stem + "__lambda.csv"))
     metadata = {
         "algorithm": algorithm, "task": task, "seed": seed, "preset": preset.name,
         "preset_description": preset.description, "updates": int(model._n_updates),
         "eval_freq": preset.eval_freq, "eval_episodes": preset.eval_episodes, "value_states": preset.n_states,
+        "checkpoint_every": every, "resumed_from_updates": resumed,
         "settings": {key: repr(value) if not isinstance(value, (int, float, str, list, dict, type(None))) else value
                      for key, value in settings.items()},
         "git_commit": commit, "machine": machine(),
@@ -261,6 +341,7 @@ def execute(preset_name: str, algorithm: str, task: str, seed: int, out: str, ov
     os.replace(tmp, path)
     if partial.exists():
         partial.unlink()
+    shutil.rmtree(checkpoints, ignore_errors=True)
     final = rows[-1]["eval_return_mean"] if rows else math.nan
     return {"algorithm": algorithm, "task": task, "seed": seed, "wall_s": metadata["wall_s"], "final": final,
             "path": str(path)}
@@ -285,6 +366,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--shard", help="i/n: run only every n-th run of the grid, from the i-th (1-based)")
     parser.add_argument("--jobs", type=int, default=1, help="runs in parallel processes (1 torch thread each)")
     parser.add_argument("--out", default=str(DEFAULT_OUT), help="results folder (default benchmarks/results)")
+    parser.add_argument("--checkpoint-every", type=int, default=None, metavar="N",
+                        help="checkpoint every N updates (default: 10,000 for presets with runs of 100,000 updates "
+                        "or more, else none; 0: none); a restarted run continues from its newest checkpoint")
     parser.add_argument("--list", action="store_true", help="list the runs of this slice and whether they are done")
     args = parser.parse_args(argv)
 
@@ -333,12 +417,13 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     if args.jobs <= 1:
         for k, run in enumerate(todo, 1):
-            report(k, execute(preset.name, *run, str(out), overrides))
+            report(k, execute(preset.name, *run, str(out), overrides, args.checkpoint_every))
         return 0
     import multiprocessing
 
     with ProcessPoolExecutor(max_workers=args.jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = {pool.submit(execute, preset.name, *run, str(out), overrides): run for run in todo}
+        futures = {pool.submit(execute, preset.name, *run, str(out), overrides, args.checkpoint_every): run
+                   for run in todo}
         for k, future in enumerate(as_completed(futures), 1):
             try:
                 report(k, future.result())

@@ -26,6 +26,7 @@ limit is ignored (SB3 bootstraps through time-outs, so Q estimates the infinite-
 
 from __future__ import annotations
 
+import copy
 import inspect
 import math
 from collections.abc import Callable, Sequence
@@ -293,10 +294,24 @@ class EveryUpdates(BaseCallback):
             raise ValueError(f"eval_freq (in gradient updates) must be >= 1, got {eval_freq}")
         self.eval_freq = int(eval_freq)
         self._next = self.eval_freq
+        self._restored = False
 
     def _init_callback(self) -> None:
+        if self._restored:  # a checkpoint's schedule: its next evaluation may be due at this very update
+            self._restored = False
+            return
         done = int(getattr(self.model, "_n_updates", 0))
         self._next = (done // self.eval_freq + 1) * self.eval_freq
+
+    def state_dict(self) -> dict[str, Any]:
+        """The schedule (next evaluation, call count), for :mod:`sb3_ad3.common.checkpoint`."""
+        return {"next": self._next, "n_calls": self.n_calls}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Continue the schedule of :meth:`state_dict` (kept by the next ``init_callback``)."""
+        self._next = int(state["next"])
+        self.n_calls = int(state["n_calls"])
+        self._restored = True
 
     def _on_step(self) -> bool:
         updates = int(getattr(self.model, "_n_updates", 0))
@@ -364,6 +379,15 @@ class OverestimationCallback(EveryUpdates):
             target = self._target if self._target is not None else self.model.get_env()
             self.batched = get_batched_model(target)
 
+    def state_dict(self) -> dict[str, Any]:
+        """Schedule, history and the generator of the states and random dynamics, at their position."""
+        return {**super().state_dict(), "history": copy.deepcopy(self.history), "rng": copy.deepcopy(self.rng)}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        super().load_state_dict(state)
+        self.history = copy.deepcopy(state["history"])
+        self.rng = copy.deepcopy(state["rng"])
+
     def measure(self) -> dict[str, float]:
         """One measurement now (also usable outside ``learn``, after :meth:`init_callback`)."""
         assert self.batched is not None
@@ -409,6 +433,21 @@ class ParallelEvalCallback(EveryUpdates):
         self.info_keys = tuple(info_keys)
         self.seed = seed
         self.history: list[dict[str, float]] = []
+
+    def state_dict(self) -> dict[str, Any]:
+        """Schedule, history, and each test env's generator (unseeded evaluations continue its stream)."""
+        generators = [getattr(env.unwrapped, "_np_random", None) for env in self.vec_env.envs]
+        return {**super().state_dict(), "history": copy.deepcopy(self.history), "env_rngs": copy.deepcopy(generators)}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        if len(state["env_rngs"]) != self.vec_env.num_envs:
+            raise ValueError(
+                f"the saved evaluation ran {len(state['env_rngs'])} test episodes, this one {self.vec_env.num_envs}"
+            )
+        super().load_state_dict(state)
+        self.history = copy.deepcopy(state["history"])
+        for env, generator in zip(self.vec_env.envs, state["env_rngs"], strict=True):
+            env.unwrapped._np_random = copy.deepcopy(generator)
 
     def _evaluate(self, updates: int) -> None:
         seed = None if self.seed is None else self.seed + len(self.history)

@@ -1,0 +1,255 @@
+"""Checkpoints continue a run exactly: a run killed with SIGKILL and resumed ends where an uninterrupted run ends."""
+
+import json
+import multiprocessing
+import os
+import random
+import signal
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch as th
+from stable_baselines3 import TD3
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+
+from sb3_ad3 import AD3, UAD3, DecayingNormalActionNoise, NoiseDecayCallback
+from sb3_ad3.common.callbacks import OverestimationCallback, ParallelEvalCallback
+from sb3_ad3.common.checkpoint import (
+    CheckpointError,
+    TrainingCheckpointCallback,
+    find_checkpoints,
+    load_checkpoint,
+    resume,
+    save_checkpoint,
+)
+from sb3_ad3.envs import make_eval_env, make_train_env
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+th.set_num_threads(1)
+
+UPDATES = 100  # of every run
+EVERY = 30  # updates between checkpoints: at 30, 60, 90
+EVAL_FREQ = 25  # evaluations at 25, 50, 75, 100 (75 and 100 after the checkpoint resumed from)
+FORK = multiprocessing.get_context("fork")
+
+
+def _noise(env):
+    return DecayingNormalActionNoise(sigma=0.3, decay=0.99, min_sigma=0.05, action_space=env.action_space)
+
+
+def build(algo: str):
+    """A tiny run: the model (seeded), and its callbacks built the same way every time."""
+    # episodes of 40 steps: the runs cross episode ends (Monitor, TimeLimit and the env's generator)
+    env = make_train_env("Pendulum-v1", max_episode_steps=40)
+    common = dict(policy_kwargs=dict(net_arch=[16, 16]), seed=3, device="cpu", action_noise=_noise(env))
+    extra: list[BaseCallback] = []
+    if algo == "uad3":
+        model = UAD3("MlpPolicy", env, n_samples=16, **common)
+        total = UPDATES * 16
+    else:
+        cls = AD3 if algo == "ad3" else TD3
+        model = cls("MlpPolicy", env, learning_starts=30, batch_size=16, buffer_size=500, **common)
+        total = 30 + UPDATES
+        if algo == "td3":
+            extra.append(NoiseDecayCallback())  # SB3's TD3 as the paper's baseline
+    evaluator = ParallelEvalCallback(lambda: make_eval_env("Pendulum-v1", max_episode_steps=20), eval_freq=EVAL_FREQ,
+                                     n_eval_episodes=2, seed=11)
+    bias = OverestimationCallback(eval_freq=EVAL_FREQ, n_states=32, seed=5, horizon_tol=0.05)
+    return model, total, [*extra, evaluator, bias], {"evaluator": evaluator, "bias": bias}
+
+
+class _StopAt(BaseCallback):
+    """Stops the process at update ``at`` (mid-iteration, after an env step) until the test kills it."""
+
+    def __init__(self, at: int, marker: Path):
+        super().__init__()
+        self.at, self.marker = at, marker
+
+    def _on_step(self) -> bool:
+        if self.model._n_updates >= self.at:
+            self.marker.write_text(str(self.model._n_updates))
+            time.sleep(300)
+        return True
+
+
+def _child(algo: str, directory: str, at: int, marker: str) -> None:
+    th.set_num_threads(1)
+    model, total, callbacks, track = build(algo)
+    keeper = TrainingCheckpointCallback(directory, every_updates=EVERY, keep=2, track=track)
+    model.learn(total, callback=CallbackList([*callbacks, keeper, _StopAt(at, Path(marker))]))
+
+
+def run_killed(algo: str, directory: Path, at: int) -> None:
+    """The run in a child process, killed with a real SIGKILL at update ``at``."""
+    marker = directory.parent / f"{algo}.stopped"
+    process = FORK.Process(target=_child, args=(algo, str(directory), at, str(marker)))
+    process.start()
+    deadline = time.time() + 120
+    while not marker.exists() and process.is_alive() and time.time() < deadline:
+        time.sleep(0.01)
+    assert marker.exists(), "the child did not reach the update to be killed at"
+    os.kill(process.pid, signal.SIGKILL)
+    process.join()
+    assert process.exitcode == -signal.SIGKILL
+    assert int(marker.read_text()) == at
+
+
+def uninterrupted(algo: str):
+    model, total, callbacks, track = build(algo)
+    model.learn(total, callback=CallbackList(callbacks))
+    return model, track
+
+
+def _scramble_rngs() -> None:
+    # the resumed run must not depend on the random states of the process it runs in
+    np.random.seed(12345)
+    th.manual_seed(999)
+    random.seed(7)
+
+
+def assert_same_run(model, track, reference, reference_track) -> None:
+    assert model._n_updates == reference._n_updates == UPDATES
+    assert model.num_timesteps == reference.num_timesteps
+    state, expected = model.policy.state_dict(), reference.policy.state_dict()
+    assert state.keys() == expected.keys()
+    for key in expected:
+        assert th.equal(state[key], expected[key]), f"{key} differs"
+    for name in ("actor", "critic") + (("weight",) if hasattr(model, "weight") else ()):
+        got, want = getattr(model, name).optimizer.state_dict(), getattr(reference, name).optimizer.state_dict()
+        for index, values in want["state"].items():
+            for key, value in values.items():
+                assert th.equal(got["state"][index][key], value), f"{name} optimizer {key} differs"
+    for name in ("evaluator", "bias"):
+        assert len(reference_track[name].history) == UPDATES // EVAL_FREQ
+        assert track[name].history == reference_track[name].history, f"{name} rows differ"
+    assert model.action_noise.num_updates == reference.action_noise.num_updates
+
+
+@pytest.mark.parametrize("algo", ["ad3", "uad3", "td3"])
+def test_killed_and_resumed_run_is_bit_identical(algo, tmp_path):
+    at = random.Random(algo).randint(2 * EVERY + 1, 3 * EVERY - 1)  # between the 2nd and 3rd checkpoints
+    directory = tmp_path / "checkpoints"
+    run_killed(algo, directory, at)
+    saved = find_checkpoints(directory)
+    assert [p.name for p in saved] == ["checkpoint_000000030_updates.zip", "checkpoint_000000060_updates.zip"]
+    reference, reference_track = uninterrupted(algo)
+    _scramble_rngs()
+    _, _, callbacks, track = build(algo)
+    model = resume(directory, callback=callbacks, track=track)
+    assert_same_run(model, track, reference, reference_track)
+
+
+def test_truncated_checkpoint_falls_back_to_the_previous_one(tmp_path):
+    directory = tmp_path / "checkpoints"
+    run_killed("ad3", directory, at=75)
+    older, newest = find_checkpoints(directory)
+    size = newest.stat().st_size
+    with open(newest, "r+b") as file:
+        file.truncate(size // 2)
+    with pytest.raises(CheckpointError, match=newest.name):
+        load_checkpoint(newest)
+    reference, reference_track = uninterrupted("ad3")
+    _scramble_rngs()
+    _, _, callbacks, track = build("ad3")
+    with pytest.warns(UserWarning, match=newest.name) as caught:
+        model = resume(directory, callback=callbacks, track=track)
+    assert any("falling back" in str(w.message) for w in caught)
+    # the damaged file is kept aside, and the run from the checkpoint before it is still exact
+    assert newest.with_name(newest.name + ".corrupt").stat().st_size == size // 2
+    assert older.exists()
+    assert_same_run(model, track, reference, reference_track)
+
+
+def test_a_corrupt_member_is_detected_by_its_checksum(tmp_path):
+    model, _, _, _ = build("td3")
+    model.learn(40)
+    path = save_checkpoint(model, tmp_path / "checkpoint_000000010_updates.zip")
+    data = bytearray(path.read_bytes())
+    start = data.find(b"manifest.json") - 200  # inside the members, before the manifest
+    data[start] ^= 0xFF
+    path.write_bytes(bytes(data))
+    with pytest.raises(CheckpointError, match=path.name):
+        load_checkpoint(path)
+    with pytest.raises(CheckpointError, match="no usable checkpoint"), warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        load_checkpoint(tmp_path)
+
+
+def test_resume_refuses_another_total_and_other_tracked_objects(tmp_path):
+    model, total, callbacks, track = build("td3")
+    keeper = TrainingCheckpointCallback(tmp_path, every_updates=EVERY, track=track)
+    model.learn(30 + EVERY + 1, callback=CallbackList([*callbacks, keeper]))
+    model, checkpoint = load_checkpoint(tmp_path)
+    assert checkpoint.n_updates == EVERY and checkpoint.env_restored
+    assert checkpoint.remaining_timesteps == 1
+    with pytest.raises(CheckpointError, match="tracked objects differ"):
+        checkpoint.restore({"evaluator": track["evaluator"]})
+    _, _, callbacks, track = build("td3")
+    keeper = TrainingCheckpointCallback(tmp_path, every_updates=EVERY, track=track, resume_from=checkpoint)
+    with pytest.raises(CheckpointError, match="reset_num_timesteps=False"):
+        model.learn(total, callback=CallbackList([*callbacks, keeper]), reset_num_timesteps=False)
+
+
+def test_checkpoints_keep_the_newest_and_no_temporary_files(tmp_path):
+    model, total, callbacks, track = build("uad3")
+    keeper = TrainingCheckpointCallback(tmp_path, every_updates=20, keep=2, track=track)
+    model.learn(total, callback=CallbackList([*callbacks, keeper]))
+    # at 20, 40, 60, 80 (the last update, 100, ends the run: no rollout follows it); the two newest kept
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "checkpoint_000000060_updates.zip", "checkpoint_000000080_updates.zip"
+    ]
+
+
+def test_runner_killed_mid_run_and_restarted_writes_the_same_csv(tmp_path):
+    from benchmarks import run
+
+    overrides = {"updates": {"Pendulum-v1": 300}, "eval_freq": 50}
+    args = ("tiny", "ad3", "Pendulum-v1", 0)
+    whole = tmp_path / "whole"
+    run.execute(*args, str(whole), overrides, checkpoint_every=0)
+    reference = pd.read_csv(run.run_path(whole, *args))
+
+    out = tmp_path / "killed"
+    marker = tmp_path / "runner.stopped"
+
+    def child() -> None:
+        # stop at the evaluation of update 250: the checkpoint of update 200 (rows 50-150) is on disk, and
+        # the partial CSV holds rows up to 200
+        original = ParallelEvalCallback._evaluate
+
+        def evaluate(self, updates):
+            if updates == 250:
+                marker.write_text("250")
+                time.sleep(300)
+            original(self, updates)
+
+        ParallelEvalCallback._evaluate = evaluate
+        run.execute(*args, str(out), overrides, checkpoint_every=100)
+
+    process = FORK.Process(target=child)
+    process.start()
+    deadline = time.time() + 120
+    while not marker.exists() and process.is_alive() and time.time() < deadline:
+        time.sleep(0.01)
+    assert marker.exists()
+    os.kill(process.pid, signal.SIGKILL)
+    process.join()
+    path = run.run_path(out, *args)
+    assert not path.exists()
+    assert pd.read_csv(path.with_suffix(".partial.csv"))["update"].tolist() == [50, 100, 150, 200]
+    assert [p.name for p in find_checkpoints(run.checkpoint_dir(path))][-1] == "checkpoint_000000200_updates.zip"
+
+    # restarted (in this process): continues from update 200
+    run.execute(*args, str(out), overrides, checkpoint_every=100)
+    assert json.loads(path.with_suffix(".json").read_text())["resumed_from_updates"] == [200]
+    result = pd.read_csv(path)
+    assert result["update"].tolist() == [50, 100, 150, 200, 250, 300]
+    columns = [c for c in reference.columns if c != "wall_s"]
+    pd.testing.assert_frame_equal(result[columns], reference[columns])
+    assert not path.with_suffix(".partial.csv").exists() and not run.checkpoint_dir(path).exists()
