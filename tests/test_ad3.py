@@ -1,6 +1,7 @@
 """AD3 keeps SB3's contract (mirrors SB3's own per-algorithm tests) and refuses bad input."""
 
 import io
+import math
 
 import gymnasium as gym
 import numpy as np
@@ -45,17 +46,35 @@ def test_learn_with_noise(noise):
 
 
 def test_n_step_returns():
+    """With n_steps=3 each sampled transition carries its own discount gamma**k (k <= 3 steps summed), and
+    the critics' targets of eqs. 3, 4 use it: r_k + (1 - done) gamma**k Q'_i(s_k, mu'(s_k))."""
     model = small_ad3(n_steps=3)
     assert type(model.replay_buffer).__name__ == "NStepReplayBuffer"
-    data = model.replay_buffer
     model.learn(80)
-    batch = data.sample(16)
-    assert batch.discounts is not None and th.all(batch.discounts <= model.gamma)
     assert model._n_updates > 0
+    batch = model.replay_buffer.sample(64)
+    discounts = batch.discounts.numpy().ravel()
+    powers = np.log(discounts) / np.log(model.gamma)
+    np.testing.assert_allclose(powers, np.rint(powers), atol=1e-4)
+    assert set(np.rint(powers).astype(int)) <= {1, 2, 3} and (np.rint(powers) == 3).mean() > 0.5
+    # the critic losses of one update, against targets computed by hand with the networks before it
+    with th.no_grad():
+        model.critic_target.biases[-1].sub_(30.0)  # target values of a trained critic's size, not ~0
+        next_q1, next_q2 = model.critic_target(batch.next_observations, model.actor_target(batch.next_observations))
+        q1, q2 = model.critic(batch.observations, batch.actions)
+        not_done = 1.0 - batch.dones
+        y1 = batch.rewards + not_done * batch.discounts * next_q1
+        y2 = batch.rewards + not_done * batch.discounts * next_q2
+        one_step = batch.rewards + not_done * model.gamma * next_q1  # what ignoring the discounts would give
+    stats = model.update(batch)
+    assert stats.critic1_loss.item() == pytest.approx(((q1 - y1) ** 2).mean().item(), rel=1e-5)
+    assert stats.critic2_loss.item() == pytest.approx(((q2 - y2) ** 2).mean().item(), rel=1e-5)
+    assert stats.critic1_loss.item() != pytest.approx(((q1 - one_step) ** 2).mean().item(), rel=0.1)
 
 
 def test_logger_records_the_train_keys():
-    model = small_ad3(action_noise=DecayingNormalActionNoise(0.5))
+    noise = DecayingNormalActionNoise(0.5, decay=0.99)
+    model = small_ad3(action_noise=noise)
     model.learn(100)
     logged = model.logger.name_to_value
     for key in (
@@ -72,8 +91,10 @@ def test_logger_records_the_train_keys():
         "train/n_updates",
     ):
         assert key in logged, key
-    assert 0.0 <= logged["train/weight_mean"] <= 1.0
-    assert 0.0 <= logged["train/sign_positive_frac"] <= 1.0
+    # no dump yet (episodes of 200 steps): the values cover the 50 updates since learning started
+    assert logged["train/n_updates"] == model._n_updates == 50
+    assert logged["train/exploration_std"] == pytest.approx(0.5 * 0.99**50)  # no action space: sigma is scaled
+    assert logged["train/critic_loss"] == pytest.approx(logged["train/critic1_loss"] + logged["train/critic2_loss"])
 
 
 def test_weight_and_sign_statistics_average_over_updates(tmp_path):
@@ -252,12 +273,33 @@ def test_cnn_policy_builds_and_predicts():
     assert model.predict(ImageEnv().observation_space.sample())[0].shape == (2,)
 
 
-def test_tensorboard_and_progress_bar(tmp_path):
+def test_tensorboard_and_progress_bar(tmp_path, monkeypatch):
     pytest.importorskip("tqdm")
     pytest.importorskip("rich")
-    model = small_ad3(tensorboard_log=str(tmp_path))
-    model.learn(80, progress_bar=True)
-    assert any(tmp_path.iterdir())
+    event_accumulator = pytest.importorskip("tensorboard.backend.event_processing.event_accumulator")
+    from stable_baselines3.common.callbacks import ProgressBarCallback
+
+    counts = []
+    end = ProgressBarCallback._on_training_end
+
+    def record_then_end(self):
+        counts.append((self.pbar.n, self.pbar.total))
+        end(self)
+
+    monkeypatch.setattr(ProgressBarCallback, "_on_training_end", record_then_end)
+    env = gym.make("Pendulum-v1", max_episode_steps=30)
+    model = small_ad3(env, tensorboard_log=str(tmp_path), learning_starts=20)
+    model.learn(40, progress_bar=True, log_interval=1)  # one episode of 30 steps: one dump
+    assert counts == [(40, 40)]  # the bar counted every env step
+    (run,) = tmp_path.iterdir()
+    assert run.name == "AD3_1"
+    events = event_accumulator.EventAccumulator(str(run))
+    events.Reload()
+    tags = events.Tags()["scalars"]
+    for tag in ("train/critic1_loss", "train/actor_loss", "train/weight_mean", "rollout/ep_rew_mean"):
+        assert tag in tags, tag
+    (point,) = events.Scalars("train/actor_loss")
+    assert point.step == 30 and math.isfinite(point.value)
 
 
 # ----- the weight head -----
