@@ -15,6 +15,7 @@ from torch.nn import functional as F
 
 from sb3_ad3.ad3.policies import AD3Policy, CnnPolicy, MlpPolicy, MultiInputPolicy, WeightNetwork
 from sb3_ad3.common.noise import bind_noise, set_noise_num_updates
+from sb3_ad3.common.precision import Precision, check_precision, low_precision, resolve_dtype
 
 SelfAD3 = TypeVar("SelfAD3", bound="AD3")
 
@@ -95,6 +96,11 @@ class AD3(OffPolicyAlgorithm):
     :param target_noise_clip: limit of the absolute value of the target smoothing noise
     :param sign_rule: ``"text"`` (default, eq. 8's definition) or ``"proof"`` (Theorem 2's proof);
         see :func:`sign_of` and the README's "The sign rule"
+    :param precision: ``"fp32"`` (default) or ``"bf16"``: the network passes of the update run in
+        bfloat16 (hidden layers only; master weights, optimizers, targets, outputs, losses and
+        eq. 8's sign stay fp32; see :mod:`sb3_ad3.common.precision`). Much faster at large
+        networks on CPUs with AMX and on recent GPUs; a device without native bf16 warns once and
+        runs fp32. Its effect on learning is measured in ``benchmarks/README.md``.
     :param stats_window_size: Window size for the rollout logging
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
     :param policy_kwargs: additional arguments to be passed to the policy on creation, for example
@@ -140,6 +146,7 @@ class AD3(OffPolicyAlgorithm):
         target_policy_noise: float = 0.0,
         target_noise_clip: float = 0.0,
         sign_rule: SignRule = "text",
+        precision: Precision = "fp32",
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
         policy_kwargs: dict[str, Any] | None = None,
@@ -161,6 +168,7 @@ class AD3(OffPolicyAlgorithm):
             target_noise_clip=target_noise_clip,
             sign_rule=sign_rule,
         )
+        check_precision(precision)
         super().__init__(
             policy,
             env,
@@ -192,6 +200,7 @@ class AD3(OffPolicyAlgorithm):
         self.target_policy_noise = target_policy_noise
         self.target_noise_clip = target_noise_clip
         self.sign_rule = sign_rule
+        self.precision = precision
 
         if _init_setup_model:
             self._setup_model()
@@ -205,6 +214,10 @@ class AD3(OffPolicyAlgorithm):
         super()._setup_model()
         bind_noise(self.action_noise, self.action_space)
         self._create_aliases()
+        self._update_dtype = (self.precision, resolve_dtype(self.precision, self.device))
+        self._networks = [
+            self.actor, self.actor_target, self.critic, self.critic_target, self.weight, self.weight_target
+        ]
         self.weight_lr_schedule = FloatSchedule(self.weight_learning_rate)
         update_learning_rate(self.weight.optimizer, self.weight_lr_schedule(1.0))
         # Running mean and running var (batch norm), copied to the targets as in SB3's TD3
@@ -275,7 +288,15 @@ class AD3(OffPolicyAlgorithm):
 
         Returns the iteration's statistics as tensors: an :class:`AD3Stats` when the actor,
         the weight and the targets were updated, else a tensor of the two critic losses and Q means.
+        With ``precision="bf16"`` the network passes run in bf16, each weight cast once until a
+        step changes it (``casts.forget``); the networks' outputs, and all that follows, are fp32.
         """
+        if self._update_dtype[0] != self.precision:  # changed after construction
+            self._update_dtype = (self.precision, resolve_dtype(self.precision, self.device))
+        with low_precision(self._networks, self._update_dtype[1]) as casts:
+            return self._update(data, update_policy, casts)
+
+    def _update(self, data: ReplayBufferSamples, update_policy: bool, casts: Any) -> AD3Stats | th.Tensor:
         obs, actions, next_obs = data.observations, data.actions, data.next_observations
         discounts = data.discounts if data.discounts is not None else self.gamma
 
@@ -309,6 +330,8 @@ class AD3(OffPolicyAlgorithm):
         # their sum and one step give exactly the two independent updates of eqs. 3 and 4.
         (critic1_loss + critic2_loss).backward()
         self.critic.optimizer.step()
+        if casts is not None:
+            casts.forget(self.critic)
 
         if not update_policy:
             return th.stack([critic1_loss.detach(), critic2_loss.detach(), q1.detach().mean(), q2.detach().mean()])
@@ -328,6 +351,8 @@ class AD3(OffPolicyAlgorithm):
             for param in self._critic_params:
                 param.requires_grad_(True)
         self.actor.optimizer.step()
+        if casts is not None:
+            casts.forget(self.actor)
 
         # Step 3 (eq. 8): the sign, from the pessimistic value of the new policy under the new
         # critics (min over lambda of eq. 9 = min of the two critics) against the old combined value.
@@ -344,6 +369,7 @@ class AD3(OffPolicyAlgorithm):
         # Step 5 (eq. 10): soft updates of omega', Omega', theta' and lambda'.
         with th.no_grad():
             th._foreach_lerp_(self._polyak_target, self._polyak_online, self.tau)
+        # (the casts end with this update: nothing is used after the weight's and targets' steps)
         if self.batch_norm_stats:
             polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
 
@@ -447,6 +473,8 @@ class AD3(OffPolicyAlgorithm):
             "_polyak_online",
             "_polyak_target",
             "_critic_params",
+            "_networks",
+            "_update_dtype",
         ]
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:

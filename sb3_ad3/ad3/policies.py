@@ -16,10 +16,11 @@ from stable_baselines3.common.torch_layers import (
     create_mlp,
 )
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
-from stable_baselines3.td3.policies import TD3Policy
+from stable_baselines3.td3.policies import Actor, TD3Policy
 from torch import nn
 
 from sb3_ad3.common.optim import FastAdam
+from sb3_ad3.common.precision import LowPrecisionModule, mlp_forward
 
 WeightSquash = Literal["clip", "sigmoid"]
 WeightType = Literal["state", "scalar"]
@@ -58,7 +59,16 @@ def squash_weight(raw: th.Tensor, squash: WeightSquash) -> th.Tensor:
     return th.sigmoid(raw)
 
 
-class WeightNetwork(BasePolicy):
+class AD3Actor(LowPrecisionModule, Actor):
+    """SB3's TD3 actor mu(s); inside an update with ``precision="bf16"`` its hidden layers run in
+    bf16 (``sb3_ad3.common.precision.mlp_forward``). Same parameters and state dict as ``Actor``."""
+
+    def forward(self, obs: th.Tensor) -> th.Tensor:
+        features = self.extract_features(obs, self.features_extractor)
+        return mlp_forward(self.mu, features, self.low_precision)
+
+
+class WeightNetwork(LowPrecisionModule, BasePolicy):
     """
     The weight factor lambda of the combined value (eq. 9):
     Q_hat(s, a) = (1 - lambda(s)) Q1(s, a) + lambda(s) Q2(s, a).
@@ -148,13 +158,13 @@ class WeightNetwork(BasePolicy):
             batch = obs.shape[0] if isinstance(obs, th.Tensor) else next(iter(obs.values())).shape[0]
             return squash_weight(self.raw_weight, self.squash).expand(batch, 1)
         features = self.extract_features(obs, self.features_extractor)
-        return squash_weight(self.net(features), self.squash)
+        return squash_weight(mlp_forward(self.net, features, self.low_precision), self.squash)
 
     def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
         return self(observation)
 
 
-class StackedCritics(BaseModel):
+class StackedCritics(LowPrecisionModule, BaseModel):
     """
     ``n_critics`` independent Q-networks Q_k(s, a), each an MLP with ``net_arch`` hidden layers,
     whose weights are stored stacked, layer by layer, in tensors of shape (n_critics, in, out):
@@ -164,7 +174,8 @@ class StackedCritics(BaseModel):
     CPU this halves the number of kernel calls of every critic pass, which is most of the
     cost of an AD3 update (5 twin-critic forwards per iteration).
 
-    Same constructor and ``forward`` as SB3's ``ContinuousCritic``.
+    Same constructor and ``forward`` as SB3's ``ContinuousCritic``. Inside an update with
+    ``precision="bf16"``, every layer but the last runs in bf16 (see ``sb3_ad3.common.precision``).
     """
 
     features_extractor: BaseFeaturesExtractor
@@ -200,10 +211,20 @@ class StackedCritics(BaseModel):
         """All critics on the same (features, action) rows: shape (n_critics, batch, 1)."""
         hidden = qvalue_input.unsqueeze(0).expand(self.n_critics, *qvalue_input.shape)
         last = len(self.weights) - 1
+        casts = self.low_precision
+        if casts is not None:
+            hidden = hidden.to(casts.dtype)
         for i, (weight, bias) in enumerate(zip(self.weights, self.biases, strict=True)):
-            hidden = th.baddbmm(bias, hidden, weight)
+            if casts is None:
+                hidden = th.baddbmm(bias, hidden, weight)
+            elif i < last:
+                hidden = th.baddbmm(casts(bias), hidden, casts(weight))
+            else:  # the output layer in fp32: Q values are not rounded to bf16's 8 bits
+                hidden = th.baddbmm(bias, hidden.float(), weight)
             if i < last:
-                hidden = self.activation(hidden)
+                # in place in bf16 (ReLU's backward reads its output, baddbmm's does not read it)
+                inplace = casts is not None and isinstance(self.activation, nn.ReLU)
+                hidden = hidden.relu_() if inplace else self.activation(hidden)
         return hidden
 
     def forward(self, obs: th.Tensor, actions: th.Tensor) -> tuple[th.Tensor, ...]:
@@ -299,6 +320,10 @@ class AD3Policy(TD3Policy):
             **self.optimizer_kwargs,
         )
         self.weight_target.set_training_mode(False)
+
+    def make_actor(self, features_extractor: BaseFeaturesExtractor | None = None) -> AD3Actor:
+        actor_kwargs = self._update_features_extractor(self.actor_kwargs, features_extractor)
+        return AD3Actor(**actor_kwargs).to(self.device)
 
     def make_critic(self, features_extractor: BaseFeaturesExtractor | None = None) -> StackedCritics:  # type: ignore[override]
         critic_kwargs = self._update_features_extractor(self.critic_kwargs, features_extractor)
