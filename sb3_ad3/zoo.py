@@ -1,22 +1,33 @@
-"""RL-Zoo front end: AD3, UAD3 and UDDPG as RL-Zoo algorithms, with the paper's Table 1 as YAML.
+"""RL-Zoo front end: AD3, UAD3, UDDPG and UTD3 as RL-Zoo algorithms, with the paper's Table 1 as YAML.
 
-    sb3-ad3-zoo train --algo ad3 --env Pendulum-v1                 # Table 1 settings, the paper's evaluation
-    sb3-ad3-zoo train --algo uad3 --env AD3/Maze1-v1 -n 200000
+    sb3-ad3-zoo train --algo ad3 --env Pendulum-v1 -n 6000 -params learning_starts:1000 --eval-episodes 10
+                                                                   # a short run: about a minute
+    sb3-ad3-zoo train --algo uad3 --env AD3/Maze1-v1 -n 400000     # 2,000 iterations of 200 agents
+    sb3-ad3-zoo train --algo ad3 --env Pendulum-v1                 # Table 1's full budget: many hours
     sb3-ad3-zoo train --algo td3 --env AD3/RobotArm3-v0            # the baseline, also from Table 1
-    sb3-ad3-zoo train --algo ad3 --env Pendulum-v1 -optimize --n-trials 50 --n-jobs 2
+    sb3-ad3-zoo train --algo ad3 --env Pendulum-v1 -n 20000 -params learning_starts:1000 -optimize --n-trials 20
     sb3-ad3-zoo enjoy --algo ad3 --env Pendulum-v1 --no-render
     sb3-ad3-zoo record_video --algo ad3 --env Pendulum-v1 -n 200
     sb3-ad3-zoo plot_from_file | plot_train | all_plots ...          # RL-Zoo's plotting scripts
     python -m sb3_ad3.zoo ...                                       # the same
 
 Every command is RL-Zoo's own (``rl_zoo3.train``, ``rl_zoo3.enjoy``, ...), with every option it
-has; this module only registers our algorithms, samplers and hyperparameter files, and adds:
+has; this module registers our algorithms, samplers and hyperparameter files, and changes these defaults:
 
-- Default hyperparameters: ``hyperparams/<algo>.yml`` of this package for ad3, uad3, uddpg, and
-  for td3/ddpg when the env is one of the paper's tasks (else RL-Zoo's own files). An explicit
-  ``--conf-file`` wins; ``--conf-file paper`` and ``--conf-file zoo`` pick ours or RL-Zoo's.
+- One torch thread (``--num-threads 1``; on these small networks several times faster than torch's
+  default): ``--num-threads N`` sets N, ``--num-threads -1`` keeps torch's default.
+- Before training, ``train`` prints the run's size (timesteps, updates, evaluations and episodes, episode
+  lengths) and an estimate of its duration on this machine from a timed probe of a few seconds.
+- ``train`` refuses a run that would do no gradient update (``-n`` at most ``learning_starts``, or less than
+  one iteration of the virtual agents); ``--allow-no-updates`` runs it anyway.
+- Default hyperparameters: ``hyperparams/<algo>.yml`` of this package (installed as
+  ``sb3_ad3/hyperparams/``) for ad3, uad3, uddpg, utd3, and for td3/ddpg when the env is one of the
+  paper's tasks (else RL-Zoo's own files). An explicit ``--conf-file`` wins; ``--conf-file paper`` and
+  ``--conf-file zoo`` pick ours or RL-Zoo's.
 - The paper's evaluation protocol as default on its tasks: ``--eval-freq 500 --eval-episodes 100``
-  and evaluation episodes of at most Table 1's Runout steps (``max_episode_steps`` of the eval env).
+  and evaluation episodes of at most Table 1's Runout steps (``max_episode_steps`` of the eval env);
+  ``enjoy`` and ``record_video`` run episodes of at most Runout steps too (``--env-kwargs
+  max_episode_steps:N`` sets your own).
 - Exploration noise ``noise_type: decaying-normal`` (:class:`sb3_ad3.DecayingNormalActionNoise`)
   with ``noise_std``, ``noise_std_units`` (``scaled`` as RL-Zoo, or ``action``), ``noise_decay``,
   ``noise_min_std``; ``noise_std_units: action`` works for RL-Zoo's ``normal`` and
@@ -24,7 +35,7 @@ has; this module only registers our algorithms, samplers and hyperparameter file
 - Fixes on our side for RL-Zoo rough edges: models of our replay-buffer algorithms are loaded
   with ``buffer_size=1`` by ``enjoy``/``record_video``; an Optuna trial with ``noise_type: None``
   reloads; ``--trial-id 0`` loads trial 0 (RL-Zoo skips a falsy id); ``-optimize`` evaluates
-  UAD3/UDDPG ``--n-evaluations`` times (their callbacks run once per iteration, not per timestep).
+  UAD3/UDDPG/UTD3 ``--n-evaluations`` times (their callbacks run once per iteration, not per timestep).
 
 See docs/zoo.md.
 """
@@ -33,26 +44,31 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import inspect
+import io
 import os
+import random
 import runpy
 import socket
 import sys
+import time
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import torch as th
 from gymnasium import spaces
 
 import sb3_ad3.hyperparams
-from sb3_ad3 import AD3, UAD3, UDDPG, DecayingNormalActionNoise
+from sb3_ad3 import AD3, UAD3, UDDPG, UTD3, DecayingNormalActionNoise
 from sb3_ad3.common.virtual_agents import VirtualAgentsMixin
 from sb3_ad3.envs import EVAL_MAX_EPISODE_STEPS
-from sb3_ad3.zoo_samplers import CONVERTERS, SAMPLERS
+from sb3_ad3.zoo_samplers import CONVERTERS, SAMPLERS, trial_noise_line
 
 #: our algorithms, under the names RL-Zoo's ``--algo`` takes
-PAPER_ALGOS: dict[str, type] = {"ad3": AD3, "uad3": UAD3, "uddpg": UDDPG}
+PAPER_ALGOS: dict[str, type] = {"ad3": AD3, "uad3": UAD3, "uddpg": UDDPG, "utd3": UTD3}
 #: SB3 algorithms the paper compares with, for which we ship Table 1 files too
 BASELINE_ALGOS: tuple[str, ...] = ("td3", "ddpg")
 #: the paper's tasks (Table 1 has a Runout for each)
@@ -122,6 +138,199 @@ def _half_range(action_space: spaces.Space) -> np.ndarray:
     return half_range
 
 
+class NoUpdatesError(ValueError):
+    """A ``train`` run that would end without a single gradient update."""
+
+
+def _number(value: Any) -> str:
+    """A std as the user wrote it: one number, or one per action dimension."""
+    array = np.asarray(value, dtype=np.float64)
+    if array.size == 1:
+        return f"{float(array.reshape(-1)[0]):g}"
+    return "[" + ", ".join(f"{float(v):g}" for v in array.reshape(-1)) + "]"
+
+
+def _bounds(action_space: spaces.Space) -> str:
+    if not isinstance(action_space, spaces.Box):
+        return str(action_space)
+    low, high = np.unique(action_space.low), np.unique(action_space.high)
+    if low.size == 1 and high.size == 1:
+        return f"actions in [{low[0]:g}, {high[0]:g}]"
+    return f"actions in [{_number(action_space.low)}, {_number(action_space.high)}]"
+
+
+_DEFAULT_DECAY = inspect.signature(DecayingNormalActionNoise).parameters["decay"].default
+
+
+def describe_noise(
+    noise_type: str, std: Any, units: str, action_space: spaces.Space, decay: Any = None, min_std: Any = None
+) -> str:
+    """The exploration noise in one line: its std as one number in one unit (the unit it was given in)."""
+    unit = "action units" if units == "action" else "scaled units (a fraction of the half-range)"
+    text = f"{noise_type}, std {_number(std)} in {unit}, {_bounds(action_space)}"
+    if noise_type == "decaying-normal":
+        text += f"; std x {_DEFAULT_DECAY if decay is None else decay:g} per update"
+        if min_std is not None:
+            text += f", floor {_number(min_std)}"
+    return text
+
+
+def _format_duration(seconds: float) -> str:
+    if seconds < 90:
+        return f"{seconds:.0f} s"
+    if seconds < 5400:
+        return f"{seconds / 60:.0f} min"
+    if seconds < 2 * 86400:
+        return f"{seconds / 3600:.1f} h"
+    return f"{seconds / 86400:.1f} days"
+
+
+@dataclasses.dataclass(frozen=True)
+class RunSize:
+    """What one ``train`` run (or one Optuna trial) does, counted before it starts."""
+
+    timesteps: int
+    #: env steps before learning starts (replay-buffer algorithms), without an update
+    warmup_steps: int
+    #: env steps (replay-buffer algorithms) or iterations (virtual agents) that end with an update
+    update_steps: int
+    updates: int
+    evaluations: int
+    eval_episodes: int
+    #: the eval env's episode limit; an episode may end sooner
+    eval_episode_steps: int | None
+    train_episode_steps: int | None
+    #: virtual agents per iteration (UAD3, UDDPG, UTD3), else None
+    n_samples: int | None = None
+
+    @property
+    def max_eval_steps(self) -> int:
+        return self.evaluations * self.eval_episodes * (self.eval_episode_steps or 0)
+
+    def describe(self) -> str:
+        if self.n_samples is not None:
+            training = (
+                f"{self.timesteps:,} timesteps = {self.updates:,} iterations of {self.n_samples} virtual agents, "
+                "one update each (no training episodes)"
+            )
+        else:
+            limit = self.train_episode_steps
+            episodes = f"; training episodes of at most {limit} steps" if limit else ""
+            training = (
+                f"{self.timesteps:,} timesteps = {self.warmup_steps:,} steps filling the replay memory "
+                f"(learning_starts) + {self.update_steps:,} steps with {self.updates:,} updates{episodes}"
+            )
+        if self.evaluations == 0:
+            return f"{training}; no evaluation"
+        length = f"at most {self.eval_episode_steps} steps" if self.eval_episode_steps else "no step limit"
+        return (
+            f"{training}; {self.evaluations:,} evaluations x {self.eval_episodes} episodes of {length} "
+            f"(up to {self.max_eval_steps:,} evaluation steps)"
+        )
+
+
+def run_size(
+    model: Any,
+    n_timesteps: int,
+    eval_freq: int,
+    eval_episodes: int,
+    eval_episode_steps: int | None,
+    train_episode_steps: int | None = None,
+) -> RunSize:
+    """The size of ``model.learn(n_timesteps)`` with an evaluation every ``eval_freq`` callback calls
+    (what SB3's ``EvalCallback`` counts: env steps per env, or iterations of the virtual agents)."""
+    if isinstance(model, VirtualAgentsMixin):
+        iterations = -(-n_timesteps // model.n_samples)  # learn() runs whole iterations
+        calls, warmup, update_steps, updates = iterations, 0, iterations, iterations
+        n_samples: int | None = model.n_samples
+    else:
+        n_envs = max(int(model.n_envs), 1)
+        calls = -(-n_timesteps // n_envs)
+        warmup = min(n_timesteps, int(model.learning_starts))
+        update_steps = n_timesteps - warmup
+        frequency = max(int(model.train_freq.frequency), 1)
+        gradient_steps = int(model.gradient_steps)
+        rollouts = update_steps // (frequency * n_envs)  # ("episode" units: counted as steps, an estimate)
+        updates = rollouts * (gradient_steps if gradient_steps > 0 else frequency * n_envs)
+        n_samples = None
+    evaluations = calls // eval_freq if eval_freq > 0 else 0
+    return RunSize(
+        n_timesteps, warmup, update_steps, updates, evaluations, eval_episodes, eval_episode_steps,
+        train_episode_steps, n_samples,
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class Rates:
+    """Seconds per warm-up step, per step (or iteration) with its update, and per evaluation step."""
+
+    warmup_step: float
+    update_step: float
+    eval_step: float
+
+    def estimate(self, size: RunSize) -> tuple[float, float]:
+        """(training seconds, evaluation seconds at most)."""
+        training = size.warmup_steps * self.warmup_step + size.update_steps * self.update_step
+        return training, size.max_eval_steps * self.eval_step
+
+    def describe(self, size: RunSize) -> str:
+        training, evaluation = self.estimate(size)
+        per = "iteration" if size.n_samples is not None else "step with an update"
+        text = f"about {_format_duration(training + evaluation)}: training {_format_duration(training)}"
+        if size.evaluations:
+            text += f", evaluation at most {_format_duration(evaluation)}"
+        return f"{text} ({1000 * self.update_step:.2f} ms per {per}, {1e6 * self.eval_step:.0f} us per evaluation step)"
+
+
+@contextlib.contextmanager
+def _preserved_random_state() -> Iterator[None]:
+    """Leaves Python's, NumPy's and torch's global generators as they were: a probe does not change the run."""
+    states = (random.getstate(), np.random.get_state(), th.get_rng_state())
+    cuda = th.cuda.get_rng_state_all() if th.cuda.is_available() else None
+    try:
+        yield
+    finally:
+        random.setstate(states[0])
+        np.random.set_state(states[1])
+        th.set_rng_state(states[2])
+        if cuda is not None:
+            th.cuda.set_rng_state_all(cuda)
+
+
+def probe_rates(model: Any, env: Any, eval_env: Any, seconds: float = 2.0) -> Rates:
+    """Time a copy of ``model`` (saved and loaded, on ``env``): some steps filling its replay memory, steps
+    (or iterations) with updates for about ``seconds``, and one evaluation episode on ``eval_env``.
+    The model, its env and the global random generators are left as they were."""
+    from stable_baselines3.common.evaluation import evaluate_policy
+
+    with _preserved_random_state():
+        buffer = io.BytesIO()
+        model.save(buffer, exclude=["learn"])  # (a wrapper of learn set on the model is no state of it)
+        buffer.seek(0)
+        virtual = isinstance(model, VirtualAgentsMixin)
+        warmup = 0 if virtual else max(int(model.batch_size), 100)
+        overrides: dict[str, Any] = {} if virtual else {"buffer_size": warmup + 2000, "learning_starts": warmup}
+        probe = type(model).load(buffer, env=env, device=model.device, verbose=0, tensorboard_log=None, **overrides)
+        chunk = probe.n_samples * 5 if virtual else 50
+        start = time.perf_counter()
+        probe.learn(warmup if warmup else chunk, log_interval=None)  # setup costs included here
+        warmup_step = (time.perf_counter() - start) / warmup if warmup else 0.0
+        counted, start = 0, time.perf_counter()
+        while counted < 2 * chunk or (time.perf_counter() - start < seconds and counted < 100 * chunk):
+            probe.learn(chunk, reset_num_timesteps=False, log_interval=None)
+            counted += chunk
+        update_step = (time.perf_counter() - start) / (counted // probe.n_samples if virtual else counted)
+        start = time.perf_counter()
+        _, lengths = evaluate_policy(probe, eval_env, n_eval_episodes=1, return_episode_rewards=True)
+        eval_step = (time.perf_counter() - start) / max(int(sum(lengths)), 1)
+    return Rates(warmup_step, update_step, eval_step)
+
+
+def _episode_limit(vec_env: Any) -> int | None:
+    spec = vec_env.get_attr("spec")[0]
+    return getattr(spec, "max_episode_steps", None)
+
+
 # ``rl_zoo3`` is imported lazily (it is the optional ``zoo`` extra); the classes that extend it are
 # built on first use by ``_zoo_classes``.
 _CLASSES: dict[str, type] = {}
@@ -150,7 +359,7 @@ def _zoo_classes() -> dict[str, type]:
         return _CLASSES
     from rl_zoo3.callbacks import TrialEvalCallback
     from rl_zoo3.exp_manager import ExperimentManager
-    from rl_zoo3.utils import SimpleLinearSchedule
+    from rl_zoo3.utils import ALGOS, SimpleLinearSchedule
 
     class ZooExperimentManager(ExperimentManager):
         """RL-Zoo's ``ExperimentManager`` with our defaults and preprocessing (see the module docstring)."""
@@ -191,24 +400,38 @@ def _zoo_classes() -> dict[str, type]:
                     float(hyperparams["weight_learning_rate"].split("_")[1])
                 )
             result = super()._preprocess_hyperparams(hyperparams)
-            self._warn_if_no_updates(result[0])
+            self._refuse_if_no_updates(result[0])
             return result
 
-        def _warn_if_no_updates(self, hyperparams: dict[str, Any]) -> None:
+        #: ``--allow-no-updates``: train (and save) a model that never had a gradient update
+        allow_no_updates = False
+        #: print an estimate of the duration, from a timed probe, before a run that is not short
+        estimate_duration = True
+        #: seconds the probe spends on updates
+        probe_seconds = 2.0
+
+        def _refuse_if_no_updates(self, hyperparams: dict[str, Any]) -> None:
             learning_starts = hyperparams.get("learning_starts")
+            problem = None
             if self.algo in PAPER_ALGOS and "n_samples" in inspect.signature(PAPER_ALGOS[self.algo]).parameters:
                 n_samples = hyperparams.get("n_samples", 200)
                 if self.n_timesteps < n_samples:
-                    _warn(
-                        f"n_timesteps={self.n_timesteps} is less than one iteration of {self.algo} "
-                        f"(n_samples={n_samples} transitions): no update will happen"
+                    problem = (
+                        f"-n {self.n_timesteps} is less than one iteration of {self.algo} (n_samples={n_samples} "
+                        f"transitions per update): pass -n {n_samples} or more, or a smaller -params n_samples:N"
                     )
             elif isinstance(learning_starts, int) and self.n_timesteps <= learning_starts:
-                _warn(
-                    f"n_timesteps={self.n_timesteps} <= learning_starts={learning_starts} (Table 1: learning starts "
-                    "when the replay memory is full): this run does no gradient update. For a short run pass "
-                    "e.g. -params learning_starts:1000"
+                problem = (
+                    f"-n {self.n_timesteps} is at most learning_starts={learning_starts} (Table 1: learning starts "
+                    "when the replay memory is full), so this run would do no gradient update. Shorten the warm-up "
+                    f"for a short run, e.g. -params learning_starts:{min(1000, max(self.n_timesteps // 10, 1))}, "
+                    "or pass a larger -n"
                 )
+            if problem is None:
+                return
+            if not self.allow_no_updates:
+                raise NoUpdatesError(f"{problem}. (--allow-no-updates runs it anyway.)")
+            _warn(f"{problem}; running anyway (--allow-no-updates)")
 
         def _preprocess_action_noise(
             self, hyperparams: dict[str, Any], saved_hyperparams: dict[str, Any], env: Any
@@ -232,11 +455,19 @@ def _zoo_classes() -> dict[str, type]:
                 return super()._preprocess_action_noise(hyperparams, saved_hyperparams, env)
             if decay is not None or min_std is not None:
                 raise ValueError(f"noise_decay and noise_min_std need noise_type: decaying-normal, got {noise_type!r}")
+            self._print_noise(describe_noise(noise_type, hyperparams["noise_std"], units, env.action_space))
             if units == "action":
                 hyperparams["noise_std"] = np.asarray(hyperparams["noise_std"], dtype=np.float64) / _half_range(
                     env.action_space
                 )
-            return super()._preprocess_action_noise(hyperparams, saved_hyperparams, env)
+            with contextlib.redirect_stdout(io.StringIO()):  # RL-Zoo prints the std in scaled units: ours above
+                return super()._preprocess_action_noise(hyperparams, saved_hyperparams, env)
+
+        def _print_noise(self, description: str) -> None:
+            if self.optimize_hyperparameters:
+                print(f"Exploration noise of the file: {description} (each trial samples its own, printed with it)")
+            else:
+                print(f"Exploration noise: {description}")
 
         def _add_decaying_noise(
             self, hyperparams: dict[str, Any], env: Any, units: str, decay: float | None, min_std: float | None
@@ -245,7 +476,7 @@ def _zoo_classes() -> dict[str, type]:
             std = hyperparams.pop("noise_std")
             noise = decaying_noise(std, env.action_space, units, decay, min_std)
             hyperparams["action_noise"] = noise
-            print(f"Applying {noise!r} (std {std} in {units} units)")
+            self._print_noise(describe_noise("decaying-normal", std, units, env.action_space, decay, min_std))
             callbacks = (
                 self.specified_callbacks if isinstance(self.specified_callbacks, list) else [self.specified_callbacks]
             )
@@ -255,6 +486,71 @@ def _zoo_classes() -> dict[str, type]:
                     "'callback: sb3_ad3.NoiseDecayCallback' to its hyperparameters"
                 )
 
+        def learn(self, model: Any) -> None:
+            self.announce_run(model)
+            super().learn(model)
+
+        def announce_run(self, model: Any) -> RunSize:
+            """Print the run's size, the torch threads, and (unless the run is short) its estimated duration."""
+            from stable_baselines3.common.callbacks import EvalCallback
+
+            evaluation = next((c for c in self.callbacks if isinstance(c, EvalCallback)), None)
+            eval_limit = _episode_limit(evaluation.eval_env) if evaluation is not None else None
+            size = run_size(
+                model,
+                self.n_timesteps,
+                evaluation.eval_freq if evaluation is not None else 0,
+                evaluation.n_eval_episodes if evaluation is not None else 0,
+                eval_limit,
+                None if isinstance(model, VirtualAgentsMixin) else _episode_limit(model.env),
+            )
+            print(f"Run size: {size.describe()}")
+            self._print_estimate(model, size, lambda rates: f"Estimated duration: {rates.describe(size)}")
+            return size
+
+        def _print_estimate(self, model: Any, size: RunSize, line: Any) -> Rates | None:
+            threads = f"{th.get_num_threads()} torch thread(s)"
+            if size.updates <= 1000 and size.max_eval_steps <= 50_000:
+                print(f"A short run ({threads}): no duration probe")
+                return None
+            if not self.estimate_duration:
+                return None
+            env, eval_env = self.create_envs(1, no_log=True), self.create_envs(1, eval_env=True)
+            try:
+                rates = probe_rates(model, env, eval_env, self.probe_seconds)
+            finally:
+                env.close()
+                eval_env.close()
+            print(f"{line(rates)}, on this machine with {threads}, from a timed probe", flush=True)
+            return rates
+
+        def announce_study(self) -> None:
+            """Before ``-optimize``: each trial's size and, from a probe of the file's settings, its duration."""
+            env = self.create_envs(1, no_log=True)
+            eval_env = self.create_envs(1, eval_env=True)
+            with _preserved_random_state():
+                model = ALGOS[self.algo](env=env, seed=self.seed, verbose=0, device=self.device, **self._hyperparams)
+            n_evaluations = self.n_evaluations or 1
+            size = run_size(
+                model, self.n_timesteps, max(self.n_timesteps // n_evaluations, 1), self.n_eval_episodes,
+                _episode_limit(eval_env), None if isinstance(model, VirtualAgentsMixin) else _episode_limit(env),
+            )
+            if isinstance(model, VirtualAgentsMixin):  # TrialEvalCallback counts iterations for them (below)
+                size = dataclasses.replace(size, evaluations=n_evaluations)
+            eval_env.close()
+            trials = f"{self.n_trials} trials" + (f", {self.n_jobs} at a time" if self.n_jobs > 1 else "")
+            print(f"Study: {trials}; each trial (the file's settings, trials sample their own): {size.describe()}")
+
+            def line(rates: Rates) -> str:
+                per_trial = sum(rates.estimate(size))
+                return (
+                    f"Estimated duration: {rates.describe(size)} per trial; {self.n_trials} trials about "
+                    f"{_format_duration(per_trial * self.n_trials)} one at a time"
+                )
+
+            self._print_estimate(model, size, line)
+            model.env.close()
+
         def objective(self, trial: Any) -> float:
             # Which worker ran the trial (several machines may share one RDB storage)
             trial.set_user_attr("worker", f"{socket.gethostname()}:{os.getpid()}")
@@ -262,6 +558,7 @@ def _zoo_classes() -> dict[str, type]:
             return super().objective(trial)
 
         def hyperparameters_optimization(self) -> None:
+            self.announce_study()
             super().hyperparameters_optimization()
             study = self._study
             if study is None:
@@ -341,6 +638,12 @@ def _trial_without_noise_has_no_noise(sample: Any) -> Any:
         hyperparams = sample(trial, n_actions, n_envs, additional_args)
         if "noise_type" in trial.params:
             hyperparams.setdefault("action_noise", None)
+            noise_type = trial.params["noise_type"]
+            description = (
+                "none" if noise_type is None
+                else f"{noise_type}, std {trial.params['noise_std']:.3g} in scaled units (a fraction of the half-range)"
+            )
+            print(trial_noise_line(trial, description))
         return hyperparams
 
     sampler._sb3_ad3 = True  # type: ignore[attr-defined]
@@ -390,32 +693,85 @@ def _peek(argv: Sequence[str]) -> argparse.Namespace:
     parser.add_argument("-conf", "--conf-file", default=None)
     parser.add_argument("-optimize", "--optimize-hyperparameters", action="store_true")
     parser.add_argument("-f", "--folder", "--log-folder", dest="folder", default=None)
+    parser.add_argument("--env-kwargs", nargs="+", default=None)
     return parser.parse_known_args(list(argv))[0]
 
 
+#: the front end's own flag of ``train`` (not passed to RL-Zoo)
+ALLOW_NO_UPDATES = "--allow-no-updates"
+#: torch threads unless ``--num-threads`` says otherwise
+DEFAULT_NUM_THREADS = 1
+
+
 def train_argv(argv: Sequence[str]) -> list[str]:
-    """``train``'s arguments with the paper's evaluation protocol as defaults on its tasks: prepended,
-    so that the user's own ``--eval-freq`` / ``--eval-episodes`` (later on the line) win."""
+    """``train``'s arguments with our defaults prepended, so that the user's own options (later on the
+    line) win: one torch thread, and the paper's evaluation protocol on its tasks."""
     peek = _peek(argv)
-    defaults: list[str] = []
+    defaults = ["--num-threads", str(DEFAULT_NUM_THREADS)]
     if uses_paper_protocol(peek.algo, peek.env, peek.conf_file) and not peek.optimize_hyperparameters:
-        defaults = ["--eval-freq", str(PAPER_EVAL_FREQ), "--eval-episodes", str(PAPER_EVAL_EPISODES)]
+        defaults += ["--eval-freq", str(PAPER_EVAL_FREQ), "--eval-episodes", str(PAPER_EVAL_EPISODES)]
     return [*defaults, *argv]
 
 
-def enjoy_argv(argv: Sequence[str]) -> list[str]:
-    """``enjoy``/``record_video`` read models from ``logs`` (where ``train`` writes) unless told otherwise
-    (RL-Zoo's default, ``rl-trained-agents``, is its Hugging Face download folder)."""
-    return list(argv) if _peek(argv).folder is not None else ["--folder", "logs", *argv]
+def enjoy_argv(argv: Sequence[str], threads: bool = True) -> list[str]:
+    """``enjoy``/``record_video``: models from ``logs`` (where ``train`` writes; RL-Zoo's default,
+    ``rl-trained-agents``, is its Hugging Face download folder), one torch thread (``threads``: enjoy
+    has the option, record_video not), and on the paper's tasks episodes of at most Runout steps, the
+    paper's evaluation length, unless ``--env-kwargs max_episode_steps:N`` says otherwise."""
+    argv = list(argv)
+    peek = _peek(argv)
+    if peek.folder is None:
+        argv = ["--folder", "logs", *argv]
+    if threads:
+        argv = ["--num-threads", str(DEFAULT_NUM_THREADS), *argv]
+    user_sets_limit = any(item.startswith("max_episode_steps:") for item in peek.env_kwargs or [])
+    if peek.env in EVAL_MAX_EPISODE_STEPS and not user_sets_limit:
+        limit = f"max_episode_steps:{EVAL_MAX_EPISODE_STEPS[peek.env]}"
+        if peek.env_kwargs is None:
+            argv += ["--env-kwargs", limit]
+        else:  # into the user's own --env-kwargs (a second one would replace it)
+            position = len(argv) - 1 - argv[::-1].index("--env-kwargs")
+            argv.insert(position + 1, limit)
+    return argv
 
 
-def _run(prog: str, argv: list[str], target: Any) -> None:
+def describe_episodes(argv: Sequence[str]) -> str:
+    """How long the episodes of ``enjoy``/``record_video`` with these (final) arguments are."""
+    peek = _peek(argv)
+    limits = [item.split(":", 1)[1] for item in peek.env_kwargs or [] if item.startswith("max_episode_steps:")]
+    if limits and peek.env in EVAL_MAX_EPISODE_STEPS and limits[-1] == str(EVAL_MAX_EPISODE_STEPS[peek.env]):
+        return (
+            f"Episodes of at most {limits[-1]} steps (Table 1's Runout, the paper's evaluation length; "
+            "--env-kwargs max_episode_steps:N to change)"
+        )
+    if limits:
+        return f"Episodes of at most {limits[-1]} steps (--env-kwargs)"
+    return "Episodes as long as the run's training env allows (its env_kwargs, else the env's own limit)"
+
+
+def _run(prog: str, argv: list[str], target: Any, help_epilog: str | None = None) -> None:
     saved = sys.argv
     sys.argv = [prog, *argv]
     try:
         target()
+    except SystemExit:
+        if help_epilog is not None and ("-h" in argv or "--help" in argv):
+            print(help_epilog)
+        raise
     finally:
         sys.argv = saved
+
+
+_TRAIN_HELP = f"""
+sb3-ad3-zoo train, on top of RL-Zoo's options above:
+  --num-threads N       torch threads; default here {DEFAULT_NUM_THREADS} (much faster on these small networks);
+                        -1 keeps torch's default
+  {ALLOW_NO_UPDATES}    run even if -n is at most learning_starts (the model would never be updated)
+  defaults on the paper's tasks: --eval-freq {PAPER_EVAL_FREQ} --eval-episodes {PAPER_EVAL_EPISODES}, eval episodes
+  of at most Runout steps; before training it prints the run's size and an estimated duration (docs/zoo.md)"""
+_ENJOY_HELP = f"""
+sb3-ad3-zoo enjoy / record_video, on top of RL-Zoo's options above: --folder logs, {DEFAULT_NUM_THREADS} torch thread
+  (enjoy: --num-threads N), episodes of at most Runout steps on the paper's tasks (--env-kwargs max_episode_steps:N)"""
 
 
 def main(argv: Sequence[str] | None = None) -> None:
@@ -433,15 +789,31 @@ def main(argv: Sequence[str] | None = None) -> None:
     if command == "train":
         from rl_zoo3.train import train
 
-        _run(prog, train_argv(rest), train)
+        manager = _zoo_classes()["ZooExperimentManager"]
+        manager.allow_no_updates = ALLOW_NO_UPDATES in rest
+        try:
+            _run(prog, train_argv([arg for arg in rest if arg != ALLOW_NO_UPDATES]), train, _TRAIN_HELP)
+        except NoUpdatesError as error:
+            raise SystemExit(f"{prog}: error: {error}") from None
+        finally:
+            manager.allow_no_updates = False
     elif command == "enjoy":
         from rl_zoo3.enjoy import enjoy
 
+        args = enjoy_argv(rest)
+        print(describe_episodes(args))
         with inference_loading():
-            _run(prog, enjoy_argv(rest), enjoy)
+            _run(prog, args, enjoy, _ENJOY_HELP)
     elif command == "record_video":
-        with inference_loading():
-            _run(prog, enjoy_argv(rest), lambda: runpy.run_module("rl_zoo3.record_video", run_name="__main__"))
+        args = enjoy_argv(rest, threads=False)
+        print(describe_episodes(args))
+        threads = th.get_num_threads()
+        th.set_num_threads(DEFAULT_NUM_THREADS)
+        try:
+            with inference_loading():
+                _run(prog, args, lambda: runpy.run_module("rl_zoo3.record_video", run_name="__main__"), _ENJOY_HELP)
+        finally:
+            th.set_num_threads(threads)
     else:
         _disable_broken_rliable()
         from rl_zoo3 import plots

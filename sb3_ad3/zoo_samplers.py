@@ -1,4 +1,4 @@
-"""Optuna search spaces of AD3, UAD3 and UDDPG for RL-Zoo's ``-optimize``.
+"""Optuna search spaces of AD3, UAD3, UDDPG and UTD3 for RL-Zoo's ``-optimize``.
 
 Each algorithm has a sampler, ``sample_<algo>_params(trial, n_actions, n_envs, additional_args)``
 (RL-Zoo's ``HYPERPARAMS_SAMPLER`` signature), and a converter, ``convert_<algo>_params(params)``
@@ -10,6 +10,7 @@ The spaces are centred on Table 1 (learning rates 1e-3, tau 0.01, gamma 0.9, bat
 Sample 200, Var_dr 0.9995). ``noise_std`` is tuned in SB3's scaled action space ([-1, 1]: a
 fraction of the half-range of each action), so one space fits every task; Table 1's "Initial
 variance" of 10.0 on an action range of +-1 is ``noise_std`` 10 there, on Pendulum (+-2) it is 5.
+Each sampled trial prints its own noise (``Trial N: exploration noise ...``).
 """
 
 from __future__ import annotations
@@ -68,11 +69,17 @@ def _convert_common(params: dict[str, Any]) -> dict[str, Any]:
     return hyperparams
 
 
-def _with_noise_object(hyperparams: dict[str, Any], n_actions: int) -> dict[str, Any]:
+def trial_noise_line(trial: optuna.Trial, description: str) -> str:
+    return f"Trial {trial.number}: exploration noise {description}"
+
+
+def _with_noise_object(hyperparams: dict[str, Any], n_actions: int, trial: optuna.Trial) -> dict[str, Any]:
     """What the sampler hands to the constructor: the noise keys replaced by the noise itself."""
     hyperparams = dict(hyperparams)
     std = hyperparams.pop("noise_std")
     decay = hyperparams.pop("noise_decay")
+    print(trial_noise_line(trial, f"decaying-normal, std {std:.3g} in scaled units (a fraction of the half-range); "
+                                  f"std x {decay:g} per update"))
     del hyperparams["noise_type"], hyperparams["noise_std_units"], hyperparams["noise_min_std"]
     hyperparams["action_noise"] = DecayingNormalActionNoise(sigma=np.full(n_actions, std), decay=decay)
     return hyperparams
@@ -90,6 +97,10 @@ def convert_uddpg_params(params: dict[str, Any]) -> dict[str, Any]:
     return _convert_common(params)
 
 
+def convert_utd3_params(params: dict[str, Any]) -> dict[str, Any]:
+    return _convert_common(params)
+
+
 def sample_ad3_params(trial: optuna.Trial, n_actions: int, n_envs: int, additional_args: dict) -> dict[str, Any]:
     """AD3: the shared space, the weight head, and the minibatch size (Table 1 "Batch" = 200).
     The replay memory and learning_starts stay those of the YAML entry (or ``-params``)."""
@@ -98,7 +109,7 @@ def sample_ad3_params(trial: optuna.Trial, n_actions: int, n_envs: int, addition
         **_sample_weight_head(trial),
         "batch_size": trial.suggest_categorical("batch_size", [64, 128, 200, 256, 512]),
     }
-    return _with_noise_object(convert_ad3_params(params), n_actions)
+    return _with_noise_object(convert_ad3_params(params), n_actions, trial)
 
 
 def sample_uad3_params(trial: optuna.Trial, n_actions: int, n_envs: int, additional_args: dict) -> dict[str, Any]:
@@ -109,14 +120,24 @@ def sample_uad3_params(trial: optuna.Trial, n_actions: int, n_envs: int, additio
         **_sample_weight_head(trial),
         "n_samples": trial.suggest_categorical("n_samples", [50, 100, 200, 400]),
     }
-    return _with_noise_object(convert_uad3_params(params), n_actions)
+    return _with_noise_object(convert_uad3_params(params), n_actions, trial)
 
 
 def sample_uddpg_params(trial: optuna.Trial, n_actions: int, n_envs: int, additional_args: dict) -> dict[str, Any]:
     """UDDPG: the shared space and the number of virtual agents (no weight head)."""
     params = {**_sample_common(trial), "n_samples": trial.suggest_categorical("n_samples", [50, 100, 200, 400])}
-    return _with_noise_object(convert_uddpg_params(params), n_actions)
+    return _with_noise_object(convert_uddpg_params(params), n_actions, trial)
 
 
-SAMPLERS = {"ad3": sample_ad3_params, "uad3": sample_uad3_params, "uddpg": sample_uddpg_params}
-CONVERTERS = {"ad3": convert_ad3_params, "uad3": convert_uad3_params, "uddpg": convert_uddpg_params}
+def sample_utd3_params(trial: optuna.Trial, n_actions: int, n_envs: int, additional_args: dict) -> dict[str, Any]:
+    """UTD3: as UDDPG (TD3's policy_delay and target smoothing stay those of the YAML entry)."""
+    params = {**_sample_common(trial), "n_samples": trial.suggest_categorical("n_samples", [50, 100, 200, 400])}
+    return _with_noise_object(convert_utd3_params(params), n_actions, trial)
+
+
+SAMPLERS = {
+    "ad3": sample_ad3_params, "uad3": sample_uad3_params, "uddpg": sample_uddpg_params, "utd3": sample_utd3_params,
+}
+CONVERTERS = {
+    "ad3": convert_ad3_params, "uad3": convert_uad3_params, "uddpg": convert_uddpg_params, "utd3": convert_utd3_params,
+}

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import math
 import re
 import shlex
@@ -17,6 +19,7 @@ import yaml
 
 pytest.importorskip("rl_zoo3")
 
+from gymnasium import spaces
 from rl_zoo3.hyperparams_opt import HYPERPARAMS_CONVERTER, HYPERPARAMS_SAMPLER
 from rl_zoo3.utils import ALGOS
 from stable_baselines3.common.noise import NormalActionNoise
@@ -25,6 +28,7 @@ from sb3_ad3 import (
     AD3,
     UAD3,
     UDDPG,
+    UTD3,
     DecayingNormalActionNoise,
     zoo,
 )
@@ -52,7 +56,7 @@ MAX_EPS = {
     "Pendulum-v1": 200,
 }
 REPLAY_ALGOS = ("ad3", "td3", "ddpg")
-UNBIASED_ALGOS = ("uad3", "uddpg")
+UNBIASED_ALGOS = ("uad3", "uddpg", "utd3")
 ALL_FILES = REPLAY_ALGOS + UNBIASED_ALGOS
 # Every key of our files that the paper does not give, and how its comment must say so
 NOT_FROM_PAPER = (
@@ -79,7 +83,10 @@ def manager(tmp_path: Path, algo: str, env_id: str, hyperparams: dict[str, Any] 
     kwargs.setdefault("seed", 0)
     kwargs.setdefault("verbose", 0)
     kwargs.setdefault("log_interval", -1)  # rl_zoo3.train passes -1 (no change)
-    return manager_class(argparse.Namespace(), algo, env_id, str(tmp_path), hyperparams=hyperparams, **kwargs)
+    exp = manager_class(argparse.Namespace(), algo, env_id, str(tmp_path), hyperparams=hyperparams, **kwargs)
+    exp.allow_no_updates = True  # most tests here shrink -n below the file's learning_starts
+    exp.estimate_duration = False
+    return exp
 
 
 def run_zoo(command_line: str) -> None:
@@ -96,8 +103,8 @@ def config_of(run_folder: Path, env_id: str) -> dict[str, Any]:
 
 
 def test_registered_in_rl_zoo():
-    assert ALGOS["ad3"] is AD3 and ALGOS["uad3"] is UAD3 and ALGOS["uddpg"] is UDDPG
-    for algo in ("ad3", "uad3", "uddpg"):
+    assert ALGOS["ad3"] is AD3 and ALGOS["uad3"] is UAD3 and ALGOS["uddpg"] is UDDPG and ALGOS["utd3"] is UTD3
+    for algo in ("ad3", "uad3", "uddpg", "utd3"):
         assert HYPERPARAMS_SAMPLER[algo] is SAMPLERS[algo]
         assert HYPERPARAMS_CONVERTER[algo] is CONVERTERS[algo]
     import rl_zoo3.train
@@ -129,11 +136,50 @@ def test_paper_protocol_defaults():
     parser.add_argument("--eval-episodes", type=int)
     parsed, _ = parser.parse_known_args(argv)
     assert parsed.eval_freq == 100 and parsed.eval_episodes == 100  # the user's value wins, the rest is the paper's
-    assert zoo.train_argv(["--algo", "td3", "--env", "HalfCheetah-v4"]) == ["--algo", "td3", "--env", "HalfCheetah-v4"]
+    one_thread = ["--num-threads", "1"]
+    assert zoo.train_argv(["--algo", "td3", "--env", "HalfCheetah-v4"]) == [*one_thread, "--algo", "td3", "--env",
+                                                                           "HalfCheetah-v4"]
     assert "--eval-freq" not in zoo.train_argv(["--algo", "td3", "--env", "Pendulum-v1", "--conf-file", "zoo"])
     assert "--eval-episodes" not in zoo.train_argv(["--algo", "ad3", "--env", "Pendulum-v1", "-optimize"])
-    assert zoo.enjoy_argv(["--algo", "ad3"])[:2] == ["--folder", "logs"]
-    assert zoo.enjoy_argv(["--algo", "ad3", "-f", "x"]) == ["--algo", "ad3", "-f", "x"]
+    assert zoo.enjoy_argv(["--algo", "ad3"], threads=False)[:2] == ["--folder", "logs"]
+    assert zoo.enjoy_argv(["--algo", "ad3", "-f", "x"], threads=False) == ["--algo", "ad3", "-f", "x"]
+
+
+def test_one_torch_thread_unless_told_otherwise():
+    """rl_zoo3's own parsers read the final arguments: 1 thread by default, the user's --num-threads wins."""
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--num-threads", type=int, default=-1)  # rl_zoo3.train's and rl_zoo3.enjoy's option
+    for build in (zoo.train_argv, zoo.enjoy_argv):
+        assert parser.parse_known_args(build(["--algo", "ad3", "--env", "Pendulum-v1"]))[0].num_threads == 1
+        assert parser.parse_known_args(build(["--algo", "ad3", "--num-threads", "3"]))[0].num_threads == 3
+        assert parser.parse_known_args(build(["--algo", "ad3", "--num-threads", "-1"]))[0].num_threads == -1
+
+
+def test_help_documents_the_front_ends_defaults(capsys):
+    with pytest.raises(SystemExit):
+        run_zoo("train --help")
+    out = capsys.readouterr().out
+    assert "--n-timesteps" in out  # RL-Zoo's own help, then ours
+    assert re.search(r"--num-threads N\s+torch threads; default here 1", out) and "--allow-no-updates" in out
+    run_zoo("--help")
+    out = capsys.readouterr().out
+    assert "One torch thread" in out and "sb3_ad3/hyperparams/" in out
+    assert "record_video --algo ad3 --env Pendulum-v1 -n 200" in out
+
+
+def test_enjoy_episodes_are_runout_on_the_papers_tasks():
+    def limit(argv):
+        parsed = zoo._peek(zoo.enjoy_argv(argv))
+        return parsed.env_kwargs
+
+    assert limit(["--algo", "ad3", "--env", "Pendulum-v1"]) == ["max_episode_steps:100"]  # Runout, not gym's 200
+    assert limit(["--env", "AD3/CartPoleContinuous-v0"]) == ["max_episode_steps:1000"]
+    # the user's other env kwargs are kept (a second --env-kwargs would replace them), the user's limit wins
+    assert limit(["--env", "Pendulum-v1", "--env-kwargs", "g:9.0", "-n", "5"]) == ["max_episode_steps:100", "g:9.0"]
+    assert limit(["--env", "Pendulum-v1", "--env-kwargs", "max_episode_steps:7"]) == ["max_episode_steps:7"]
+    assert limit(["--env", "HalfCheetah-v4"]) is None
+    assert "Runout" in zoo.describe_episodes(zoo.enjoy_argv(["--env", "Pendulum-v1"]))
+    assert "at most 7 steps" in zoo.describe_episodes(["--env", "Pendulum-v1", "--env-kwargs", "max_episode_steps:7"])
 
 
 def test_eval_env_has_runout_limit(tmp_path):
@@ -181,7 +227,9 @@ def test_file_is_table_1(algo):
             assert not {"buffer_size", "batch_size", "learning_starts"} & set(entry), env_id
         if algo in ("td3", "ddpg"):
             assert entry["callback"] == "sb3_ad3.NoiseDecayCallback", env_id
-        if algo == "td3":
+        else:
+            assert "callback" not in entry, env_id  # they decay the noise themselves
+        if algo in ("td3", "utd3"):
             assert (entry["policy_delay"], entry["target_policy_noise"], entry["target_noise_clip"]) == (2, 0.2, 0.5)
 
 
@@ -254,6 +302,84 @@ def test_noise_keys(tmp_path):
         manager(tmp_path, "ad3", "Pendulum-v1", hyperparams={"noise_type": "normal"}).setup_experiment()
 
 
+# --- before a run: its size, its duration, and no run without updates ------------------------------
+
+
+def test_run_size_of_table_1_budgets(tmp_path):
+    """Counted from the files: AD3 on Pendulum-v1 (memory 30,000 + Train_num 800,000) and UTD3 on a maze
+    (800,000 iterations of 200 agents), both with the paper's evaluation (every 500 updates, 100 episodes)."""
+    exp = manager(tmp_path / "ad3", "ad3", "Pendulum-v1", n_timesteps=-1, eval_freq=500, n_eval_episodes=100)
+    model, _ = exp.setup_experiment()
+    size = exp.announce_run(model)
+    assert (size.timesteps, size.warmup_steps, size.update_steps, size.updates) == (830_000, 30_000, 800_000, 800_000)
+    assert (size.evaluations, size.eval_episodes, size.eval_episode_steps) == (1660, 100, 100)  # Runout
+    assert size.train_episode_steps == 200 and size.max_eval_steps == 16_600_000  # Max_EPS
+    exp = manager(tmp_path / "utd3", "utd3", "AD3/Maze1-v1", n_timesteps=-1, eval_freq=500, n_eval_episodes=100)
+    model, _ = exp.setup_experiment()
+    size = exp.announce_run(model)
+    assert (size.timesteps, size.warmup_steps, size.updates, size.n_samples) == (160_000_000, 0, 800_000, 200)
+    assert (size.evaluations, size.eval_episode_steps) == (1600, 100)
+    assert "800,000 iterations of 200 virtual agents" in size.describe()
+    # a duration from rates: 30,000 x 1 ms + 800,000 x 2 ms training, 16.6 M x 0.1 ms evaluation at most
+    ad3_size = zoo.run_size(AD3("MlpPolicy", "Pendulum-v1", learning_starts=30_000, buffer_size=1), 830_000, 500,
+                            100, 100)
+    assert zoo.Rates(1e-3, 2e-3, 1e-4).estimate(ad3_size) == pytest.approx((30.0 + 1600.0, 1660.0))
+    description = zoo.Rates(1e-3, 2e-3, 1e-4).describe(ad3_size)
+    assert description.startswith("about 55 min: training 27 min, evaluation at most 28 min")
+
+
+def test_size_and_estimate_print_before_the_first_update(tmp_path, capsys, monkeypatch):
+    """The file's full budget: the size and a probed duration are printed before learn() starts, and the
+    probe leaves the model and the global random generators as they were."""
+    exp = manager(tmp_path, "ad3", "Pendulum-v1", n_timesteps=-1, eval_freq=500, n_eval_episodes=100)
+    exp.estimate_duration, exp.probe_seconds = True, 0.3
+    model, _ = exp.setup_experiment()
+    capsys.readouterr()
+    printed_before_learning = []
+    from rl_zoo3.exp_manager import ExperimentManager
+
+    monkeypatch.setattr(ExperimentManager, "learn", lambda *_: printed_before_learning.append(capsys.readouterr().out))
+    parameters = [p.clone() for p in model.policy.parameters()]
+    rng = th.get_rng_state(), np.random.get_state()[1].copy()
+    exp.learn(model)
+    (out,) = printed_before_learning
+    assert "Run size: 830,000 timesteps" in out
+    estimate = re.search(r"Estimated duration: about ([\d.]+) (s|min|h|days): training .*, evaluation at most .* "
+                         r"\(([\d.]+) ms per step with an update, (\d+) us per evaluation step\), on this machine "
+                         r"with 1 torch thread\(s\), from a timed probe", out)
+    assert estimate, out
+    assert 0.05 < float(estimate.group(3)) < 1000 and 1 <= int(estimate.group(4)) < 100_000
+    assert th.equal(th.get_rng_state(), rng[0]) and (np.random.get_state()[1] == rng[1]).all()
+    assert all(th.equal(p, q) for p, q in zip(model.policy.parameters(), parameters, strict=True))
+    assert model.num_timesteps == 0 and model.replay_buffer.size() == 0 and model.action_noise.num_updates == 0
+
+
+def test_refuses_a_run_without_updates(tmp_path, capsys):
+    with pytest.raises(SystemExit, match=r"-n 1000 is at most learning_starts=30000 .* -params learning_starts:100\b"):
+        run_zoo(f"train --algo ad3 --env Pendulum-v1 -n 1000 --eval-freq -1 -f {tmp_path}")
+    with pytest.raises(SystemExit, match=r"-n 100 is less than one iteration of utd3 \(n_samples=200"):
+        run_zoo(f"train --algo utd3 --env AD3/Maze1-v1 -n 100 --eval-freq -1 -f {tmp_path}")
+    assert not (tmp_path / "ad3").exists() or not list((tmp_path / "ad3").glob("*/*.zip"))
+    # asked for explicitly: it runs, with a warning
+    run_zoo(f"train --algo td3 --env Pendulum-v1 -n 50 -params buffer_size:100 --eval-freq -1 -f {tmp_path} "
+            "--allow-no-updates")
+    assert "running anyway (--allow-no-updates)" in capsys.readouterr().err
+    assert ALGOS["td3"].load(tmp_path / "td3" / "Pendulum-v1_1" / "Pendulum-v1.zip")._n_updates == 0
+    assert zoo._zoo_classes()["ZooExperimentManager"].allow_no_updates is False  # for this run only
+
+
+def test_noise_is_described_once_in_its_own_units():
+    box = spaces.Box(-2, 2, (1,))
+    assert zoo.describe_noise("decaying-normal", 10.0, "action", box, 0.9995) == (
+        "decaying-normal, std 10 in action units, actions in [-2, 2]; std x 0.9995 per update"
+    )
+    assert zoo.describe_noise("normal", [0.1, 0.2], "scaled", spaces.Box(-1, 1, (2,))) == (
+        "normal, std [0.1, 0.2] in scaled units (a fraction of the half-range), actions in [-1, 1]"
+    )
+    floor = zoo.describe_noise("decaying-normal", 1.0, "scaled", box, None, 0.1)
+    assert floor.endswith("x 0.9995 per update, floor 0.1")
+
+
 # --- the commands, end to end --------------------------------------------------------------------
 
 
@@ -261,14 +387,29 @@ def test_noise_keys(tmp_path):
 def ad3_run(tmp_path_factory) -> Path:
     """``train --algo ad3 --env Pendulum-v1`` from our YAML, short, with the paper's evaluation."""
     logs = tmp_path_factory.mktemp("logs")
-    run_zoo(
-        "train --algo ad3 --env Pendulum-v1 -n 600 -params learning_starts:100 buffer_size:600 "
-        f"--eval-freq 300 --eval-episodes 2 --seed 0 -f {logs} --num-threads 1"
-    )
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        run_zoo(
+            "train --algo ad3 --env Pendulum-v1 -n 600 -params learning_starts:100 buffer_size:600 "
+            f"--eval-freq 300 --eval-episodes 2 --seed 0 -f {logs}"
+        )
+    (logs / "stdout.txt").write_text(out.getvalue())
     return logs
 
 
-def test_train_ad3_from_our_yaml(ad3_run, capsys):
+def test_train_ad3_from_our_yaml(ad3_run):
+    out = (ad3_run / "stdout.txt").read_text()
+    # the size before training; a short run is not probed
+    assert (
+        "Run size: 600 timesteps = 100 steps filling the replay memory (learning_starts) + 500 steps with 500 updates; "
+        "training episodes of at most 200 steps; 2 evaluations x 2 episodes of at most 100 steps "
+        "(up to 400 evaluation steps)\nA short run (1 torch thread(s)): no duration probe"
+    ) in out
+    assert out.index("Run size") < out.index("Eval num_timesteps=300")
+    # the noise, once, in the file's units
+    noise = "Exploration noise: decaying-normal, std 10 in action units, actions in [-2, 2]; std x 0.9995 per update\n"
+    assert out.count(noise) == 1
+    assert "DecayingNormalActionNoise(" not in out and "Applying" not in out
     run = ad3_run / "ad3" / "Pendulum-v1_1"
     assert (run / "Pendulum-v1.zip").is_file()
     config = config_of(run, "Pendulum-v1")
@@ -291,10 +432,13 @@ def test_enjoy_loads_ad3_with_one_slot_buffer(ad3_run, monkeypatch, capsys):
         return model
 
     monkeypatch.setattr(AD3, "load", classmethod(spy))
-    run_zoo(f"enjoy --algo ad3 --env Pendulum-v1 -f {ad3_run} --no-render -n 250 --num-threads 1")
+    run_zoo(f"enjoy --algo ad3 --env Pendulum-v1 -f {ad3_run} --no-render -n 250")
     assert seen["buffer_size"] == 1 and seen["buffer"] == 1  # RL-Zoo does this only for the algorithms it lists
     out = capsys.readouterr().out
     assert "Episode Reward" in out and "Mean reward" in out
+    # the paper's evaluation episodes (Runout 100), as in train's evaluations, not gymnasium's 200
+    assert out.startswith("Episodes of at most 100 steps (Table 1's Runout, the paper's evaluation length")
+    assert out.count("Episode Length 100") == 2
     assert ALGOS["ad3"] is AD3  # restored after enjoy
 
 
@@ -360,7 +504,7 @@ def test_samplers_match_converters():
         assert converted == sampled, algo
         assert math.isclose(sampled["gamma"], 0.9)
         assert sampled["policy_kwargs"]["net_arch"] == [400, 300]
-        ctor = {"ad3": AD3, "uad3": UAD3, "uddpg": UDDPG}[algo]
+        ctor = {"ad3": AD3, "uad3": UAD3, "uddpg": UDDPG, "utd3": UTD3}[algo]
         ctor("MlpPolicy", "AD3/Maze1-v1", **sampled)  # every key is a constructor argument
 
 
@@ -384,6 +528,12 @@ def test_optimize_two_jobs_journal_and_reload(tmp_path, capsys):
     assert all(np.isfinite(trial.value) for trial in complete)  # evaluated, not RL-Zoo's -inf
     best = study.best_trial
     assert f"Best trial number: {best.number}" in out
+    # the study's size first; the file's noise said to be the file's; each trial's own noise
+    assert "Study: 4 trials, 2 at a time; each trial (the file's settings, trials sample their own): 1,600 " in out
+    assert "Exploration noise of the file: decaying-normal, std 10 in action units" in out
+    for trial in complete:
+        std = trial.params["noise_std"]
+        assert f"Trial {trial.number}: exploration noise decaying-normal, std {std:.3g} in scaled units" in out
     run_zoo(
         f"train --algo uad3 --env AD3/Maze1-v1 -n 800 --storage {storage} --study-name maze "
         f"--trial-id {best.number} --eval-freq -1 -f {tmp_path}/reload --num-threads 1"
