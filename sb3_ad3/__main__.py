@@ -76,6 +76,8 @@ def main(argv: list[str] | None = None) -> None:
     eval_env = Monitor(gym.make(args.env))
     eval_env.reset(seed=args.seed + 1000)
     mean_return, std_return = evaluate_policy(model, eval_env, n_eval_episodes=args.eval_episodes)
+    limit = eval_env.spec.max_episode_steps if eval_env.spec is not None else None
+    episodes = f"episodes of at most {limit} steps (the env's own limit)" if limit else "episodes (no step limit)"
     model.save(args.save_path)
     path = os.path.abspath(args.save_path if args.save_path.endswith(".zip") else args.save_path + ".zip")
     print(f"Trained in {elapsed:.0f} s ({model._n_updates / max(elapsed, 1e-9):.0f} updates/s)")
@@ -85,11 +87,15 @@ def main(argv: list[str] | None = None) -> None:
         with th.no_grad():
             weight = model.weight(states)
         print(
-            f"Weight lambda(s) at the end, over {len(weight)} replay states: mean {weight.mean():.3f}, "
-            f"std {weight.std():.3f}; Sign (eq. 8) was +1 in {100 * logged['train/sign_positive_frac']:.1f}% "
-            f"of all {model._n_updates} updates"
+            f"Weight lambda(s) at the end (the actor ascends (1 - lambda) Q1 + lambda Q2 [eq. 6]), over "
+            f"{len(weight)} replay states: mean {weight.mean():.3f}, std {weight.std():.3f}"
         )
-    print(f"Mean return over {args.eval_episodes} episodes: {mean_return:.1f} +/- {std_return:.1f}")
+        print(
+            f"In {100 * logged['train/sign_positive_frac']:.1f}% of all {model._n_updates} updates the weight moved "
+            "towards the smaller critic (the pessimistic choice, as TD3's min), in the rest towards the larger "
+            "[Sign = +1 in eq. 8]"
+        )
+    print(f"Mean return over {args.eval_episodes} {episodes}: {mean_return:.1f} +/- {std_return:.1f}")
     print(f"Model saved to {path}")
 
 
