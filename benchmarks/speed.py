@@ -5,15 +5,21 @@
    ``policy_delay=2`` (TD3's schedule) for a like-for-like count of actor updates.
    Two numbers each: ``train()`` alone on a filled replay buffer, and ``learn()`` with one env
    step per update (what a user sees).
-2. One UAD3 iteration (N virtual agents: sampling, actions, batched step, one AD3 update)
+2. bfloat16 (``AD3(precision="bf16")``, see ``sb3_ad3.common.precision``) beside fp32 AD3 and
+   fp32 TD3, and, for fairness, the plain wrapper: ``train()`` under ``torch.autocast`` in bf16 (its
+   cache off: with it on, the optimizers' in-place steps would leave the passes on stale weights)
+   for TD3 (``TD3-autocast``) and for fp32 AD3 (``AD3-autocast``).
+3. One UAD3 iteration (N virtual agents: sampling, actions, batched step, one AD3 update)
    against one AD3 update at batch N, and UDDPG against SB3's DDPG likewise.
 
 Repeats are interleaved (A, B, A, B, ...) so that load from other processes hits both alike;
-the ratio of medians is reported.
+the ratio of medians is reported, with the load averages of the machine (other processes) before
+and after.
 
     python benchmarks/speed.py                       # [64,64], [256,256], [400,300], batch 256
     python benchmarks/speed.py --arch 256,256 --batch 100 --updates 500 --repeats 5
-    python benchmarks/speed.py --out benchmarks/results/speed.csv
+    python benchmarks/speed.py --out benchmarks/results/speed.csv --txt benchmarks/results/speed.txt
+    python benchmarks/speed.py --arch 400,300 --only-bf16                 # the bf16 comparison alone
 """
 
 from __future__ import annotations
@@ -33,12 +39,29 @@ from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from sb3_ad3 import AD3, UAD3, UDDPG
 
+
+def under_autocast(cls: type[OffPolicyAlgorithm]) -> type[OffPolicyAlgorithm]:
+    """``cls`` whose ``train()`` runs under ``torch.autocast`` in bf16, cache off (the plain wrapper)."""
+
+    class Autocast(cls):  # type: ignore[valid-type, misc]
+        def train(self, gradient_steps: int, batch_size: int = 100) -> None:
+            with th.autocast(device_type=self.device.type, dtype=th.bfloat16, cache_enabled=False):
+                super().train(gradient_steps, batch_size)
+
+    Autocast.__name__ = f"{cls.__name__}Autocast"
+    return Autocast
+
+
 ALGOS: dict[str, Callable[..., OffPolicyAlgorithm]] = {
     "TD3": TD3,
     "AD3": AD3,
     "AD3(delay=2)": lambda *a, **k: AD3(*a, policy_delay=2, **k),
     "DDPG": DDPG,
+    "AD3-bf16": lambda *a, **k: AD3(*a, precision="bf16", **k),
+    "TD3-autocast": under_autocast(TD3),
+    "AD3-autocast": under_autocast(AD3),
 }
+BF16 = ["TD3", "TD3-autocast", "AD3", "AD3-autocast", "AD3-bf16"]
 UNBIASED: dict[str, Callable[..., OffPolicyAlgorithm]] = {"UAD3": UAD3, "UDDPG": UDDPG}
 
 
@@ -100,30 +123,48 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=1, help="torch threads (1 is fastest for small MLPs)")
     parser.add_argument("--n-samples", type=int, default=200, help="N of the unbiased comparison (Table 1: 200)")
     parser.add_argument("--skip-unbiased", action="store_true", help="only AD3 against TD3")
+    parser.add_argument("--only-bf16", action="store_true", help="only the bfloat16 comparison (2.)")
     parser.add_argument("--out", help="optional CSV file to append the results to")
+    parser.add_argument("--txt", help="optional text file to write the printed table to")
     args = parser.parse_args()
     th.set_num_threads(args.threads)
     archs = [[int(x) for x in a.split(",")] for a in (args.arch or ["64,64", "256,256", "400,300"])]
 
     rows = []
-    print(f"torch {th.__version__}, {args.threads} thread(s), {platform.processor() or 'cpu'}, {os.cpu_count()} cpus")
+    lines: list[str] = []
+
+    def say(line: str) -> None:
+        print(line, flush=True)
+        lines.append(line)
+
+    def load() -> str:
+        return "load average " + ", ".join(f"{x:.2f}" for x in os.getloadavg()) + " (1, 5, 15 min)"
+
+    say(f"torch {th.__version__}, {args.threads} thread(s), {platform.processor() or 'cpu'}, {os.cpu_count()} cpus")
+    say(f"start: {load()}")
     header = ("comparison", "net_arch", "batch", "mode", "A upd/s", "B upd/s", "A/B")
-    print(" | ".join(f"{h:>{w}}" for h, w in zip(header, (22, 10, 5, 5, 8, 8, 5), strict=True)))
+    say(" | ".join(f"{h:>{w}}" for h, w in zip(header, (26, 10, 5, 5, 8, 8, 5), strict=True)))
 
     def report(a: str, b: str, arch: list[int], batch: int, mode: str, rates: dict[str, float]) -> None:
         ratio = rates[a] / rates[b]
         label = f"{a} / {b}"
-        print(f"{label:>22} | {arch!s:>10} | {batch:5d} | {mode:>5} | {rates[a]:8.1f} | {rates[b]:8.1f} | {ratio:5.2f}")
+        say(f"{label:>26} | {arch!s:>10} | {batch:5d} | {mode:>5} | {rates[a]:8.1f} | {rates[b]:8.1f} | {ratio:5.2f}")
         rows.append(dict(a=a, b=b, net_arch=str(arch), batch=batch, mode=mode, threads=args.threads,
                          a_updates_per_s=round(rates[a], 2), b_updates_per_s=round(rates[b], 2),
                          ratio=round(ratio, 3), machine=platform.node(), cpus=os.cpu_count()))
 
-    for arch in archs:
+    for arch in archs if not args.only_bf16 else []:
         for mode in ("train", "learn"):
             rates = compare(["TD3", "AD3", "AD3(delay=2)"], mode, arch, args, args.batch)
             report("AD3", "TD3", arch, args.batch, mode, rates)
             report("AD3(delay=2)", "TD3", arch, args.batch, mode, rates)
-    if not args.skip_unbiased:
+    for arch in archs:
+        for mode in ("train", "learn"):
+            rates = compare(BF16, mode, arch, args, args.batch)
+            for a, b in (("AD3-bf16", "TD3"), ("AD3-bf16", "TD3-autocast"), ("AD3-bf16", "AD3"),
+                         ("AD3-bf16", "AD3-autocast"), ("TD3-autocast", "TD3")):
+                report(a, b, arch, args.batch, mode, rates)
+    if not args.skip_unbiased and not args.only_bf16:
         arch = archs[min(1, len(archs) - 1)]
         n = args.n_samples
         for a, b in (("UAD3", "AD3"), ("UDDPG", "DDPG")):
@@ -131,6 +172,10 @@ def main() -> None:
             train_only = compare([b], "train", arch, args, n)
             report(a, b, arch, n, "learn", learn)
             report(a, b + " train()", arch, n, "mixed", {a: learn[a], b + " train()": train_only[b]})
+    say(f"end: {load()}")
+    if args.txt:
+        with open(args.txt, "w") as f:
+            f.write("\n".join(lines) + "\n")
     if args.out:
         os.makedirs(os.path.dirname(args.out) or ".", exist_ok=True)
         new = not os.path.exists(args.out)

@@ -6,6 +6,7 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, Schedule
 
 from sb3_ad3.ad3.ad3 import AD3, SignRule
+from sb3_ad3.common.precision import Precision
 from sb3_ad3.common.virtual_agents import VIRTUAL_AGENT_SETTINGS, VirtualAgentsMixin
 from sb3_ad3.uad3.policies import AD3Policy, CnnPolicy, MlpPolicy, MultiInputPolicy
 
@@ -38,6 +39,7 @@ class UAD3(VirtualAgentsMixin, AD3):
     :param target_policy_noise: see AD3
     :param target_noise_clip: see AD3
     :param sign_rule: see AD3
+    :param precision: ``"fp32"`` or ``"bf16"`` network passes in the update; see AD3
     :param stats_window_size: Window size for the rollout logging
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
     :param policy_kwargs: additional arguments to be passed to the policy on creation
@@ -68,6 +70,7 @@ class UAD3(VirtualAgentsMixin, AD3):
         target_policy_noise: float = 0.0,
         target_noise_clip: float = 0.0,
         sign_rule: SignRule = "text",
+        precision: Precision = "fp32",
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
         policy_kwargs: dict[str, Any] | None = None,
@@ -90,6 +93,7 @@ class UAD3(VirtualAgentsMixin, AD3):
             target_policy_noise=target_policy_noise,
             target_noise_clip=target_noise_clip,
             sign_rule=sign_rule,
+            precision=precision,
             stats_window_size=stats_window_size,
             tensorboard_log=tensorboard_log,
             policy_kwargs=policy_kwargs,

@@ -7,11 +7,12 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, Schedule
 
 from sb3_ad3.ad3.ad3 import _check_hyperparameters
+from sb3_ad3.common.precision import AutocastTrainMixin, Precision, check_precision
 from sb3_ad3.common.virtual_agents import VIRTUAL_AGENT_SETTINGS, VirtualAgentsMixin
 from sb3_ad3.uddpg.policies import CnnPolicy, MlpPolicy, MultiInputPolicy, TD3Policy
 
 
-class UDDPG(VirtualAgentsMixin, DDPG):
+class UDDPG(AutocastTrainMixin, VirtualAgentsMixin, DDPG):
     """
     Unbiased DDPG (UDDPG): SB3's DDPG update (one critic, actor every iteration, no target
     noise) on IID virtual agents instead of a replay buffer, the baseline of the paper's
@@ -29,6 +30,8 @@ class UDDPG(VirtualAgentsMixin, DDPG):
     :param gamma: the discount factor; Table 1: 0.9
     :param action_noise: exploration noise, e.g. :class:`sb3_ad3.DecayingNormalActionNoise`
         (decayed per update here, as Table 1's Var_dr)
+    :param precision: ``"fp32"`` (default) or ``"bf16"``: DDPG's update under ``torch.autocast`` in bf16
+        (``sb3_ad3.common.precision.AutocastTrainMixin``); no native bf16 warns once and runs fp32
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
     :param policy_kwargs: additional arguments to be passed to the policy on creation
     :param verbose: Verbosity level
@@ -53,6 +56,7 @@ class UDDPG(VirtualAgentsMixin, DDPG):
         tau: float = 0.01,
         gamma: float = 0.9,
         action_noise: ActionNoise | None = None,
+        precision: Precision = "fp32",
         tensorboard_log: str | None = None,
         policy_kwargs: dict[str, Any] | None = None,
         verbose: int = 0,
@@ -65,6 +69,7 @@ class UDDPG(VirtualAgentsMixin, DDPG):
             batch_size=1, tau=tau, gamma=gamma, policy_delay=1, target_policy_noise=0.0,
             target_noise_clip=0.0, sign_rule="text",
         )
+        check_precision(precision)
         super().__init__(
             policy,
             env,
@@ -82,6 +87,7 @@ class UDDPG(VirtualAgentsMixin, DDPG):
             _init_setup_model=False,
             **VIRTUAL_AGENT_SETTINGS,  # type: ignore[arg-type]
         )
+        self.precision = precision
         self._setup_virtual_agents(n_samples)
         if _init_setup_model:
             self._setup_model()

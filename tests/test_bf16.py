@@ -1,0 +1,279 @@
+"""AD3 with precision="bf16": the hand-checked update within bf16's precision, the settings kept, fp32 untouched.
+
+Tolerance. bf16 keeps 8 significant bits: every rounding is off by at most u = 2**-8 relatively.
+The master weights stay fp32 and only the gradients come from bf16 passes, so what can be off is
+each parameter's change in this update (lr * gradient), not the parameter itself. The longest
+path is the actor's gradient (eq. 6): the critic's forward (input, weight, hidden activation
+rounded), its backward to the action (gradient and result rounded) and the actor's own forward
+(input, weight, hidden activation): 8 roundings, each adding at most u to the relative error of
+each term. Sums of terms of mixed signs can lose more relative precision than their terms, so
+each change is allowed twice that, ``ROUNDINGS * u`` = 16 u (6%) of the largest change of its tensor.
+Each mutation below changes the update by about the size of the change itself (a flipped sign
+doubles it), an order of magnitude above that.
+"""
+
+import copy
+import pickle
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch as th
+from stable_baselines3.common.type_aliases import ReplayBufferSamples
+from test_ad3_update import make_batch, make_model, reference_step
+
+import sb3_ad3.ad3.ad3 as ad3_module
+import sb3_ad3.common.precision as precision_module
+from sb3_ad3 import AD3, UAD3, UDDPG
+from sb3_ad3.common.precision import LowPrecisionCasts, mlp_forward, resolve_dtype
+
+U = 2.0**-8  # bf16's unit roundoff (8 significant bits)
+ROUNDINGS = 16  # 2 x the 8 roundings of the longest path
+NETWORKS = ("actor", "actor_target", "critic", "critic_target", "weight", "weight_target")
+
+needs_bf16 = pytest.mark.skipif(
+    not precision_module.has_fast_bf16(th.device("cpu")), reason="this CPU has no native bf16 (AMX/AVX512-BF16)"
+)
+
+
+def bf16_model(sign_rule: str = "text", weight_type: str = "state") -> AD3:
+    model = make_model(sign_rule, weight_type)
+    model.precision = "bf16"
+    return model
+
+
+def assert_changes_close(model: AD3, before: dict, expected: dict, names=NETWORKS) -> None:
+    """Each parameter's change in the update, against the reference's, within ROUNDINGS * u of the
+    largest change of that tensor."""
+    for name in names:
+        for (pname, p), q, p0 in zip(
+            getattr(model, name).named_parameters(), expected[name].parameters(), before[name].parameters(), strict=True
+        ):
+            change, reference_change = (p - p0).detach(), (q - p0).detach()
+            tol = ROUNDINGS * U * float(reference_change.abs().max()) + 1e-7
+            error = float((change - reference_change).abs().max())
+            assert error <= tol, f"{name}.{pname}: change off by {error:.3g} > {tol:.3g}"
+
+
+def snapshot(model: AD3) -> dict:
+    return {name: copy.deepcopy(getattr(model, name)) for name in NETWORKS}
+
+
+@needs_bf16
+@pytest.mark.parametrize("reward_shift", [0.0, 20.0])
+@pytest.mark.parametrize("sign_rule", ["text", "proof"])
+@pytest.mark.parametrize("weight_type", ["state", "scalar"])
+def test_bf16_update_matches_equations(sign_rule, weight_type, reward_shift):
+    model = bf16_model(sign_rule, weight_type)
+    data = make_batch(reward_shift=reward_shift)
+    expected = reference_step(model, data, sign_rule)  # fp32, the paper's equations
+    before = snapshot(model)
+    stats = model.update(data)
+    assert_changes_close(model, before, expected)
+    # and it did run in bf16: not bit-identical to the fp32 update
+    fp32 = make_model(sign_rule, weight_type)
+    fp32.update(data)
+    assert any(not th.equal(p, q) for p, q in zip(model.critic.parameters(), fp32.critic.parameters(), strict=True))
+    assert stats.sign_positive.item() in (0.0, 1.0)
+
+
+@needs_bf16
+@pytest.mark.parametrize("seed", [3, 4, 5, 6])
+def test_bf16_update_matches_equations_over_batches(seed):
+    model = bf16_model()
+    data = make_batch(seed)
+    expected = reference_step(model, data, "text")
+    before = snapshot(model)
+    model.update(data)
+    assert_changes_close(model, before, expected)
+
+
+@needs_bf16
+def test_bf16_tolerance_catches_an_inverted_sign(monkeypatch):
+    model = bf16_model()
+    data = make_batch()
+    expected = reference_step(model, data, "text")
+    before = snapshot(model)
+    original = ad3_module.sign_of
+    monkeypatch.setattr(ad3_module, "sign_of", lambda x, rule: -original(x, rule))
+    model.update(data)
+    with pytest.raises(AssertionError, match="weight"):
+        assert_changes_close(model, before, expected)
+
+
+@needs_bf16
+def test_bf16_tolerance_catches_lambda_instead_of_the_target_lambda(monkeypatch):
+    """Eq. 6 uses the target weight lambda'; with the online lambda the actor's step differs."""
+    model = bf16_model()
+    data = make_batch()
+    expected = reference_step(model, data, "text")
+    before = snapshot(model)
+    monkeypatch.setattr(model, "weight_target", model.weight)
+    model.update(data)
+    with pytest.raises(AssertionError, match="actor"):
+        assert_changes_close(model, before, expected, names=("actor",))
+
+
+@needs_bf16
+def test_bf16_tolerance_catches_stale_weight_copies(monkeypatch):
+    """The bf16 copies must be dropped after each step (what torch.autocast's own cache does not do):
+    with stale copies, steps 2-4 see the critic and actor of before their updates."""
+    model = bf16_model()
+    data = make_batch()
+    expected = reference_step(model, data, "text")
+    before = snapshot(model)
+    monkeypatch.setattr(LowPrecisionCasts, "forget", lambda self, *modules: None)
+    model.update(data)
+    with pytest.raises(AssertionError):
+        assert_changes_close(model, before, expected)
+
+
+@needs_bf16
+def test_two_bf16_updates_use_the_updated_networks():
+    model = bf16_model()
+    first, second = make_batch(3), make_batch(4)
+    reference = copy.deepcopy(model)
+    expected = reference_step(reference, first, "text")
+    for name, module in expected.items():
+        getattr(reference.policy, name).load_state_dict(module.state_dict())
+    before = snapshot(reference)
+    expected = reference_step(reference, second, "text")
+    model.update(first)
+    model.update(second)
+    # the first update's bf16 error carries into the second: twice the tolerance
+    for name in NETWORKS:
+        for p, q, p0 in zip(getattr(model, name).parameters(), expected[name].parameters(),
+                            before[name].parameters(), strict=True):
+            tol = 2 * ROUNDINGS * U * float((q - p0).detach().abs().max()) + 1e-6
+            assert float((p - q).detach().abs().max()) <= tol, name
+
+
+@needs_bf16
+def test_bf16_outputs_and_masters_stay_fp32():
+    model = bf16_model()
+    data = make_batch()
+    with precision_module.low_precision(model._networks, th.bfloat16):
+        q1, q2 = model.critic(data.observations, data.actions)
+        assert q1.dtype == q2.dtype == model.actor(data.observations).dtype == model.weight(data.observations).dtype
+        assert q1.dtype == th.float32
+    model.update(data)
+    for name in NETWORKS:
+        assert all(p.dtype == th.float32 for p in getattr(model, name).parameters()), name
+    for optimizer in (model.actor.optimizer, model.critic.optimizer, model.weight.optimizer):
+        for state in optimizer.state.values():
+            assert all(v.dtype == th.float32 for k, v in state.items() if k != "step")
+    assert all(net.low_precision is None for net in model._networks)  # only inside the update
+
+
+def test_low_precision_casts_once_until_forgotten():
+    layer = th.nn.Linear(3, 2)
+    casts = LowPrecisionCasts(th.bfloat16)
+    with th.no_grad():
+        first, again = casts(layer.weight), casts(layer.weight)
+    assert first.dtype == th.bfloat16 and first.data_ptr() == again.data_ptr()
+    with th.no_grad():
+        layer.weight.add_(1.0)
+    with th.no_grad():
+        assert casts(layer.weight).data_ptr() == first.data_ptr()  # stale until told
+    casts.forget(layer)
+    with th.no_grad():
+        th.testing.assert_close(casts(layer.weight).float(), layer.weight.detach(), rtol=U, atol=0)
+    assert copy.deepcopy(casts)._copies == {} and pickle.loads(pickle.dumps(casts))._copies == {}
+    # gradients reach the fp32 master
+    out = mlp_forward(th.nn.Sequential(layer, th.nn.ReLU(), th.nn.Linear(2, 1)), th.ones(4, 3), casts)
+    assert out.dtype == th.float32
+    out.sum().backward()
+    assert layer.weight.grad is not None and layer.weight.grad.dtype == th.float32
+
+
+def golden_fp32_run() -> float:
+    th.manual_seed(0)
+    model = AD3("MlpPolicy", gym.make("Pendulum-v1"), batch_size=8, policy_kwargs=dict(net_arch=[16, 16]),
+                seed=0, device="cpu")
+    for seed in (3, 4, 5):
+        gen = th.Generator().manual_seed(seed)
+        obs, next_obs = th.randn(8, 3, generator=gen), th.randn(8, 3, generator=gen)
+        actions = th.rand(8, 1, generator=gen) * 2 - 1
+        rewards, dones = th.randn(8, 1, generator=gen), (th.rand(8, 1, generator=gen) < 0.2).float()
+        model.update(ReplayBufferSamples(obs, actions, next_obs, dones, rewards))
+    return float(sum(p.detach().double().sum() for name in NETWORKS for p in getattr(model, name).parameters()))
+
+
+def test_fp32_is_bit_identical_to_before_the_option():
+    """The default path is unchanged: this checksum is that of the code before ``precision`` existed."""
+    assert golden_fp32_run().hex() == GOLDEN_FP32
+
+
+GOLDEN_FP32 = "-0x1.b7969377d2600p+3"
+
+
+def test_precision_is_validated():
+    with pytest.raises(ValueError, match="precision"):
+        AD3("MlpPolicy", "Pendulum-v1", precision="fp16")
+    with pytest.raises(ValueError, match="precision"):
+        UDDPG("MlpPolicy", "Pendulum-v1", precision="half")
+
+
+def test_no_native_bf16_warns_once_and_runs_fp32(monkeypatch):
+    monkeypatch.setattr(precision_module, "has_fast_bf16", lambda device: False)
+    monkeypatch.setattr(precision_module, "_warned_devices", set())
+    with pytest.warns(UserWarning, match="no native bfloat16"):
+        assert resolve_dtype("bf16", th.device("cpu")) is None
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert resolve_dtype("bf16", th.device("cpu")) is None  # once
+        model = bf16_model()
+        reference = make_model()
+    data = make_batch()
+    model.update(data)
+    reference.update(data)
+    for name in NETWORKS:
+        for p, q in zip(getattr(model, name).parameters(), getattr(reference, name).parameters(), strict=True):
+            assert th.equal(p, q), name
+
+
+@needs_bf16
+def test_save_load_keeps_bf16(tmp_path):
+    model = AD3("MlpPolicy", "Pendulum-v1", precision="bf16", learning_starts=20, batch_size=16,
+                policy_kwargs=dict(net_arch=[16]), seed=0, device="cpu")
+    model.learn(40)
+    model.save(tmp_path / "model.zip")
+    loaded = AD3.load(tmp_path / "model.zip", device="cpu")
+    assert loaded.precision == "bf16" and loaded._update_dtype == ("bf16", th.bfloat16)
+    for p, q in zip(model.policy.parameters(), loaded.policy.parameters(), strict=True):
+        assert th.equal(p, q)
+    # the loaded model's update is the bf16 one: identical to the original's on the same batch
+    data = make_batch_for(model)
+    model.update(data)
+    loaded.update(data)
+    for p, q in zip(model.policy.parameters(), loaded.policy.parameters(), strict=True):
+        assert th.equal(p, q)
+    obs = np.zeros((1, 3), dtype=np.float32)
+    assert np.array_equal(model.predict(obs, deterministic=True)[0], loaded.predict(obs, deterministic=True)[0])
+    fp32 = AD3.load(tmp_path / "model.zip", device="cpu", custom_objects={"precision": "fp32"})
+    assert fp32._update_dtype == ("fp32", None)
+
+
+def make_batch_for(model: AD3):
+    th.manual_seed(1)
+    return model.replay_buffer.sample(16)
+
+
+@needs_bf16
+def test_uad3_and_uddpg_take_the_option(tmp_path):
+    uad3 = UAD3("MlpPolicy", "Pendulum-v1", n_samples=16, precision="bf16", policy_kwargs=dict(net_arch=[16]),
+                seed=0, device="cpu")
+    uad3.learn(16 * 3)
+    assert uad3._update_dtype == ("bf16", th.bfloat16) and uad3._n_updates == 3
+    uddpg = UDDPG("MlpPolicy", "Pendulum-v1", n_samples=16, precision="bf16", policy_kwargs=dict(net_arch=[16]),
+                  seed=0, device="cpu")
+    uddpg.learn(16 * 3)
+    uddpg.save(tmp_path / "uddpg.zip")
+    assert UDDPG.load(tmp_path / "uddpg.zip", device="cpu").precision == "bf16"
+    # under autocast: the critic's passes in bf16 (the update's own numbers differ from fp32)
+    reference = UDDPG("MlpPolicy", "Pendulum-v1", n_samples=16, policy_kwargs=dict(net_arch=[16]), seed=0,
+                      device="cpu")
+    reference.learn(16 * 3)
+    assert any(not th.equal(p, q) for p, q in zip(uddpg.critic.parameters(), reference.critic.parameters(),
+                                                 strict=True))
