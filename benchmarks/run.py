@@ -265,13 +265,13 @@ def execute(preset_name: str, algorithm: str, task: str, seed: int, out: str, ov
 
         def state_dict(self) -> dict[str, Any]:
             return {**super().state_dict(), "rows": [dict(row) for row in rows], "resumed": list(resumed),
-                    "wall_s": time.time() - started}
+                    "wall_s": time.time() - started, "updates": int(self.model._n_updates)}
 
         def load_state_dict(self, state: dict[str, Any]) -> None:
             nonlocal started
             super().load_state_dict(state)
             rows[:] = [dict(row) for row in state["rows"]]
-            resumed[:] = state["resumed"]
+            resumed[:] = [*state["resumed"], state["updates"]]  # this run continues from there
             started = time.time() - state["wall_s"]  # wall_s counts the time spent training
 
         def _evaluate(self, updates: int) -> None:
@@ -309,7 +309,6 @@ def execute(preset_name: str, algorithm: str, task: str, seed: int, out: str, ov
         keeper.append(TrainingCheckpointCallback(checkpoints, every or 2**62, keep=2, track=track,
                                                  resume_from=checkpoint))
     if checkpoint is not None:
-        resumed.append(checkpoint.n_updates)
         write_partial()  # its rows up to the checkpoint; the later ones come again, identical
     bias.init_callback(model)
     evaluator.init_callback(model)

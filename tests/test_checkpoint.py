@@ -35,7 +35,7 @@ th.set_num_threads(1)
 
 UPDATES = 100  # of every run
 EVERY = 30  # updates between checkpoints: at 30, 60, 90
-EVAL_FREQ = 25  # evaluations at 25, 50, 75, 100 (75 and 100 after the checkpoint resumed from)
+EVAL_FREQ = 20  # evaluations at 20, ..., 100; the one at 60 is due when the checkpoint of 60 is taken
 FORK = multiprocessing.get_context("fork")
 
 
@@ -253,3 +253,24 @@ def test_runner_killed_mid_run_and_restarted_writes_the_same_csv(tmp_path):
     columns = [c for c in reference.columns if c != "wall_s"]
     pd.testing.assert_frame_equal(result[columns], reference[columns])
     assert not path.with_suffix(".partial.csv").exists() and not run.checkpoint_dir(path).exists()
+
+
+def test_zoo_train_resumes_a_checkpoint_exactly(tmp_path, capsys):
+    from sb3_ad3 import zoo
+
+    command = ("train --algo ad3 --env Pendulum-v1 -n 300 -params learning_starts:100 buffer_size:300 "
+               "policy_kwargs:dict(net_arch=[16,16]) --eval-freq 100 --eval-episodes 1 --seed 0 "
+               f"-f {tmp_path} --checkpoint-every 100").split()
+    zoo.main(command)  # the whole run, checkpointed at update 100 (of 200)
+    first, second = tmp_path / "ad3" / "Pendulum-v1_1", tmp_path / "ad3" / "Pendulum-v1_2"
+    assert [p.name for p in find_checkpoints(first / "checkpoints")] == ["checkpoint_000000100_updates.zip"]
+    zoo.main([*command, "--resume-checkpoint", str(first / "checkpoints")])
+    assert "Continuing" in capsys.readouterr().out
+    whole, resumed = AD3.load(first / "Pendulum-v1.zip"), AD3.load(second / "Pendulum-v1.zip")
+    assert resumed._n_updates == whole._n_updates == 200 and resumed.num_timesteps == 300
+    expected = whole.policy.state_dict()
+    assert all(th.equal(value, expected[key]) for key, value in resumed.policy.state_dict().items())
+    # RL-Zoo's evaluations: the two before the checkpoint carried over, the one after it the same
+    whole_evals, resumed_evals = np.load(first / "evaluations.npz"), np.load(second / "evaluations.npz")
+    assert resumed_evals["timesteps"].tolist() == whole_evals["timesteps"].tolist() == [100, 200, 300]
+    assert resumed_evals["results"].tolist() == whole_evals["results"].tolist()

@@ -436,18 +436,17 @@ class ParallelEvalCallback(EveryUpdates):
 
     def state_dict(self) -> dict[str, Any]:
         """Schedule, history, and each test env's generator (unseeded evaluations continue its stream)."""
-        generators = [getattr(env.unwrapped, "_np_random", None) for env in self.vec_env.envs]
-        return {**super().state_dict(), "history": copy.deepcopy(self.history), "env_rngs": copy.deepcopy(generators)}
+        from sb3_ad3.common.checkpoint import vec_env_random_state
+
+        return {**super().state_dict(), "history": copy.deepcopy(self.history),
+                "eval_env": vec_env_random_state(self.vec_env)}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        if len(state["env_rngs"]) != self.vec_env.num_envs:
-            raise ValueError(
-                f"the saved evaluation ran {len(state['env_rngs'])} test episodes, this one {self.vec_env.num_envs}"
-            )
+        from sb3_ad3.common.checkpoint import set_vec_env_random_state
+
+        set_vec_env_random_state(self.vec_env, state["eval_env"])
         super().load_state_dict(state)
         self.history = copy.deepcopy(state["history"])
-        for env, generator in zip(self.vec_env.envs, state["env_rngs"], strict=True):
-            env.unwrapped._np_random = copy.deepcopy(generator)
 
     def _evaluate(self, updates: int) -> None:
         seed = None if self.seed is None else self.seed + len(self.history)

@@ -55,7 +55,8 @@ import cloudpickle
 import numpy as np
 import torch as th
 from stable_baselines3.common.base_class import BaseAlgorithm
-from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList, EvalCallback
+from stable_baselines3.common.monitor import ResultsWriter
 from stable_baselines3.common.type_aliases import MaybeCallback
 
 __all__ = [
@@ -125,11 +126,50 @@ def _set_model_rng_states(model: BaseAlgorithm, states: Mapping[str, Any]) -> No
 # --------------------------------------------------------------------------------------------------
 
 
+#: what SB3's EvalCallback (RL-Zoo's evaluation) carries from one evaluation to the next
+_EVAL_CALLBACK_STATE = ("evaluations_results", "evaluations_timesteps", "evaluations_length",
+                        "evaluations_successes", "best_mean_reward", "last_mean_reward")
+
+
+def vec_env_random_state(vec_env: Any) -> dict[str, Any] | None:
+    """The generator of every env of a ``DummyVecEnv`` (also under VecEnv wrappers) and the seeds and
+    options it holds for its next ``reset``; None for other VecEnvs. A copy."""
+    inner = getattr(vec_env, "unwrapped", None)
+    envs = getattr(inner, "envs", None)
+    if envs is None:
+        return None
+    return copy.deepcopy({
+        "generators": [getattr(env.unwrapped, "_np_random", None) for env in envs],
+        "seeds": getattr(inner, "_seeds", None),
+        "options": getattr(inner, "_options", None),
+    })
+
+
+def set_vec_env_random_state(vec_env: Any, state: dict[str, Any] | None) -> None:
+    """Put back :func:`vec_env_random_state` (nothing for None)."""
+    if state is None:
+        return
+    inner = vec_env.unwrapped
+    if len(state["generators"]) != len(inner.envs):
+        raise ValueError(f"the saved VecEnv had {len(state['generators'])} envs, this one {len(inner.envs)}")
+    state = copy.deepcopy(state)
+    for env, generator in zip(inner.envs, state["generators"], strict=True):
+        env.unwrapped._np_random = generator
+    for key in ("seeds", "options"):
+        if state[key] is not None:
+            setattr(inner, f"_{key}", state[key])
+
+
 def _object_state(obj: Any) -> Any:
     if hasattr(obj, "state_dict"):
         return obj.state_dict()
-    if isinstance(obj, BaseCallback):  # stateless callbacks (e.g. NoiseDecayCallback): their call count
-        return {"n_calls": obj.n_calls}
+    if isinstance(obj, BaseCallback):
+        # callbacks without state (e.g. NoiseDecayCallback): their call count (SB3 counts frequencies in calls)
+        state: dict[str, Any] = {"n_calls": obj.n_calls}
+        if isinstance(obj, EvalCallback):
+            state.update({key: getattr(obj, key) for key in _EVAL_CALLBACK_STATE if hasattr(obj, key)})
+            state["eval_env"] = vec_env_random_state(obj.eval_env)  # its episodes continue their streams
+        return copy.deepcopy(state)
     raise TypeError(f"cannot checkpoint {type(obj).__name__}: it has no state_dict()/load_state_dict()")
 
 
@@ -138,6 +178,11 @@ def _load_object_state(obj: Any, state: Any) -> None:
         obj.load_state_dict(state)
     elif isinstance(obj, BaseCallback):
         obj.n_calls = int(state["n_calls"])
+        if isinstance(obj, EvalCallback):
+            for key in _EVAL_CALLBACK_STATE:
+                if key in state:
+                    setattr(obj, key, state[key])
+            set_vec_env_random_state(obj.eval_env, state["eval_env"])
     else:
         raise TypeError(f"cannot restore {type(obj).__name__}: it has no load_state_dict()")
 
@@ -159,14 +204,30 @@ def _load_class(path: str) -> type:
     return obj
 
 
+def _reopen_results_writer(filename: str, extra_keys: tuple[str, ...]) -> ResultsWriter:
+    """A ``Monitor`` log file, reopened to append (no second header)."""
+    return ResultsWriter(filename, extra_keys=extra_keys, override_existing=False)
+
+
+class _EnvPickler(cloudpickle.Pickler):
+    """cloudpickle, with ``Monitor``'s open log file pickled as its name: the resumed run appends to it."""
+
+    def reducer_override(self, obj: Any) -> Any:
+        if isinstance(obj, ResultsWriter):
+            return _reopen_results_writer, (obj.file_handler.name, tuple(obj.logger.fieldnames[3:]))
+        return super().reducer_override(obj)
+
+
 def _env_blob(model: BaseAlgorithm) -> tuple[bytes | None, str]:
     env = model.get_env()
     if env is None:
         return None, "the model has no env"
+    buffer = io.BytesIO()
     try:
-        return cloudpickle.dumps(env), ""
+        _EnvPickler(buffer, protocol=pickle.HIGHEST_PROTOCOL).dump(env)
     except Exception as error:  # e.g. SubprocVecEnv, simulators holding native handles
         return None, f"{type(env).__name__} could not be pickled ({type(error).__name__}: {error})"
+    return buffer.getvalue(), ""
 
 
 def _has_replay_buffer(model: BaseAlgorithm) -> bool:
@@ -419,7 +480,7 @@ class TrainingCheckpointCallback(BaseCallback):
     :param track: objects whose ``state_dict()`` goes into the checkpoint, by name (e.g. the evaluation and
         overestimation callbacks); SB3 callbacks without one keep their call count
     :param resume_from: the :class:`Checkpoint` this run continues: its tracked states are restored now, and
-        the random states again when training starts (after anything built in between drew from them)
+        again with the random states when training starts (after anything run in between used them)
     :param name_prefix: file names' prefix
     """
 
@@ -471,6 +532,8 @@ class TrainingCheckpointCallback(BaseCallback):
                 f"{checkpoint.path}: the run's total is {checkpoint.total_timesteps} timesteps, learn() was asked "
                 f"for {total}: call learn({checkpoint.remaining_timesteps}, reset_num_timesteps=False)"
             )
+        # again, after whatever ran between the constructor and now (e.g. a timed probe of the run)
+        checkpoint.restore(self.track)
         checkpoint.restore_rng()
 
     def _on_rollout_start(self) -> None:
