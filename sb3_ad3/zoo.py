@@ -767,6 +767,8 @@ sb3-ad3-zoo train, on top of RL-Zoo's options above:
   --num-threads N       torch threads; default here {DEFAULT_NUM_THREADS} (much faster on these small networks);
                         -1 keeps torch's default
   {ALLOW_NO_UPDATES}    run even if -n is at most learning_starts (the model would never be updated)
+  --checkpoint-every N  checkpoint the run every N updates into <run folder>/checkpoints/
+  --resume-checkpoint PATH  continue the run of a checkpoint (file or folder) exactly (docs/checkpoints.md)
   defaults on the paper's tasks: --eval-freq {PAPER_EVAL_FREQ} --eval-episodes {PAPER_EVAL_EPISODES}, eval episodes
   of at most Runout steps; before training it prints the run's size and an estimated duration (docs/zoo.md)"""
 _ENJOY_HELP = f"""
@@ -789,10 +791,12 @@ def main(argv: Sequence[str] | None = None) -> None:
     if command == "train":
         from rl_zoo3.train import train
 
+        rest, checkpointing = checkpoint_options(rest)
         manager = _zoo_classes()["ZooExperimentManager"]
         manager.allow_no_updates = ALLOW_NO_UPDATES in rest
         try:
-            _run(prog, train_argv([arg for arg in rest if arg != ALLOW_NO_UPDATES]), train, _TRAIN_HELP)
+            with checkpointed_experiments(*checkpointing):
+                _run(prog, train_argv([arg for arg in rest if arg != ALLOW_NO_UPDATES]), train, _TRAIN_HELP)
         except NoUpdatesError as error:
             raise SystemExit(f"{prog}: error: {error}") from None
         finally:
@@ -819,6 +823,74 @@ def main(argv: Sequence[str] | None = None) -> None:
         from rl_zoo3 import plots
 
         _run(prog, rest, getattr(plots, command))
+
+
+CHECKPOINT_EVERY = "--checkpoint-every"
+RESUME_CHECKPOINT = "--resume-checkpoint"
+
+
+def checkpoint_options(argv: Sequence[str]) -> tuple[list[str], tuple[int, str | None]]:
+    """Take ``--checkpoint-every N`` (updates) and ``--resume-checkpoint PATH`` out of ``train``'s arguments."""
+    parser = argparse.ArgumentParser(add_help=False)
+    parser.add_argument(CHECKPOINT_EVERY, type=int, default=0, dest="every")
+    parser.add_argument(RESUME_CHECKPOINT, default=None, dest="resume")
+    options, rest = parser.parse_known_args(list(argv))
+    if options.every < 0:
+        raise SystemExit(f"sb3-ad3-zoo train: error: {CHECKPOINT_EVERY} must be >= 0, got {options.every}")
+    return rest, (options.every, options.resume)
+
+
+@contextlib.contextmanager
+def checkpointed_experiments(every: int = 0, resume: str | None = None) -> Iterator[None]:
+    """While it is open, RL-Zoo's ``train`` checkpoints its run every ``every`` updates into
+    ``<run folder>/checkpoints/`` (:mod:`sb3_ad3.common.checkpoint`), and, given ``resume`` (a checkpoint
+    file or folder), continues that run exactly, to its total, instead of starting a new model: the
+    model, replay buffer, env and random states are the checkpoint's, the callbacks' states too (RL-Zoo's
+    EvalCallback: its evaluations and best reward). Pass the options the run was started with."""
+    if not every and resume is None:
+        yield
+        return
+    import rl_zoo3.train
+
+    from sb3_ad3.common.checkpoint import TrainingCheckpointCallback, load_checkpoint
+
+    base = rl_zoo3.train.ExperimentManager
+
+    class CheckpointedExperimentManager(base):  # type: ignore[misc, valid-type]
+        def setup_experiment(self) -> Any:
+            results = super().setup_experiment()
+            self._checkpoint = None
+            if results is None or resume is None:
+                return results
+            fresh, saved_hyperparams = results
+            fresh.get_env().close()
+            model, self._checkpoint = load_checkpoint(resume, device=self.device)
+            print(f"Continuing {self._checkpoint.path} at update {self._checkpoint.n_updates}: "
+                  f"{self._checkpoint.remaining_timesteps} of {self._checkpoint.total_timesteps} timesteps to go")
+            return model, saved_hyperparams
+
+        def learn(self, model: Any) -> None:
+            checkpoint = self._checkpoint
+            track = {f"callback{k}": callback for k, callback in enumerate(self.callbacks)}
+            self.callbacks.append(TrainingCheckpointCallback(
+                Path(self.save_path) / "checkpoints", every or 2**62, track=track, resume_from=checkpoint
+            ))
+            if checkpoint is None:
+                super().learn(model)
+                return
+            self.n_timesteps = checkpoint.remaining_timesteps
+            # RL-Zoo's learn() calls model.learn(n_timesteps, ...): continue the run's counters and schedules
+            model.learn = lambda *args, **kwargs: type(model).learn(model, *args, reset_num_timesteps=False, **kwargs)
+            try:
+                super().learn(model)
+            finally:
+                del model.learn  # not an attribute to save with the model
+
+    rl_zoo3.train.ExperimentManager = CheckpointedExperimentManager  # type: ignore[misc]
+    try:
+        yield
+    finally:
+        rl_zoo3.train.ExperimentManager = base  # type: ignore[misc]
 
 
 def _disable_broken_rliable() -> None:
