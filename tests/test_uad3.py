@@ -173,8 +173,33 @@ def test_timesteps_callbacks_and_logging(algo, tmp_path):
     assert model._n_updates == 10 and model.num_timesteps == 500
     assert callback.n_calls == 10 and callback.evaluations_timesteps == [200, 400]  # every 4 iterations
     np.testing.assert_allclose(noise.sigma, 0.5 * 0.9**10)
-    logged = model.logger.name_to_value
-    assert "rollout/virtual_reward_mean" in logged or "train/n_updates" in logged
+    # the last iteration's update comes after the last dump (log_interval = 5 divides 10): still pending
+    assert model.logger.name_to_value["train/n_updates"] == 10
+
+
+@pytest.mark.parametrize("algo", [UAD3, UDDPG])
+def test_log_interval_counts_iterations(algo, tmp_path):
+    """log_interval=4: logs are dumped at iterations 4 and 8 (of 50 transitions each), as SB3's off-policy
+    algorithms dump before that rollout's update; each row has that iteration's mean virtual reward."""
+    import pandas as pd
+    from stable_baselines3.common.logger import configure
+
+    model = small(algo)
+    model.set_logger(configure(str(tmp_path), ["csv"]))
+    rewards = []
+    sample = model.sample_transitions
+
+    def recording_sample():
+        batch = sample()
+        rewards.append(batch.rewards.mean().item())
+        return batch
+
+    model.sample_transitions = recording_sample
+    model.learn(50 * 10, log_interval=4)
+    rows = pd.read_csv(tmp_path / "progress.csv")
+    assert rows["time/total_timesteps"].tolist() == [200, 400]
+    assert rows["train/n_updates"].tolist() == [3, 7]
+    np.testing.assert_allclose(rows["rollout/virtual_reward_mean"], np.array(rewards)[[3, 7]], rtol=1e-5)
 
 
 def test_progress_bar_counts_transitions(monkeypatch):
@@ -236,6 +261,37 @@ def test_wrapped_envs():
     assert model.predict(venv.reset())[0].shape == (2, 1)
     model = small(UDDPG, DummyVecEnv([lambda: Monitor(gym.make("Pendulum-v1"))]))
     model.learn(100)
+
+
+def test_set_env_finds_the_new_envs_model():
+    """The virtual agents follow the env given to set_env: its batched model, with its own arguments."""
+    from sb3_ad3.envs import PendulumModel
+
+    model = small(UAD3, n_samples=20)
+    assert model._batched_model.g == 10.0
+    model.set_env(gym.make("Pendulum-v1", g=2.0))
+    assert isinstance(model._batched_model, PendulumModel) and model._batched_model.g == 2.0
+    batch = model.sample_transitions()
+    states = model._batched_model.states_from_observations(batch.observations.numpy())
+    _, next_obs, _, _ = PendulumModel(g=2.0).step(states, model.policy.unscale_action(batch.actions.numpy()))
+    np.testing.assert_allclose(batch.next_observations.numpy(), next_obs, rtol=1e-5, atol=1e-5)
+    model.learn(40, reset_num_timesteps=False)
+    assert model._batched_model.g == 2.0
+    # an env with the same spaces but no model, or reward normalisation, is refused
+    pendulum_spaces = gym.make("Pendulum-v1")
+
+    class NoModelPendulum(_NoModelEnv):
+        observation_space = pendulum_spaces.observation_space
+        action_space = pendulum_spaces.action_space
+
+        def reset(self, seed=None, options=None):
+            super().reset(seed=seed)
+            return np.zeros(3, np.float32), {}
+
+    with pytest.raises(NoBatchedModelError, match="UAD3 cannot sample IID virtual agents"):
+        model.set_env(NoModelPendulum())
+    with pytest.raises(ValueError, match="norm_reward"):
+        model.set_env(VecNormalize(make_vec_env("Pendulum-v1", n_envs=1)))
 
 
 # ----- bad input -----
