@@ -14,10 +14,10 @@ import numpy as np
 import pandas as pd
 import pytest
 import torch as th
-from stable_baselines3 import TD3
+from stable_baselines3 import DDPG, TD3
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 
-from sb3_ad3 import AD3, UAD3, DecayingNormalActionNoise, NoiseDecayCallback
+from sb3_ad3 import AD3, UAD3, UDDPG, DecayingNormalActionNoise, NoiseDecayCallback
 from sb3_ad3.common.callbacks import OverestimationCallback, ParallelEvalCallback
 from sb3_ad3.common.checkpoint import (
     CheckpointError,
@@ -49,15 +49,15 @@ def build(algo: str):
     env = make_train_env("Pendulum-v1", max_episode_steps=40)
     common = dict(policy_kwargs=dict(net_arch=[16, 16]), seed=3, device="cpu", action_noise=_noise(env))
     extra: list[BaseCallback] = []
-    if algo == "uad3":
-        model = UAD3("MlpPolicy", env, n_samples=16, **common)
+    if algo in ("uad3", "uddpg"):
+        model = {"uad3": UAD3, "uddpg": UDDPG}[algo]("MlpPolicy", env, n_samples=16, **common)
         total = UPDATES * 16
     else:
-        cls = AD3 if algo == "ad3" else TD3
+        cls = {"ad3": AD3, "td3": TD3, "ddpg": DDPG}[algo]
         model = cls("MlpPolicy", env, learning_starts=30, batch_size=16, buffer_size=500, **common)
         total = 30 + UPDATES
-        if algo == "td3":
-            extra.append(NoiseDecayCallback())  # SB3's TD3 as the paper's baseline
+        if algo in ("td3", "ddpg"):
+            extra.append(NoiseDecayCallback())  # SB3's TD3 and DDPG as the paper's baselines
     evaluator = ParallelEvalCallback(lambda: make_eval_env("Pendulum-v1", max_episode_steps=20), eval_freq=EVAL_FREQ,
                                      n_eval_episodes=2, seed=11)
     bias = OverestimationCallback(eval_freq=EVAL_FREQ, n_states=32, seed=5, horizon_tol=0.05)
@@ -131,7 +131,7 @@ def assert_same_run(model, track, reference, reference_track) -> None:
     assert model.action_noise.num_updates == reference.action_noise.num_updates
 
 
-@pytest.mark.parametrize("algo", ["ad3", "uad3", "td3"])
+@pytest.mark.parametrize("algo", ["ad3", "uad3", "td3", "ddpg", "uddpg"])
 def test_killed_and_resumed_run_is_bit_identical(algo, tmp_path):
     at = random.Random(algo).randint(2 * EVERY + 1, 3 * EVERY - 1)  # between the 2nd and 3rd checkpoints
     directory = tmp_path / "checkpoints"
