@@ -6,10 +6,12 @@ import os
 import random
 import signal
 import sys
+import threading
 import time
 import warnings
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 import pandas as pd
 import pytest
@@ -194,6 +196,31 @@ def test_resume_refuses_another_total_and_other_tracked_objects(tmp_path):
     keeper = TrainingCheckpointCallback(tmp_path, every_updates=EVERY, track=track, resume_from=checkpoint)
     with pytest.raises(CheckpointError, match="reset_num_timesteps=False"):
         model.learn(total, callback=CallbackList([*callbacks, keeper]), reset_num_timesteps=False)
+
+
+class _Unpicklable(gym.Wrapper):
+    """An env holding something that cannot be pickled (as a simulator's native handle)."""
+
+    def __init__(self, env):
+        super().__init__(env)
+        self.lock = threading.Lock()
+
+
+def test_an_env_that_cannot_be_pickled_is_left_out_and_the_run_continues_with_a_new_episode(tmp_path):
+    def make_env():
+        return _Unpicklable(make_train_env("Pendulum-v1", max_episode_steps=40))
+
+    model = TD3("MlpPolicy", make_env(), learning_starts=30, batch_size=16, buffer_size=500,
+                policy_kwargs=dict(net_arch=[16, 16]), seed=3, device="cpu")
+    model.learn(30 + 25, callback=TrainingCheckpointCallback(tmp_path, every_updates=20))
+    with pytest.raises(CheckpointError, match=r"holds no env .*could not be pickled.*pass env="):
+        load_checkpoint(tmp_path)
+    assert len(find_checkpoints(tmp_path)) == 1  # a usable checkpoint, not set aside as damaged
+    model, checkpoint = load_checkpoint(tmp_path, env=make_env())
+    assert not checkpoint.env_restored and "could not be pickled" in checkpoint.env_note
+    assert model._last_obs is None and model.replay_buffer.size() == 50  # a new episode; the buffer as saved
+    model.learn(checkpoint.remaining_timesteps, reset_num_timesteps=False)
+    assert model._n_updates == 25 and model.num_timesteps == 55
 
 
 def test_checkpoints_keep_the_newest_and_no_temporary_files(tmp_path):

@@ -62,6 +62,7 @@ from stable_baselines3.common.type_aliases import MaybeCallback
 __all__ = [
     "Checkpoint",
     "CheckpointError",
+    "CorruptCheckpointError",
     "TrainingCheckpointCallback",
     "find_checkpoints",
     "load_checkpoint",
@@ -76,6 +77,10 @@ _MEMBERS = ("model.zip", "replay_buffer.pkl", "env.pkl", "state.pkl")
 
 class CheckpointError(ValueError):
     """A checkpoint that cannot be used: missing, truncated, corrupt, or of another run."""
+
+
+class CorruptCheckpointError(CheckpointError):
+    """A checkpoint file that does not read back whole (truncated, or not matching its checksums)."""
 
 
 # --------------------------------------------------------------------------------------------------
@@ -362,21 +367,21 @@ def _read(path: Path) -> dict[str, bytes]:
         with zipfile.ZipFile(path) as archive:
             names = set(archive.namelist())
             if "manifest.json" not in names or "state.pkl" not in names or "model.zip" not in names:
-                raise CheckpointError(f"{path} is not a complete checkpoint (members: {sorted(names)})")
+                raise CorruptCheckpointError(f"{path} is not a complete checkpoint (members: {sorted(names)})")
             manifest = json.loads(archive.read("manifest.json"))
             members = {name: archive.read(name) for name in _MEMBERS if name in names}
     except CheckpointError:
         raise
     except (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError) as error:
-        raise CheckpointError(
+        raise CorruptCheckpointError(
             f"{path} is truncated or corrupt ({type(error).__name__}: {error})"
         ) from error
     expected = manifest.get("sha256", {})
     if set(expected) != set(members):
-        raise CheckpointError(f"{path}: members {sorted(members)} differ from its manifest's {sorted(expected)}")
+        raise CorruptCheckpointError(f"{path}: members {sorted(members)} differ from its manifest's {sorted(expected)}")
     for name, data in members.items():
         if hashlib.sha256(data).hexdigest() != expected[name]:
-            raise CheckpointError(f"{path}: {name} does not match its checksum (the file is corrupt)")
+            raise CorruptCheckpointError(f"{path}: {name} does not match its checksum (the file is corrupt)")
     return members
 
 
@@ -386,7 +391,7 @@ def _load_one(path: Path, env: Any, device: str | th.device, custom_objects: dic
     try:
         state = pickle.loads(members["state.pkl"])
     except Exception as error:
-        raise CheckpointError(f"{path}: state.pkl cannot be read ({type(error).__name__}: {error})") from error
+        raise CorruptCheckpointError(f"{path}: state.pkl cannot be read ({type(error).__name__}: {error})") from error
     if state.get("format_version") != FORMAT_VERSION:
         raise CheckpointError(f"{path}: format version {state.get('format_version')}, expected {FORMAT_VERSION}")
     env_restored = env is None and "env.pkl" in members
@@ -438,8 +443,9 @@ def load_checkpoint(
     states; the global random states are set as they were. Continue it with :func:`resume`, or with
     ``learn(checkpoint.remaining_timesteps, reset_num_timesteps=False)`` after ``checkpoint.restore(track)``.
 
-    A damaged file gets a warning naming it and the reason; in a folder it is renamed ``*.corrupt`` and
-    the previous checkpoint is used. Raises :class:`CheckpointError` when none can be used.
+    A damaged file raises :class:`CorruptCheckpointError` naming it and the reason; in a folder it gets a
+    warning with that message, is renamed ``*.corrupt`` (kept) and the previous checkpoint is used. Other
+    problems (no env to continue with, another format version) raise :class:`CheckpointError` at once.
     """
     path = Path(path)
     if not path.is_dir():
@@ -453,7 +459,7 @@ def load_checkpoint(
     for candidate in reversed(candidates):
         try:
             return _load_one(candidate, env, device, custom_objects)
-        except CheckpointError as error:
+        except CorruptCheckpointError as error:
             errors.append(str(error))
             warnings.warn(f"{error}; falling back to the previous checkpoint", stacklevel=2)
             candidate.rename(candidate.with_name(candidate.name + ".corrupt"))
