@@ -13,6 +13,13 @@ and the bf16 - fp32 difference with its interval) in ``<out>/summary.csv`` and `
     python -m benchmarks.bf16_parity                                   # Pendulum-v1 and AD3/Maze1-v1
     python -m benchmarks.bf16_parity --tasks Pendulum-v1 --seeds 0,1,2 --updates 6000
     python -m benchmarks.bf16_parity --summary-only
+    python -m benchmarks.bf16_parity --sign-check          # what must stay fp32: eq. 8's sign, three ways
+
+``--sign-check`` trains fp32 AD3 on Pendulum-v1 for ``--updates`` updates, then on 200 of its minibatches
+computes one update's eq. 8 argument x = mean min(Q1, Q2)(new) - mean combined(old) from the same
+networks three ways: fp32; ``precision="bf16"`` (bf16 hidden layers, fp32 outputs and means); and
+``train()`` under plain ``torch.autocast`` (Q values and their means in bf16). Written to
+``<out>/sign_check.txt``: how often each gives fp32's sign, and the error of x.
 """
 
 from __future__ import annotations
@@ -124,6 +131,65 @@ def run_one(task: str, precision: str, seed: int, args: argparse.Namespace) -> P
     return path
 
 
+def sign_check(args: argparse.Namespace) -> list[str]:
+    import copy
+
+    import torch as th
+
+    import sb3_ad3.ad3.ad3 as ad3_module
+
+    th.set_num_threads(1)
+    preset = Preset(name="bf16-parity", algorithms=("ad3",), tasks=("Pendulum-v1",), seeds=(0,),
+                    updates={"Pendulum-v1": args.updates}, learning_starts=args.learning_starts,
+                    net_arch=tuple(args.net_arch) if args.net_arch else None)
+    settings = run_settings(preset, "ad3", "Pendulum-v1")
+    model, callbacks = build_model("ad3", "Pendulum-v1", settings, 0)
+    model.learn(total_timesteps=int(settings["n_timesteps"]), callback=callbacks)
+    seen: list[float] = []
+    original = ad3_module.sign_of
+
+    def recording(x: th.Tensor, rule: Any) -> th.Tensor:
+        seen.append(float(x))
+        return original(x, rule)
+
+    ad3_module.sign_of = recording  # type: ignore[assignment]
+    xs: dict[str, list[float]] = {"fp32": [], "bf16": [], "autocast": []}
+    q_abs: list[float] = []
+    try:
+        for k in range(200):
+            th.manual_seed(k)
+            data = model.replay_buffer.sample(int(settings["batch_size"]))  # type: ignore[union-attr]
+            for way in xs:
+                twin = copy.deepcopy(model)
+                twin.precision = "bf16" if way == "bf16" else "fp32"
+                seen.clear()
+                if way == "autocast":
+                    with th.autocast(device_type="cpu", dtype=th.bfloat16, cache_enabled=False):
+                        twin.update(data)
+                else:
+                    twin.update(data)
+                xs[way].append(seen[-1])
+            with th.no_grad():
+                q_abs.append(float(model.critic(data.observations, model.actor(data.observations))[0].abs().mean()))
+            model.update(data)  # move on, in fp32
+    finally:
+        ad3_module.sign_of = original  # type: ignore[assignment]
+    reference = np.array(xs["fp32"])
+    lines = [f"eq. 8 sign, three ways, on 200 updates of AD3 {args.net_arch} after {args.updates} fp32 updates on "
+             f"Pendulum-v1 (mean |Q| {np.mean(q_abs):.3g}; median |x| in fp32 {np.median(np.abs(reference)):.3g})"]
+    for way in ("bf16", "autocast"):
+        values = np.array(xs[way])
+        agree = np.mean(np.sign(values) == np.sign(reference))
+        error = np.abs(values - reference)
+        lines.append(f"{way:>8}: same sign as fp32 in {100 * agree:.1f}% of updates; |x - x_fp32| median "
+                     f"{np.median(error):.3g}, 90th percentile {np.percentile(error, 90):.3g}; x exactly 0 in "
+                     f"{100 * np.mean(values == 0):.1f}%")
+    Path(args.out).mkdir(parents=True, exist_ok=True)
+    (Path(args.out) / "sign_check.txt").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    return lines
+
+
 def bootstrap_mean(values: np.ndarray, rng: np.random.Generator, n: int = 10_000) -> tuple[float, float]:
     """95% percentile interval of the mean, resampling the seeds."""
     means = rng.choice(values, size=(n, len(values)), replace=True).mean(axis=1)
@@ -199,12 +265,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--last-evals", type=int, default=1, help="evaluations averaged per run in the summary")
     parser.add_argument("--out", default=str(DEFAULT_OUT))
     parser.add_argument("--summary-only", action="store_true")
+    parser.add_argument("--sign-check", action="store_true", help="only the sign check (see above)")
     args = parser.parse_args(argv)
     precisions = args.precisions.split(",")
     for precision in precisions:
         if precision not in PRECISIONS:
             parser.error(f"--precisions takes {PRECISIONS}, got {precision!r}")
     out = Path(args.out)
+    if args.sign_check:
+        sign_check(args)
+        return 0
     if not args.summary_only:
         for task in args.tasks.split(","):
             for seed in (int(s) for s in args.seeds.split(",")):

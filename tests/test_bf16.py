@@ -277,3 +277,25 @@ def test_uad3_and_uddpg_take_the_option(tmp_path):
     reference.learn(16 * 3)
     assert any(not th.equal(p, q) for p, q in zip(uddpg.critic.parameters(), reference.critic.parameters(),
                                                  strict=True))
+
+
+@needs_bf16
+def test_update_drops_the_copies_of_each_network_it_steps(monkeypatch):
+    """After the critics' step (eq. 3, 4) and the actor's (eq. 6), the next passes (eqs. 6-8) must use
+    fresh copies. (A stale actor copy is below what the equations' tolerance sees: one step moves the
+    actor's hidden weights by ~0.2%, less than bf16's resolution.)"""
+    model = bf16_model()
+    forgotten: list[str] = []
+    names = {id(getattr(model, name)): name for name in NETWORKS}
+    original = LowPrecisionCasts.forget
+
+    def recording(self, *modules):
+        forgotten.extend(names[id(module)] for module in modules)
+        original(self, *modules)
+
+    monkeypatch.setattr(LowPrecisionCasts, "forget", recording)
+    model.update(make_batch())
+    assert forgotten == ["critic", "actor"]
+    forgotten.clear()
+    model.update(make_batch(), update_policy=False)
+    assert forgotten == ["critic"]
