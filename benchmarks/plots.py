@@ -57,6 +57,20 @@ FIGURE_TASKS = {
 }
 
 
+_OPTIMA: dict[str, float] = {}
+
+
+def maze_optimal_return(task: str) -> float | None:
+    """The optimal evaluation return (Runout steps, undiscounted) of a maze task, from the planner; None elsewhere."""
+    if not task.startswith("AD3/Maze"):
+        return None
+    if task not in _OPTIMA:
+        from sb3_ad3.envs import maze_optimum
+
+        _OPTIMA[task] = maze_optimum(task).eval_return
+    return _OPTIMA[task]
+
+
 def _algorithms(frame: pd.DataFrame) -> list[str]:
     present = list(dict.fromkeys(frame["algorithm"]))
     return [a for a in ORDER if a in present] + [a for a in present if a not in ORDER]
@@ -113,6 +127,9 @@ def _task_grid(frame: pd.DataFrame, tasks: list[str], column: str, ylabel: str, 
         data = frame[frame["task"] == task]
         for algorithm in algorithms or _algorithms(data):
             _band(ax, data, column, algorithm)
+        optimum = maze_optimal_return(task) if column == "eval_return_mean" else None
+        if optimum is not None:
+            ax.axhline(optimum, color="k", ls="--", lw=1.0, label=f"optimum ({optimum:.1f})")
         seeds = data.groupby("algorithm")["seed"].nunique().max()
         ax.set_title(f"{task} ({seeds} seeds)", fontsize=10)
         ax.set_xlabel(f"update periods ({PERIOD} updates)")
@@ -338,21 +355,25 @@ def aggregates(scores: pd.DataFrame, out: Path) -> tuple[list[str], list[str]]:
 
 
 def per_task_table(scores: pd.DataFrame) -> list[str]:
-    lines = ["| task | algorithm | seeds | final return (mean +/- std over seeds) | final estimate | final true "
-             "return | final bias | late jitter |", "|---|---|---|---|---|---|---|---|"]
+    lines = ["| task | algorithm | seeds | final return (mean +/- std over seeds) | fraction of the optimum "
+             "(mazes) | final estimate | final true return | final bias | late jitter |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for task in dict.fromkeys(scores["task"]):
         data = scores[scores["task"] == task]
+        optimum = maze_optimal_return(task)
         for algorithm in _algorithms(data):
             d = data[data["algorithm"] == algorithm]
+            fraction = f"{d['final_return'].mean() / optimum:.2f}" if optimum else "-"
             lines.append(
                 f"| {task} | {LABELS.get(algorithm, algorithm)} | {len(d)} | {d['final_return'].mean():.2f} +/- "
-                f"{d['final_return'].std(ddof=1) if len(d) > 1 else 0.0:.2f} | {d['final_estimate'].mean():.2f} | "
-                f"{d['final_true'].mean():.2f} | {d['final_bias'].mean():.2f} | {d['late_jitter'].mean():.3f} |")
+                f"{d['final_return'].std(ddof=1) if len(d) > 1 else 0.0:.2f} | {fraction} | "
+                f"{d['final_estimate'].mean():.2f} | {d['final_true'].mean():.2f} | {d['final_bias'].mean():.2f} | "
+                f"{d['late_jitter'].mean():.3f} |")
     return lines
 
 
 def lambda_maze(grids: pd.DataFrame, out: Path) -> str | None:
-    from sb3_ad3.envs.maze import CELL, GOAL_CELL, START_CELL, barrier_boxes
+    from sb3_ad3.envs.maze import CELL, START_CELL, barrier_boxes, goal_cell
 
     panels = list(grids.groupby(["task", "algorithm", "seed"]).groups)
     if not panels:
@@ -368,7 +389,7 @@ def lambda_maze(grids: pd.DataFrame, out: Path) -> str | None:
         for x0, y0, x1, y1 in barrier_boxes(lines):
             ax.add_patch(plt.Rectangle((x0, y0), x1 - x0, y1 - y0, facecolor="none", edgecolor="k", hatch="///",
                                        lw=1.0))
-        for (column, row), text in ((GOAL_CELL, "G"), (START_CELL, "S")):
+        for (column, row), text in ((goal_cell(lines), "G"), (START_CELL, "S")):
             ax.add_patch(plt.Rectangle((column * CELL, row * CELL), CELL, CELL, facecolor="none", edgecolor="gold",
                                        lw=1.5))
             ax.text((column + 0.5) * CELL, (row + 0.5) * CELL, text, ha="center", va="center", fontsize=8)
@@ -379,6 +400,55 @@ def lambda_maze(grids: pd.DataFrame, out: Path) -> str | None:
     fig.savefig(out / "lambda_maze.png", dpi=110, bbox_inches="tight")
     plt.close(fig)
     return "lambda_maze.png"
+
+
+#: the agents the jam figure shows: each algorithm under Table 1's schedule (no floor), then UAD3 with the floor
+JAM_CONFIGS = ("ad3-floor0", "uad3-floor0", "uddpg-floor0", "ad3-floor0.1", "uad3-floor0.1", "uddpg-floor0.1")
+
+
+def plot_jam_maps(folder: str | Path, seed: int = 0, configs: Sequence[str] = JAM_CONFIGS) -> str | None:
+    """From ``benchmarks.maze_remedies``' ``*__maps.csv``: per final agent on Maze1, the critic's error against
+    the Monte-Carlo return of its own policy and against V*, and the policy's moves over V*."""
+    from sb3_ad3.envs.maze import CELL, START_CELL, barrier_boxes, goal_cell
+
+    folder = Path(folder)
+    rows = [(c, pd.read_csv(folder / f"{c}__seed{seed}__maps.csv")) for c in configs
+            if (folder / f"{c}__seed{seed}__maps.csv").exists()]
+    if not rows:
+        return None
+    fig, axes = plt.subplots(len(rows), 3, figsize=(12.5, 3.6 * len(rows)), squeeze=False)
+
+    def maze(ax):
+        for x0, y0, x1, y1 in barrier_boxes(1):
+            ax.add_patch(plt.Rectangle((x0, y0), x1 - x0, y1 - y0, facecolor="0.6", edgecolor="k", lw=0.8))
+        for (column, row), text in ((goal_cell(1), "G"), (START_CELL, "S")):
+            ax.add_patch(plt.Rectangle((column * CELL, row * CELL), CELL, CELL, facecolor="none", edgecolor="gold",
+                                       lw=1.5))
+            ax.text((column + 0.5) * CELL, (row + 0.5) * CELL, text, ha="center", va="center", fontsize=8)
+        ax.set_xlim(0, 1)
+        ax.set_ylim(0, 1)
+        ax.set_aspect("equal")
+
+    for (config, data), axs in zip(rows, axes, strict=True):
+        for ax, column, title in ((axs[0], "mc_return", "Q(s, mu(s)) - MC return of mu"),
+                                  (axs[1], "v_star", "Q(s, mu(s)) - V*(s)")):
+            error = data["q"] - data[column]
+            limit = max(1.0, float(np.nanpercentile(np.abs(error), 95)))
+            image = ax.scatter(data["x"], data["y"], c=error, cmap="coolwarm", vmin=-limit, vmax=limit, s=28,
+                               marker="s")
+            fig.colorbar(image, ax=ax, shrink=0.85)
+            maze(ax)
+            ax.set_title(f"{config} seed {seed}: {title}\n(mean {error.mean():+.1f})", fontsize=8)
+        ax = axs[2]
+        image = ax.scatter(data["x"], data["y"], c=data["v_star"], cmap="viridis", s=28, marker="s")
+        fig.colorbar(image, ax=ax, shrink=0.85, label="V*(s)")
+        ax.quiver(data["x"], data["y"], data["ax"], data["ay"], angles="xy", scale_units="xy", scale=25, width=0.004)
+        maze(ax)
+        ax.set_title(f"{config} seed {seed}: the policy's moves over V*", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(folder / "jam_maps.png", dpi=100)
+    plt.close(fig)
+    return "jam_maps.png"
 
 
 def sign_rule(frame: pd.DataFrame, out: Path) -> str | None:

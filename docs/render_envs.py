@@ -36,6 +36,8 @@ def main() -> None:
         if angles is not None:  # pose the arm, with the goal box a little beyond its finger
             finger = np.array(env.unwrapped.model.joints(angles, SCALAR)[-1])
             env.unwrapped.state = [*angles, *np.clip(1.2 * finger, -0.7, 0.7), 0.0]
+        if env_id.startswith("AD3/Maze"):  # the agent at the start cell's centre, clear of the walls
+            env.unwrapped.state = list(env.unwrapped.model.start_centre)
         save_frame(env.render(), DOCS / name)
         env.close()
         print(f"{env_id} -> docs/{name}")

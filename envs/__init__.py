@@ -18,6 +18,7 @@ from .batched import BatchedModel, KernelModel, NoBatchedModelError, get_batched
 from .cartpole_continuous import CartPoleContinuousEnv, CartPoleContinuousModel
 from .gymnasium_models import ContinuousMountainCarModel, PendulumModel
 from .maze import ContinuousMazeEnv, ContinuousMazeModel
+from .maze_planner import MazeOptimum, maze_optimum
 from .robot_arm import RobotArmEnv, RobotArmModel
 
 __all__ = [
@@ -33,6 +34,7 @@ __all__ = [
     "ContinuousMazeModel",
     "ContinuousMountainCarModel",
     "KernelModel",
+    "MazeOptimum",
     "NoBatchedModelError",
     "PendulumModel",
     "RobotArmEnv",
@@ -40,6 +42,7 @@ __all__ = [
     "get_batched_model",
     "make_eval_env",
     "make_train_env",
+    "maze_optimum",
     "register_batched_model",
 ]
 

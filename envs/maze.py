@@ -15,12 +15,24 @@ __all__ = ["ContinuousMazeEnv", "ContinuousMazeModel"]
 GRID = 10  # cells per side of the unit square
 CELL = 1.0 / GRID
 START_CELL = (0, 0)  # (column, row), row 0 at the bottom
-GOAL_CELL = (0, GRID - 1)
+
+
+def goal_cell(lines: int) -> tuple[int, int]:
+    """The goal: the top cell on the side opposite the top line's gap (top-left without barriers).
+
+    Line k's gap is at the right for even k, so the goal is at the left after an odd number of lines
+    and at the right after an even one: the way from the start passes every gap and then crosses
+    the maze once more, one traverse per line plus one.
+    """
+    return (GRID - 1, GRID - 1) if lines > 0 and lines % 2 == 0 else (0, GRID - 1)
+
+
 # Rows of the barrier lines for each number of lines. Line k spans 8 of the 10 cells and
-# leaves a 2-cell gap at the right (k even) or at the left (k odd), so each line adds a
-# traverse of the maze to the shortest path from the start to the goal.
+# leaves a 2-cell gap at the right (k even) or at the left (k odd); with the goal on the side
+# opposite the top gap (goal_cell), each line adds a traverse to the way from start to goal.
 BARRIER_ROWS = {0: (), 1: (5,), 2: (3, 6), 3: (2, 5, 8)}
 GAP = 2
+STEP_SIZE = 0.2  # the longest move per step (v1; v0 had 0.1: see the version history)
 
 
 def barrier_cells(lines: int) -> list[tuple[int, int]]:
@@ -30,6 +42,11 @@ def barrier_cells(lines: int) -> list[tuple[int, int]]:
         columns = range(GRID - GAP) if k % 2 == 0 else range(GAP, GRID)
         cells.extend((column, row) for column in columns)
     return cells
+
+
+def _cell_box(cell: tuple[int, int]) -> tuple[float, float, float, float]:
+    column, row = cell
+    return (column * CELL, row * CELL, (column + 1) * CELL, (row + 1) * CELL)
 
 
 def barrier_boxes(lines: int) -> list[tuple[float, float, float, float]]:
@@ -67,7 +84,10 @@ def segment_meets_box(x0, y0, x1, y1, box, m):
     return overlap & (f_min <= 0.0) & (f_max >= 0.0)
 
 
-def _check_maze_args(lines, step_size, goal_reward, jam_reward):
+OBSTACLE_READINGS = ("block", "pass")
+
+
+def _check_maze_args(lines, step_size, goal_reward, jam_reward, obstacles):
     if isinstance(lines, bool) or not isinstance(lines, (int, np.integer)) or lines not in BARRIER_ROWS:
         raise ValueError(f"lines (of barriers) must be an integer in 0..3, got {lines!r}")
     if not (np.isfinite(step_size) and 0.0 < step_size <= 1.0):
@@ -75,19 +95,29 @@ def _check_maze_args(lines, step_size, goal_reward, jam_reward):
     for name, value in (("goal_reward", goal_reward), ("jam_reward", jam_reward)):
         if not np.isfinite(value):
             raise ValueError(f"{name} must be a finite number, got {value!r}")
+    if obstacles not in OBSTACLE_READINGS:
+        raise ValueError(f"obstacles must be one of {OBSTACLE_READINGS} (barriers block, or can be crossed "
+                         f"at the jam penalty), got {obstacles!r}")
 
 
 class ContinuousMazeModel(KernelModel):
     """Batched model of :class:`ContinuousMazeEnv` (same arguments).
 
     State ``(x, y)``, float64, the agent's position in the unit square (it is also the
-    observation). :meth:`sample_states` draws positions uniformly over the free area: a cell
-    chosen uniformly among the cells that are neither an obstacle nor the goal (terminal),
-    then a point uniformly inside it.
+    observation). :meth:`sample_states` draws positions uniformly over the area the agent can
+    be in: a cell chosen uniformly among the cells that are not the goal (terminal) and, when
+    barriers block, not an obstacle, then a point uniformly inside it.
     """
 
-    def __init__(self, lines: int = 1, step_size: float = 0.1, goal_reward: float = 100.0, jam_reward: float = -2.0):
-        _check_maze_args(lines, step_size, goal_reward, jam_reward)
+    def __init__(
+        self,
+        lines: int = 1,
+        step_size: float = STEP_SIZE,
+        goal_reward: float = 100.0,
+        jam_reward: float = -2.0,
+        obstacles: str = "block",
+    ):
+        _check_maze_args(lines, step_size, goal_reward, jam_reward, obstacles)
         super().__init__(
             observation_space=spaces.Box(0.0, 1.0, (2,), np.float32),
             action_space=spaces.Box(-1.0, 1.0, (2,), np.float32),
@@ -97,13 +127,17 @@ class ContinuousMazeModel(KernelModel):
         self.step_size = float(step_size)
         self.goal_reward = float(goal_reward)
         self.jam_reward = float(jam_reward)
+        self.obstacles = obstacles
+        self.grid = GRID
         self.boxes = barrier_boxes(self.lines)
-        gx, gy = GOAL_CELL
-        self.goal_box = (gx * CELL, gy * CELL, (gx + 1) * CELL, (gy + 1) * CELL)
-        self.goal = ((gx + 0.5) * CELL, (gy + 0.5) * CELL)
-        blocked = set(barrier_cells(self.lines)) | {GOAL_CELL}
+        self.goal_cell = goal_cell(self.lines)
+        self.goal_box = _cell_box(self.goal_cell)
+        self.goal = ((self.goal_cell[0] + 0.5) * CELL, (self.goal_cell[1] + 0.5) * CELL)
+        self.start_box = _cell_box(START_CELL)
+        self.start_centre = ((START_CELL[0] + 0.5) * CELL, (START_CELL[1] + 0.5) * CELL)
+        excluded = {self.goal_cell} | (set(barrier_cells(self.lines)) if obstacles == "block" else set())
         self.free_cells = np.array(
-            [(c, r) for r in range(GRID) for c in range(GRID) if (c, r) not in blocked], dtype=np.float64
+            [(c, r) for r in range(GRID) for c in range(GRID) if (c, r) not in excluded], dtype=np.float64
         )
 
     def transition(self, s, a, m, rng):
@@ -114,16 +148,22 @@ class ContinuousMazeModel(KernelModel):
         scale = self.step_size / m.maximum(1.0, m.sqrt(ax * ax + ay * ay))
         nx = x + scale * ax
         ny = y + scale * ay
-        # a jam: the move leaves the walls or its segment touches a line of barriers
-        jam = (nx < 0.0) | (nx > 1.0) | (ny < 0.0) | (ny > 1.0)
+        # the walls always block: a move whose end leaves the square is a jam, the agent stays
+        wall = (nx < 0.0) | (nx > 1.0) | (ny < 0.0) | (ny > 1.0)
+        barrier = wall & False
         for box in self.boxes:
-            jam = jam | segment_meets_box(x, y, nx, ny, box, m)
-        nx = m.where(jam, x, nx)  # a jammed agent stays where it was
-        ny = m.where(jam, y, ny)
+            barrier = barrier | segment_meets_box(x, y, nx, ny, box, m)
+        # obstacles="block": touching a barrier is a jam and the agent stays where it was;
+        # obstacles="pass": the agent moves through, and pays the jam reward for it
+        stay = wall | barrier if self.obstacles == "block" else wall
+        jam = wall | barrier
+        nx = m.where(stay, x, nx)
+        ny = m.where(stay, y, ny)
         gx0, gy0, gx1, gy1 = self.goal_box
-        at_goal = (nx >= gx0) & (nx <= gx1) & (ny >= gy0) & (ny <= gy1) & m.logical_not(jam)
+        at_goal = (nx >= gx0) & (nx <= gx1) & (ny >= gy0) & (ny <= gy1) & m.logical_not(stay)
         distance = m.hypot(nx - self.goal[0], ny - self.goal[1])
-        reward = m.where(jam, self.jam_reward, m.where(at_goal, self.goal_reward, -distance))
+        # reaching the goal wins over the jam of crossing a barrier on the way (obstacles="pass")
+        reward = m.where(at_goal, self.goal_reward, m.where(jam, self.jam_reward, -distance))
         return (nx, ny), reward, at_goal, (jam, at_goal)
 
     def observation(self, s, m):
@@ -136,6 +176,21 @@ class ContinuousMazeModel(KernelModel):
     def states_from_observations(self, obs: np.ndarray) -> np.ndarray:
         return np.asarray(obs, dtype=np.float64).reshape(-1, 2).copy()
 
+    def free_mask(self, states: np.ndarray) -> np.ndarray:
+        """Whether each position ``(n, 2)`` is one the agent can be in (strictly inside a free cell, not the goal)."""
+        states = np.asarray(states, dtype=np.float64).reshape(-1, 2)
+        free = np.zeros(len(states), dtype=bool)
+        for column, row in self.free_cells:
+            x0, y0 = column * CELL, row * CELL
+            free |= (states[:, 0] > x0) & (states[:, 0] < x0 + CELL) & (states[:, 1] > y0) & (states[:, 1] < y0 + CELL)
+        return free
+
+    def optimum(self, gamma: float = 0.9, **kwargs: Any):
+        """:func:`sb3_ad3.envs.maze_optimum` of this maze (optimal value, policy, eval return)."""
+        from .maze_planner import maze_optimum
+
+        return maze_optimum(self, gamma, **kwargs)
+
 
 class ContinuousMazeEnv(ModelEnv):
     """
@@ -145,23 +200,30 @@ class ContinuousMazeEnv(ModelEnv):
     (Fig. 1a, 2). The maze is the closed unit square, walled at its edge and divided into
     10 x 10 cells. Grey obstacle cells form 1, 2 or 3 horizontal lines of barriers; each
     line spans 8 cells and leaves a gap of 2 cells, alternately at the right and at the
-    left, so every extra line adds a traverse of the maze to the way from the *start*
-    (bottom-left cell) to the *goal* (top-left cell, yellow). The agent moves in any
-    direction by at most one step size per step. Since the reward pulls it straight towards
-    the goal, the barriers are traps: the agent must first move away from the goal.
+    left. The *start* is the bottom-left cell; the *goal* (yellow) is the top cell on the
+    side opposite the top line's gap (top-left for 1 and 3 lines, top-right for 2), so the
+    way from the start passes every gap and then crosses the maze once more: every extra
+    line adds a traverse. The agent moves in any direction by at most one step size (0.2,
+    two cells) per step. Since the reward pulls it straight towards the goal, the barriers
+    are traps: the agent must first move away from the goal.
 
     ```
-    lines=3:  G . . . . . . . . .      G goal, S start, # obstacle
-              # # # # # # # # . .
-              . . . . . . . . . .
-              . . . . . . . . . .
-              . . # # # # # # # #
-              . . . . . . . . . .
-              . . . . . . . . . .
-              # # # # # # # # . .
-              . . . . . . . . . .
-              S . . . . . . . . .
+    lines=1:  G . . . . . . . . .    lines=2:  . . . . . . . . . G    lines=3:  G . . . . . . . . .
+              . . . . . . . . . .              . . . . . . . . . .              # # # # # # # # . .
+              . . . . . . . . . .              . . . . . . . . . .              . . . . . . . . . .
+              . . . . . . . . . .              . . # # # # # # # #              . . . . . . . . . .
+              # # # # # # # # . .              . . . . . . . . . .              . . # # # # # # # #
+              . . . . . . . . . .              . . . . . . . . . .              . . . . . . . . . .
+              . . . . . . . . . .              # # # # # # # # . .              . . . . . . . . . .
+              . . . . . . . . . .              . . . . . . . . . .              # # # # # # # # . .
+              . . . . . . . . . .              . . . . . . . . . .              . . . . . . . . . .
+              S . . . . . . . . .              S . . . . . . . . .              S . . . . . . . . .
     ```
+
+    Under Table 1's discount (0.9), reaching the goal is clearly the optimum in all three
+    mazes: ``sb3_ad3.envs.maze_optimum`` (value iteration on the exact model) gives V*(start)
+    of about 36, 23 and 13, against at most -4 to -6 for any policy that never reaches the
+    goal, and optimal paths of 10, 13 and 17 steps (``docs/environments.md``).
 
     ## Action Space
 
@@ -188,7 +250,11 @@ class ContinuousMazeEnv(ModelEnv):
 
     - a *jam*, a move whose end leaves the square or whose segment touches an obstacle
       cell (the whole segment is checked, so a long step cannot tunnel through a barrier):
-      `jam_reward` (default -2, below any distance reward), and the agent stays where it was;
+      `jam_reward` (default -2, below any distance reward). The walls always stop the agent
+      where it was; the barriers stop it too with `obstacles="block"` (the default), and let
+      it through with `obstacles="pass"` (the paper's remark that the agent "may travel
+      through the obstacles ... if no effective guide is provided": crossing costs the jam
+      reward, the agent moves);
     - reaching the goal cell: `goal_reward` (default +100), and the episode terminates;
     - otherwise: minus the Euclidean distance from the agent to the goal cell's centre
       (between 0 and about -1.35).
@@ -199,7 +265,7 @@ class ContinuousMazeEnv(ModelEnv):
 
     ## Episode End
 
-    1. Termination: the agent reaches the goal cell `[0, 0.1] x [0.9, 1]`.
+    1. Termination: the agent reaches the goal cell.
     2. Truncation (added by `gym.make`): 500 steps, Table 1's Max_EPS for training;
        evaluation uses Runout = 100 steps (`sb3_ad3.envs.make_eval_env`).
 
@@ -207,21 +273,26 @@ class ContinuousMazeEnv(ModelEnv):
 
     ```python
     >>> import gymnasium as gym, sb3_ad3
-    >>> env = gym.make("AD3/Maze3-v1", render_mode="rgb_array", step_size=0.1)
+    >>> env = gym.make("AD3/Maze3-v1", render_mode="rgb_array", obstacles="pass")
     ```
 
     - `lines`: number of lines of barriers, 0 to 3 (`AD3/Maze1-v1` ... `AD3/Maze3-v1`;
       0, an open square, is a sanity check). Default 1.
-    - `step_size`: the longest move per step, in (0, 1]. Default 0.1 (one cell).
+    - `step_size`: the longest move per step, in (0, 1]. Default 0.2 (two cells).
     - `goal_reward`, `jam_reward`: the rewards above (defaults 100 and -2).
+    - `obstacles`: `"block"` (default) or `"pass"`, the two readings of the barriers above.
     - `render_mode`: `"rgb_array"` or `"human"`.
 
-    `info` holds `jam` (the move was blocked) and `is_success` (the goal was reached).
-    `env.unwrapped.batched_model()` is the vectorised model (UAD3, UDDPG); its
-    `sample_states` draws positions uniformly over the free cells, the goal excluded.
+    `info` holds `jam` (the move was blocked, or crossed a barrier) and `is_success` (the goal
+    was reached). `env.unwrapped.batched_model()` is the vectorised model (UAD3, UDDPG); its
+    `sample_states` draws positions uniformly over the cells the agent can be in (the goal
+    excluded; the barrier cells too when they block).
 
     ## Version History
 
+    * v1: step size 0.2 (was 0.1) and the goal of the two-line maze at the top right (was top
+      left), so that the goal is worth reaching under gamma 0.9 and every line lengthens the
+      way; the `obstacles` argument.
     * v0: Initial version.
     """
 
@@ -231,11 +302,12 @@ class ContinuousMazeEnv(ModelEnv):
         self,
         render_mode: str | None = None,
         lines: int = 1,
-        step_size: float = 0.1,
+        step_size: float = STEP_SIZE,
         goal_reward: float = 100.0,
         jam_reward: float = -2.0,
+        obstacles: str = "block",
     ):
-        super().__init__(ContinuousMazeModel(lines, step_size, goal_reward, jam_reward), render_mode)
+        super().__init__(ContinuousMazeModel(lines, step_size, goal_reward, jam_reward, obstacles), render_mode)
         self.lines = self.model.lines
         self.step_size = self.model.step_size
 
@@ -256,7 +328,7 @@ class ContinuousMazeEnv(ModelEnv):
             pygame.draw.rect(surf, color, pygame.Rect(column * cell, row * cell, cell, cell))
 
         fill_cell(*START_CELL, (170, 220, 170))
-        fill_cell(*GOAL_CELL, (235, 200, 40))
+        fill_cell(*self.model.goal_cell, (235, 200, 40))
         for column, row in barrier_cells(self.lines):
             fill_cell(column, row, (128, 128, 128))
         for k in range(1, GRID):  # the grid
