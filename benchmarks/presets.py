@@ -4,6 +4,8 @@ Every run starts from the Table 1 entry of ``hyperparams/<algo>.yml`` for its ta
 ``sb3-ad3-zoo`` trains with); a preset then overrides only budgets and sizes:
 
 - ``quick``: sized for a 2-core machine in under 40 minutes (see ``benchmarks/README.md``).
+- ``medium``: the tasks where the paper's algorithms separate (Figs. 2-4, 7), 30,000 updates per run, sized for
+  a 2-core machine in about 150 minutes with ``--jobs 2``.
 - ``paper``: Table 1 as it stands: full Train_num, learning starts when the memory is full, the
   YAML's networks, 100 test episodes and 10,000 value states every 500 updates.
 - ``tiny``: a smoke test (tests and trying the runner).
@@ -116,6 +118,23 @@ PRESETS: dict[str, Preset] = {
         updates=dict(TRAIN_NUM),
         algorithm_tasks={"ad3-proof": ("Pendulum-v1", "AD3/Maze1-v1", "AD3/RobotArm2-v0")},
         description="Table 1 as given: full Train_num, learning when the memory is full, the YAML networks",
+    ),
+    "medium": Preset(
+        name="medium",
+        algorithms=("ddpg", "td3", "ad3", "uad3", "uddpg", "tqc"),
+        tasks=("AD3/Maze1-v1", "AD3/Maze2-v1", "AD3/Maze3-v1", "AD3/RobotArm2-v0", "AD3/RobotArm6-v0",
+               "AD3/CartPoleContinuous-v0"),
+        seeds=(0, 1, 2),
+        updates={task: 30_000 for task in ("AD3/Maze1-v1", "AD3/Maze2-v1", "AD3/Maze3-v1", "AD3/RobotArm2-v0",
+                                           "AD3/RobotArm6-v0", "AD3/CartPoleContinuous-v0")},
+        algorithm_tasks={"tqc": ("AD3/Maze1-v1", "AD3/Maze2-v1", "AD3/Maze3-v1")},
+        eval_freq=500,
+        eval_episodes=100,
+        n_states=2_000,
+        learning_starts=1_000,
+        net_arch=(64, 64),
+        description="the paper's separations: 3 mazes, RobotArm2 and 6, CartPole; 30k updates (3.75% of Train_num; "
+        "30% of CartPole's), [64,64], learning from 1,000 transitions, 2,000 value states",
     ),
     "tiny": Preset(
         name="tiny",
