@@ -23,7 +23,14 @@ TAU = 0.02  # seconds between state updates
 THETA_THRESHOLD = 12 * 2 * math.pi / 360
 X_THRESHOLD = 2.4
 START_HIGH = 0.05  # reset draws each of x, x_dot, theta, theta_dot uniform in [-0.05, 0.05]
-SAMPLE_SPEED = 2.0  # sample_states: |x_dot|, |theta_dot| <= 2 and |x - x0| <= 2 m/s * elapsed time
+RUNOUT = 1000  # Table 1's Runout: steps of an evaluation episode (sb3_ad3.envs.EVAL_MAX_EPISODE_STEPS)
+# sample_states' box holds every non-terminal state an episode can reach (searched with aggressive
+# controllers over 1000 steps: |x_dot| up to 6.4 m/s, |theta_dot| up to 3.6 rad/s, average speed
+# |x - x0| / (t tau) up to 1.6 m/s; theta_dot is also bounded by |thetaacc| <= 18.3 rad/s^2 over the
+# 24 degrees the pole can sweep, about 4.1 rad/s with Euler's steps)
+SAMPLE_SPEED = 2.0  # |x - x0| <= 2 m/s * elapsed time
+SAMPLE_X_DOT = 7.0  # |x_dot| <= 7 m/s
+SAMPLE_THETA_DOT = 4.5  # |theta_dot| <= 4.5 rad/s
 
 
 def _check_cartpole_args(force_mag, distance_weight, velocity_weight, sample_max_steps):
@@ -47,11 +54,14 @@ class CartPoleContinuousModel(KernelModel):
     the cart's start position ``x0`` and the elapsed steps ``t`` (what the distance and the
     average velocity need, so the reward is a function of the state).
 
-    :meth:`sample_states` draws ``t`` uniform on ``{0, ..., sample_max_steps - 1}``,
-    ``x0`` uniform on ``[-0.05, 0.05]`` (as ``reset``), ``x`` uniform on the positions the
-    cart can reach from ``x0`` in ``t`` steps at 2 m/s, within the track (``[x0 - 2 t tau,
-    x0 + 2 t tau]`` intersected with ``[-2.4, 2.4]``), ``x_dot`` and ``theta_dot`` uniform on
-    ``[-2, 2]`` and ``theta`` uniform on ``[-12, 12]`` degrees: the non-terminal states.
+    :meth:`sample_states` draws ``t`` uniform on ``{0, ..., sample_max_steps - 1}`` (default
+    Runout = 1000: every step at which an evaluation episode acts), ``x0`` uniform on
+    ``[-0.05, 0.05]`` (as ``reset``), ``x`` uniform on the positions the cart can reach from
+    ``x0`` in ``t`` steps at 2 m/s, within the track (``[x0 - 2 t tau, x0 + 2 t tau]``
+    intersected with ``[-2.4, 2.4]``), ``x_dot`` uniform on ``[-7, 7]`` m/s, ``theta_dot``
+    uniform on ``[-4.5, 4.5]`` rad/s and ``theta`` uniform on ``[-12, 12]`` degrees: a box of
+    non-terminal states holding every one that an episode of up to 1000 steps reaches (the
+    fastest found: 6.4 m/s, 3.6 rad/s, an average speed of 1.6 m/s).
     """
 
     def __init__(
@@ -59,7 +69,7 @@ class CartPoleContinuousModel(KernelModel):
         force_mag: float = 10.0,
         distance_weight: float = 1.0,
         velocity_weight: float = 1.0,
-        sample_max_steps: int = 500,
+        sample_max_steps: int = RUNOUT,
     ):
         _check_cartpole_args(force_mag, distance_weight, velocity_weight, sample_max_steps)
         high = np.array([2 * X_THRESHOLD, np.inf, 2 * THETA_THRESHOLD, np.inf, np.inf, np.inf], dtype=np.float32)
@@ -110,9 +120,9 @@ class CartPoleContinuousModel(KernelModel):
         low = np.maximum(x0 - reach, -X_THRESHOLD)
         high = np.minimum(x0 + reach, X_THRESHOLD)
         states[:, 0] = low + (high - low) * rng.random(n)
-        states[:, 1] = rng.uniform(-SAMPLE_SPEED, SAMPLE_SPEED, n)
+        states[:, 1] = rng.uniform(-SAMPLE_X_DOT, SAMPLE_X_DOT, n)
         states[:, 2] = rng.uniform(-THETA_THRESHOLD, THETA_THRESHOLD, n)
-        states[:, 3] = rng.uniform(-SAMPLE_SPEED, SAMPLE_SPEED, n)
+        states[:, 3] = rng.uniform(-SAMPLE_THETA_DOT, SAMPLE_THETA_DOT, n)
         states[:, 4] = x0
         states[:, 5] = t
         return states
@@ -189,14 +199,17 @@ class CartPoleContinuousEnv(ModelEnv):
     - `force_mag`: the largest force (N). Default 10.
     - `distance_weight`, `velocity_weight`: the reward's weights. Default 1 each.
     - `sample_max_steps`: the elapsed steps of the batched model's sampled states are below
-      it. Default 500 (Max_EPS).
+      it. Default 1000 (Runout, the evaluation horizon: UAD3 and UDDPG learn on every state
+      an evaluation episode acts in).
     - `render_mode`: `"rgb_array"` or `"human"`.
 
     `env.unwrapped.batched_model()` is the vectorised model (UAD3, UDDPG).
 
     ## Version History
 
-    * v0: Initial version.
+    * v0: Initial version. (The batched model's sampler, not the environment, later grew to
+      the evaluation horizon and the reachable velocities: t below 1000 steps instead of 500,
+      |x_dot| <= 7 and |theta_dot| <= 4.5 instead of 2. `step` and `reset` are unchanged.)
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 50}
@@ -208,7 +221,7 @@ class CartPoleContinuousEnv(ModelEnv):
         force_mag: float = 10.0,
         distance_weight: float = 1.0,
         velocity_weight: float = 1.0,
-        sample_max_steps: int = 500,
+        sample_max_steps: int = RUNOUT,
     ):
         super().__init__(
             CartPoleContinuousModel(force_mag, distance_weight, velocity_weight, sample_max_steps), render_mode

@@ -32,7 +32,8 @@ from sb3_ad3.envs import (
     make_train_env,
     register_batched_model,
 )
-from sb3_ad3.envs.batched import ARRAY
+from sb3_ad3.envs.batched import ARRAY, SCALAR
+from sb3_ad3.envs.cartpole_continuous import SAMPLE_SPEED, SAMPLE_THETA_DOT, SAMPLE_X_DOT, START_HIGH, THETA_THRESHOLD
 from sb3_ad3.envs.maze import CELL, barrier_boxes, barrier_cells, segment_meets_box
 
 # gymnasium's checker also opens each env in "human" mode: let pygame do that without a display
@@ -413,12 +414,23 @@ def test_acrobot_reward_and_termination():
 N = 20000
 
 
-def assert_uniform(samples, low, high, tol=0.03):
-    samples = np.asarray(samples, dtype=np.float64)
-    assert samples.min() >= low and samples.max() <= high
-    width = high - low
-    assert abs(samples.mean() - (low + high) / 2) < tol * width
-    assert abs(samples.var() / (width**2 / 12) - 1) < 5 * tol
+def ks_distance(a, b):
+    """Two-sample Kolmogorov-Smirnov distance (ties allowed): the largest gap between the two ECDFs."""
+    a, b = np.sort(a), np.sort(b)
+    points = np.concatenate([a, b])
+    return np.abs(np.searchsorted(a, points, "right") / len(a) - np.searchsorted(b, points, "right") / len(b)).max()
+
+
+def assert_uniform(samples, low, high):
+    """Uniform on [low, high]: inside it, reaching within 0.1% of both ends, and within the 0.1% critical
+    value of the Kolmogorov-Smirnov distance to U(low, high) (1.95 / sqrt(n): 1.4% for 20,000 samples)."""
+    samples = np.sort(np.asarray(samples, dtype=np.float64))
+    n, width = len(samples), high - low
+    assert samples[0] >= low and samples[-1] <= high
+    assert samples[0] - low < 1e-3 * width and high - samples[-1] < 1e-3 * width, (samples[0], samples[-1])
+    cdf = (samples - low) / width
+    distance = max((np.arange(1, n + 1) / n - cdf).max(), (cdf - np.arange(n) / n).max())
+    assert distance < 1.95 / np.sqrt(n), distance
 
 
 @pytest.mark.parametrize("env_id", ALL_IDS)
@@ -427,6 +439,14 @@ def test_sampling_is_seeded_iid_and_round_trips_through_observations(env_id):
     a = model.sample_states(N, np.random.default_rng(0))
     np.testing.assert_array_equal(a, model.sample_states(N, np.random.default_rng(0)))
     assert a.shape == (N, model.state_dim) and a.dtype == np.float64
+    # IID: consecutive draws uncorrelated, and the two halves of the sample alike (two-sample KS, 0.1% level)
+    half = N // 2
+    for k in range(model.state_dim):
+        column = a[:, k]
+        if column.std() == 0:
+            continue
+        assert abs(np.corrcoef(column[:-1], column[1:])[0, 1]) < 4 / np.sqrt(N), k
+        assert ks_distance(column[:half], column[half:]) < 1.95 * np.sqrt(2 / half), k
     obs = model.sample_observations(500, np.random.default_rng(1))
     assert obs.dtype == np.float32 and model.observation_space.contains(obs[0])
     assert all(model.observation_space.contains(o) for o in model.observe(a[:2000]))
@@ -436,7 +456,10 @@ def test_sampling_is_seeded_iid_and_round_trips_through_observations(env_id):
         angular = list(range(model.sections))
     diff = back - a
     diff[:, angular] = (diff[:, angular] + np.pi) % (2 * np.pi) - np.pi
-    np.testing.assert_allclose(diff, 0.0, atol=2e-5 * max(1.0, float(np.abs(a).max())))
+    # float32 observations: a tolerance per component, scaled by that component (CartPole's t, up to 999
+    # steps, must not loosen the start position x0 in [-0.05, 0.05])
+    scale = np.maximum(1.0, np.abs(a).max(axis=0))
+    assert (np.abs(diff) <= 2e-5 * scale).all(), np.abs(diff).max(axis=0)
     # steps from the recovered states are the same steps
     actions = random_actions(model.action_space, 200, np.random.default_rng(2))
     r1 = model.step(a[:200], actions, rng=np.random.default_rng(3))[2]
@@ -470,17 +493,90 @@ def test_arm_samples():
 
 
 def test_cartpole_samples():
+    runout = EVAL_MAX_EPISODE_STEPS["AD3/CartPoleContinuous-v0"]
     model = CartPoleContinuousEnv().batched_model()
+    assert model.sample_max_steps == runout == 1000  # the evaluation horizon, not Max_EPS (500)
     s = model.sample_states(N, np.random.default_rng(0))
     x, x_dot, theta, theta_dot, x0, t = s.T
-    assert set(np.unique(t)) <= set(range(500)) and abs(t.mean() - 249.5) < 5
+    assert set(np.unique(t)) == set(range(runout))  # every step at which an evaluation episode acts
+    assert_uniform(t + 0.5, 0, runout)
     assert_uniform(x0, -0.05, 0.05)
-    assert_uniform(x_dot, -2, 2)
-    assert_uniform(theta_dot, -2, 2)
+    assert_uniform(x_dot, -7, 7)
+    assert_uniform(theta_dot, -4.5, 4.5)
     assert_uniform(theta, -12 * math.pi / 180, 12 * math.pi / 180)
     assert (np.abs(x - x0) <= 2.0 * 0.02 * t + 1e-12).all() and (np.abs(x) <= 2.4).all()
+    # given t and x0, x is uniform on the reachable part of the track
+    low, high = np.maximum(x0 - 0.04 * t, -2.4), np.minimum(x0 + 0.04 * t, 2.4)
+    assert_uniform((x - low)[t > 0] / (high - low)[t > 0], 0, 1)
     young = t < 50  # the reachable interval is narrow early in an episode
     assert np.abs(x - x0)[young].max() < 2.0 and np.abs(x).max() > 2.3
+
+
+def _cartpole_episodes(policy, n: int, steps: int, seed: int) -> np.ndarray:
+    """Every state in which ``policy`` acts along ``n`` episodes of at most ``steps`` steps from ``reset``."""
+    env = CartPoleContinuousEnv()
+    model = env.batched_model()
+    starts = []
+    for i in range(n):
+        env.reset(seed=seed + i)
+        starts.append(env.state)
+    states, alive, visited, memory = np.array(starts), np.ones(n, bool), [], {}
+    for _ in range(steps):
+        visited.append(states[alive])
+        states, _, _, terminated = model.step(states, np.clip(policy(states, memory), -10, 10)[:, None])
+        alive &= ~terminated
+        if not alive.any():
+            break
+    return np.concatenate(visited)
+
+
+def _balance(states, memory):
+    x, x_dot, theta, theta_dot = states[:, :4].T
+    return 1.0 * x + 2.0 * x_dot + 25.0 * theta + 4.0 * theta_dot
+
+
+def _bang_bang(states, memory):
+    rng = memory.setdefault("rng", np.random.default_rng(0))
+    return rng.choice([-10.0, 10.0], len(states))
+
+
+def _run_up_and_sprint(states, memory):
+    """The fastest cart found: lean left to x = -1, lean right (0.175 rad) across the track, then push."""
+    phase = memory.setdefault("phase", np.zeros(len(states), int))
+    x, x_dot, theta, theta_dot = states[:, :4].T
+    phase[(phase == 0) & (x < -0.985)] = 1
+    phase[(phase == 1) & (x > 1.052)] = 2
+    lean = np.where(phase == 0, -0.086, 0.175)
+    return np.where(phase < 2, 68.35 * (theta - lean) + 15.9 * theta_dot + 0.002 * x_dot, 17.0)
+
+
+def test_cartpole_sampler_covers_every_state_an_evaluation_episode_reaches():
+    """Evaluation episodes (Runout = 1000 steps from reset) of a balancing controller, a fast run across the
+    track, random pushes and bang-bang: every state they act in lies in the sampler's box, and so does
+    every observation component in the range of the sampled observations."""
+    runout = EVAL_MAX_EPISODE_STEPS["AD3/CartPoleContinuous-v0"]
+    model = CartPoleContinuousEnv().batched_model()
+    rng = np.random.default_rng(1)
+    policies = (_balance, _run_up_and_sprint, _bang_bang, lambda s, m: rng.uniform(-10, 10, len(s)))
+    visited = np.concatenate([_cartpole_episodes(policy, 40, runout, seed=10) for policy in policies])
+    x, x_dot, theta, theta_dot, x0, t = visited.T
+    # the episodes go to the ends of the box: the whole horizon, the track's ends, the fastest speeds
+    assert t.max() == runout - 1 and np.abs(x).max() > 2.3
+    assert np.abs(x_dot).max() > 6.0 and np.abs(theta_dot).max() > 3.0
+    # inside the box sample_states draws from
+    assert (t >= 0).all() and (t <= model.sample_max_steps - 1).all() and (t == np.rint(t)).all()
+    assert (np.abs(x0) <= START_HIGH).all() and (np.abs(x) <= 2.4).all()
+    assert (np.abs(x - x0) <= SAMPLE_SPEED * 0.02 * t + 1e-12).all()
+    assert (np.abs(x_dot) <= SAMPLE_X_DOT).all() and (np.abs(theta_dot) <= SAMPLE_THETA_DOT).all()
+    assert (np.abs(theta) <= THETA_THRESHOLD).all()
+    # component by component: the observations lie in the box's range, which the sampled ones fill
+    high = np.array([2.4, SAMPLE_X_DOT, THETA_THRESHOLD, SAMPLE_THETA_DOT, 2.4 + START_HIGH, (runout - 1) * 0.02])
+    low = np.array([-2.4, -SAMPLE_X_DOT, -THETA_THRESHOLD, -SAMPLE_THETA_DOT, -2.4 - START_HIGH, 0.0])
+    observed = model.observe(visited)
+    assert (observed >= low - 1e-6).all() and (observed <= high + 1e-6).all()
+    sampled = model.sample_observations(N, np.random.default_rng(2))
+    assert (sampled.min(axis=0) - low < 0.01 * (high - low)).all()
+    assert (high - sampled.max(axis=0) < 0.01 * (high - low)).all()
 
 
 @pytest.mark.parametrize(
@@ -669,8 +765,32 @@ def test_render_maze_and_arm():
 
 
 # ----------------------------------------------------------------------------------------
-# speed (loose bounds here; benchmarks/env_speed.py measures)
+# speed: the default suite counts work; wall-clock bounds are slow checks (benchmarks/env_speed.py measures)
 # ----------------------------------------------------------------------------------------
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_batched_step_is_one_kernel_call_per_batch(env_id):
+    """The batched model runs its kernel once per batch, on columns of all n states; the env once per step."""
+    env = gym.make(env_id).unwrapped
+    model = env.batched_model()
+    calls = []
+    transition = model.transition
+
+    def counting(s, a, m, rng):
+        calls.append((m, np.shape(s[0])))
+        return transition(s, a, m, rng)
+
+    model.transition = counting
+    rng = np.random.default_rng(0)
+    states = model.sample_states(200, rng)
+    model.step(states, random_actions(model.action_space, 200, rng, overshoot=1.0))
+    assert calls == [(ARRAY, (200,))]
+    env.reset(seed=0)
+    calls.clear()
+    for _ in range(3):
+        env.step(env.action_space.sample())
+    assert calls == [(SCALAR, ())] * 3
+
+
 def per_step_seconds(env_id, steps=3000):
     env = gym.make(env_id)
     env.reset(seed=0)
@@ -685,6 +805,7 @@ def per_step_seconds(env_id, steps=3000):
     return best / steps
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("env_id", ["AD3/Maze3-v1", "AD3/RobotArm7-v0", "AD3/AcrobotContinuous-v0"])
 def test_speed(env_id):
     single = per_step_seconds(env_id)
