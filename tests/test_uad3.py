@@ -62,13 +62,18 @@ def test_batches_differ_across_iterations_and_reproduce_with_a_seed():
 
 def test_actions_are_the_actor_plus_clipped_noise():
     model = small(UAD3, n_samples=500, action_noise=DecayingNormalActionNoise(0.3))
+    # the same draws written out: the states, then one Gaussian per agent, from the seeded stream
+    rng = copy.deepcopy(model._virtual_rng)
+    states = model._batched_model.sample_states(500, rng)
+    draws = rng.normal(0.0, 0.3, (500, 1))
     batch = model.sample_transitions()
     with th.no_grad():
         greedy = model.actor(batch.observations)
-    noise = (batch.actions - greedy).numpy()
-    inside = (batch.actions.abs() < 1).numpy()
-    assert np.all(np.abs(batch.actions.numpy()) <= 1)
-    assert abs(noise[inside].std() - 0.3) < 0.05
+    np.testing.assert_allclose(batch.observations.numpy(), model._batched_model.observe(states))
+    expected = np.clip(greedy.numpy() + draws, -1, 1)
+    np.testing.assert_allclose(batch.actions.numpy(), expected, rtol=1e-6, atol=1e-6)
+    assert (np.abs(greedy.numpy() + draws) > 1).any()  # the clip acts
+    assert abs(draws.std() - 0.3) < 0.05
     noiseless = small(UAD3, n_samples=20).sample_transitions()
     with th.no_grad():
         th.testing.assert_close(noiseless.actions, model.actor(noiseless.observations).clamp(-1, 1))
