@@ -65,7 +65,7 @@ import sb3_ad3.hyperparams
 from sb3_ad3 import AD3, UAD3, UDDPG, UTD3, DecayingNormalActionNoise
 from sb3_ad3.common.virtual_agents import VirtualAgentsMixin
 from sb3_ad3.envs import EVAL_MAX_EPISODE_STEPS
-from sb3_ad3.zoo_samplers import CONVERTERS, SAMPLERS, trial_noise_line
+from sb3_ad3.zoo_samplers import CONVERTERS, SAMPLERS, print_line, trial_noise_line
 
 #: our algorithms, under the names RL-Zoo's ``--algo`` takes
 PAPER_ALGOS: dict[str, type] = {"ad3": AD3, "uad3": UAD3, "uddpg": UDDPG, "utd3": UTD3}
@@ -224,7 +224,8 @@ class RunSize:
             return f"{training}; no evaluation"
         length = f"at most {self.eval_episode_steps} steps" if self.eval_episode_steps else "no step limit"
         return (
-            f"{training}; {self.evaluations:,} evaluations x {self.eval_episodes} episodes of {length} "
+            f"{training}; {self.evaluations:,} evaluation{'s' if self.evaluations != 1 else ''} x "
+            f"{self.eval_episodes} episodes of {length} "
             f"(up to {self.max_eval_steps:,} evaluation steps)"
         )
 
@@ -515,12 +516,13 @@ def _zoo_classes() -> dict[str, type]:
                 return None
             if not self.estimate_duration:
                 return None
-            env, eval_env = self.create_envs(1, no_log=True), self.create_envs(1, eval_env=True)
-            try:
-                rates = probe_rates(model, env, eval_env, self.probe_seconds)
-            finally:
-                env.close()
-                eval_env.close()
+            with _preserved_random_state():
+                env, eval_env = self.create_envs(1, no_log=True), self.create_envs(1, eval_env=True)
+                try:
+                    rates = probe_rates(model, env, eval_env, self.probe_seconds)
+                finally:
+                    env.close()
+                    eval_env.close()
             print(f"{line(rates)}, on this machine with {threads}, from a timed probe", flush=True)
             return rates
 
@@ -643,7 +645,7 @@ def _trial_without_noise_has_no_noise(sample: Any) -> Any:
                 "none" if noise_type is None
                 else f"{noise_type}, std {trial.params['noise_std']:.3g} in scaled units (a fraction of the half-range)"
             )
-            print(trial_noise_line(trial, description))
+            print_line(trial_noise_line(trial, description))
         return hyperparams
 
     sampler._sb3_ad3 = True  # type: ignore[attr-defined]

@@ -15,6 +15,7 @@ Each sampled trial prints its own noise (``Trial N: exploration noise ...``).
 
 from __future__ import annotations
 
+import sys
 from typing import Any
 
 import numpy as np
@@ -73,13 +74,19 @@ def trial_noise_line(trial: optuna.Trial, description: str) -> str:
     return f"Trial {trial.number}: exploration noise {description}"
 
 
+def print_line(line: str) -> None:
+    """One write per line: the trials of ``--n-jobs K`` run in threads and would interleave print's parts."""
+    sys.stdout.write(line + "\n")
+    sys.stdout.flush()
+
+
 def _with_noise_object(hyperparams: dict[str, Any], n_actions: int, trial: optuna.Trial) -> dict[str, Any]:
     """What the sampler hands to the constructor: the noise keys replaced by the noise itself."""
     hyperparams = dict(hyperparams)
     std = hyperparams.pop("noise_std")
     decay = hyperparams.pop("noise_decay")
-    print(trial_noise_line(trial, f"decaying-normal, std {std:.3g} in scaled units (a fraction of the half-range); "
-                                  f"std x {decay:g} per update"))
+    noise = f"decaying-normal, std {std:.3g} in scaled units (a fraction of the half-range); std x {decay:g} per update"
+    print_line(trial_noise_line(trial, noise))
     del hyperparams["noise_type"], hyperparams["noise_std_units"], hyperparams["noise_min_std"]
     hyperparams["action_noise"] = DecayingNormalActionNoise(sigma=np.full(n_actions, std), decay=decay)
     return hyperparams

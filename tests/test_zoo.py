@@ -354,6 +354,20 @@ def test_size_and_estimate_print_before_the_first_update(tmp_path, capsys, monke
     assert model.num_timesteps == 0 and model.replay_buffer.size() == 0 and model.action_noise.num_updates == 0
 
 
+def test_a_seeded_run_is_the_same_with_and_without_the_probe(tmp_path, capsys):
+    def final_actor(probe: bool, folder: str):
+        exp = manager(tmp_path / folder, "td3", "Pendulum-v1", n_timesteps=1200, hyperparams={
+            "learning_starts": 100, "buffer_size": 2000, "batch_size": 32, "policy_kwargs": "dict(net_arch=[16])"})
+        exp.estimate_duration, exp.probe_seconds = probe, 0.1
+        model, _ = exp.setup_experiment()
+        exp.learn(model)  # 1,100 updates: more than a short run, so it is probed
+        return [p.detach().clone() for p in model.actor.parameters()]
+
+    with_probe, without = final_actor(True, "a"), final_actor(False, "b")
+    assert "Estimated duration: about" in capsys.readouterr().out
+    assert all(th.equal(p, q) for p, q in zip(with_probe, without, strict=True))
+
+
 def test_refuses_a_run_without_updates(tmp_path, capsys):
     with pytest.raises(SystemExit, match=r"-n 1000 is at most learning_starts=30000 .* -params learning_starts:100\b"):
         run_zoo(f"train --algo ad3 --env Pendulum-v1 -n 1000 --eval-freq -1 -f {tmp_path}")
