@@ -363,7 +363,7 @@ def test_discrete_action_space_refused():
 @pytest.mark.parametrize(
     "kwargs, match",
     [
-        (dict(tau=0.0), "tau"),
+        (dict(tau=-0.01), "tau"),  # tau = 0 is allowed, as in SB3 (the targets stay put)
         (dict(tau=1.5), "tau"),
         (dict(gamma=-0.1), "gamma"),
         (dict(gamma=1.01), "gamma"),
