@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import inspect
 import math
 import os
 import time
@@ -612,9 +613,10 @@ def test_get_batched_model_through_wrappers_and_vec_envs():
         VecNormalize(DummyVecEnv([lambda: Monitor(maze())])),
         VecMonitor(DummyVecEnv([maze])),
     ]
+    default_step = inspect.signature(ContinuousMazeEnv).parameters["step_size"].default
     for env in candidates:
         model = get_batched_model(env)
-        assert model.lines == 2 and model.step_size == (0.1 if isinstance(env, str) else 0.07)
+        assert model.lines == 2 and model.step_size == (default_step if isinstance(env, str) else 0.07)
     assert isinstance(get_batched_model(DummyVecEnv([lambda: gym.make("Pendulum-v1")])), PendulumModel)
     # our envs hand out their own model: the env's step and the model share one kernel and one config
     env = gym.make("AD3/RobotArm3-v0")
