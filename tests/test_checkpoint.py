@@ -38,7 +38,8 @@ th.set_num_threads(1)
 UPDATES = 100  # of every run
 EVERY = 30  # updates between checkpoints: at 30, 60, 90
 EVAL_FREQ = 20  # evaluations at 20, ..., 100; the one at 60 is due when the checkpoint of 60 is taken
-FORK = multiprocessing.get_context("fork")
+FORK = multiprocessing.get_context("fork") if "fork" in multiprocessing.get_all_start_methods() else None
+needs_fork = pytest.mark.skipif(FORK is None, reason="kills a forked child with SIGKILL (POSIX)")
 
 
 def _noise(env):
@@ -133,6 +134,7 @@ def assert_same_run(model, track, reference, reference_track) -> None:
     assert model.action_noise.num_updates == reference.action_noise.num_updates
 
 
+@needs_fork
 @pytest.mark.parametrize("algo", ["ad3", "uad3", "td3", "ddpg", "uddpg"])
 def test_killed_and_resumed_run_is_bit_identical(algo, tmp_path):
     at = random.Random(algo).randint(2 * EVERY + 1, 3 * EVERY - 1)  # between the 2nd and 3rd checkpoints
@@ -147,6 +149,7 @@ def test_killed_and_resumed_run_is_bit_identical(algo, tmp_path):
     assert_same_run(model, track, reference, reference_track)
 
 
+@needs_fork
 def test_truncated_checkpoint_falls_back_to_the_previous_one(tmp_path):
     directory = tmp_path / "checkpoints"
     run_killed("ad3", directory, at=75)
@@ -233,6 +236,7 @@ def test_checkpoints_keep_the_newest_and_no_temporary_files(tmp_path):
     ]
 
 
+@needs_fork
 def test_runner_killed_mid_run_and_restarted_writes_the_same_csv(tmp_path):
     from benchmarks import run
 
