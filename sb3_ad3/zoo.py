@@ -410,6 +410,8 @@ def _zoo_classes() -> dict[str, type]:
         estimate_duration = True
         #: seconds the probe spends on updates
         probe_seconds = 2.0
+        #: a run of at most this many updates and 50 times as many evaluation steps is not probed
+        short_run_updates = 1000
 
         def _refuse_if_no_updates(self, hyperparams: dict[str, Any]) -> None:
             learning_starts = hyperparams.get("learning_starts")
@@ -491,10 +493,14 @@ def _zoo_classes() -> dict[str, type]:
             self.announce_run(model)
             super().learn(model)
 
-        def announce_run(self, model: Any) -> RunSize:
-            """Print the run's size, the torch threads, and (unless the run is short) its estimated duration."""
+        def announce_run(self, model: Any) -> RunSize | None:
+            """Print the run's size, the torch threads, and (unless the run is short) its estimated duration
+            (off-policy algorithms: ours, td3, ddpg, sac, ...)."""
             from stable_baselines3.common.callbacks import EvalCallback
+            from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
+            if not isinstance(model, OffPolicyAlgorithm):
+                return None
             evaluation = next((c for c in self.callbacks if isinstance(c, EvalCallback)), None)
             eval_limit = _episode_limit(evaluation.eval_env) if evaluation is not None else None
             size = run_size(
@@ -511,7 +517,7 @@ def _zoo_classes() -> dict[str, type]:
 
         def _print_estimate(self, model: Any, size: RunSize, line: Any) -> Rates | None:
             threads = f"{th.get_num_threads()} torch thread(s)"
-            if size.updates <= 1000 and size.max_eval_steps <= 50_000:
+            if size.updates <= self.short_run_updates and size.max_eval_steps <= 50 * self.short_run_updates:
                 print(f"A short run ({threads}): no duration probe")
                 return None
             if not self.estimate_duration:
@@ -520,6 +526,9 @@ def _zoo_classes() -> dict[str, type]:
                 env, eval_env = self.create_envs(1, no_log=True), self.create_envs(1, eval_env=True)
                 try:
                     rates = probe_rates(model, env, eval_env, self.probe_seconds)
+                except Exception as error:  # an estimate must not stop the run
+                    _warn(f"no duration estimate, the probe failed ({type(error).__name__}: {error})")
+                    return None
                 finally:
                     env.close()
                     eval_env.close()
@@ -528,6 +537,10 @@ def _zoo_classes() -> dict[str, type]:
 
         def announce_study(self) -> None:
             """Before ``-optimize``: each trial's size and, from a probe of the file's settings, its duration."""
+            from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
+
+            if not issubclass(ALGOS[self.algo], OffPolicyAlgorithm):
+                return
             env = self.create_envs(1, no_log=True)
             eval_env = self.create_envs(1, eval_env=True)
             with _preserved_random_state():

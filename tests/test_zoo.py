@@ -356,16 +356,36 @@ def test_size_and_estimate_print_before_the_first_update(tmp_path, capsys, monke
 
 def test_a_seeded_run_is_the_same_with_and_without_the_probe(tmp_path, capsys):
     def final_actor(probe: bool, folder: str):
-        exp = manager(tmp_path / folder, "td3", "Pendulum-v1", n_timesteps=1200, hyperparams={
+        exp = manager(tmp_path / folder, "td3", "Pendulum-v1", n_timesteps=400, hyperparams={
             "learning_starts": 100, "buffer_size": 2000, "batch_size": 32, "policy_kwargs": "dict(net_arch=[16])"})
-        exp.estimate_duration, exp.probe_seconds = probe, 0.1
+        exp.estimate_duration, exp.probe_seconds, exp.short_run_updates = probe, 0.1, 100
         model, _ = exp.setup_experiment()
-        exp.learn(model)  # 1,100 updates: more than a short run, so it is probed
+        exp.learn(model)  # 300 updates: more than a short run here, so it is probed
         return [p.detach().clone() for p in model.actor.parameters()]
 
     with_probe, without = final_actor(True, "a"), final_actor(False, "b")
     assert "Estimated duration: about" in capsys.readouterr().out
     assert all(th.equal(p, q) for p, q in zip(with_probe, without, strict=True))
+
+
+def test_the_estimate_never_stops_a_run(tmp_path, capsys, monkeypatch):
+    """A failing probe warns and the run goes on; RL-Zoo's on-policy algorithms train without a size line."""
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("no probe today")
+
+    monkeypatch.setattr(zoo, "probe_rates", broken)
+    exp = manager(tmp_path / "td3", "td3", "Pendulum-v1", n_timesteps=150, hyperparams={
+        "learning_starts": 100, "buffer_size": 200, "batch_size": 8, "policy_kwargs": "dict(net_arch=[4])"})
+    exp.estimate_duration, exp.short_run_updates = True, 10
+    model, _ = exp.setup_experiment()
+    exp.learn(model)
+    assert model._n_updates == 50
+    assert "no duration estimate, the probe failed (RuntimeError: no probe today)" in capsys.readouterr().err
+    run_zoo(f"train --algo ppo --env Pendulum-v1 -n 64 -params n_steps:32 batch_size:32 n_envs:1 --eval-freq -1 "
+            f"-f {tmp_path}")
+    assert "Run size" not in capsys.readouterr().out
+    assert (tmp_path / "ppo" / "Pendulum-v1_1" / "Pendulum-v1.zip").is_file()
 
 
 def test_refuses_a_run_without_updates(tmp_path, capsys):
