@@ -25,6 +25,7 @@ AD3/Maze1-v1:
   noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
   noise_std_units: action      # noise_std in the env's action units (the table's convention)
   noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   policy_kwargs:
@@ -42,6 +43,7 @@ AD3/Maze2-v1:
   noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
   noise_std_units: action      # noise_std in the env's action units (the table's convention)
   noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   policy_kwargs:
@@ -59,6 +61,7 @@ AD3/Maze3-v1:
   noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
   noise_std_units: action      # noise_std in the env's action units (the table's convention)
   noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   policy_kwargs:
@@ -76,6 +79,7 @@ AD3/RobotArm2-v0:
   noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
   noise_std_units: action      # noise_std in the env's action units (the table's convention)
   noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   policy_kwargs:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
@@ -92,6 +96,7 @@ AD3/RobotArm3-v0:
   noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
   noise_std_units: action      # noise_std in the env's action units (the table's convention)
   noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   policy_kwargs:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
@@ -108,6 +113,7 @@ AD3/RobotArm4-v0:
   noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
   noise_std_units: action      # noise_std in the env's action units (the table's convention)
   noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   policy_kwargs:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
@@ -124,6 +130,7 @@ AD3/RobotArm5-v0:
   noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
   noise_std_units: action      # noise_std in the env's action units (the table's convention)
   noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   policy_kwargs:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
@@ -140,6 +147,7 @@ AD3/RobotArm6-v0:
   noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
   noise_std_units: action      # noise_std in the env's action units (the table's convention)
   noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   policy_kwargs:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
@@ -156,6 +164,7 @@ AD3/RobotArm7-v0:
   noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
   noise_std_units: action      # noise_std in the env's action units (the table's convention)
   noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   policy_kwargs:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
@@ -172,6 +181,7 @@ AD3/CartPoleContinuous-v0:
   noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-10, 10])
   noise_std_units: action      # noise_std in the env's action units (the table's convention)
   noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+  noise_min_std: 1             # our choice: floor of the decayed std, 0.1 x the half-range (Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   policy_kwargs:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
@@ -188,6 +198,7 @@ AD3/AcrobotContinuous-v0:
   noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
   noise_std_units: action      # noise_std in the env's action units (the table's convention)
   noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   policy_kwargs:
@@ -205,6 +216,7 @@ MountainCarContinuous-v0:
   noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
   noise_std_units: action      # noise_std in the env's action units (the table's convention)
   noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   policy_kwargs:
@@ -222,6 +234,7 @@ Pendulum-v1:
   noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-2, 2])
   noise_std_units: action      # noise_std in the env's action units (the table's convention)
   noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+  noise_min_std: 0.2           # our choice: floor of the decayed std, 0.1 x the half-range (Table 1 has none; 0 restores it)
   # A std of 5x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~3218 updates.
   policy_kwargs:

@@ -441,7 +441,8 @@ def test_train_ad3_from_our_yaml(ad3_run):
     ) in out
     assert out.index("Run size") < out.index("Eval num_timesteps=300")
     # the noise, once, in the file's units
-    noise = "Exploration noise: decaying-normal, std 10 in action units, actions in [-2, 2]; std x 0.9995 per update\n"
+    noise = ("Exploration noise: decaying-normal, std 10 in action units, actions in [-2, 2]; std x 0.9995 per update, "
+             "floor 0.2\n")
     assert out.count(noise) == 1
     assert "DecayingNormalActionNoise(" not in out and "Applying" not in out
     run = ad3_run / "ad3" / "Pendulum-v1_1"
