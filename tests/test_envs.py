@@ -473,7 +473,7 @@ def test_maze_samples_are_uniform_over_the_free_cells(lines):
     model = ContinuousMazeEnv(lines=lines).batched_model()
     states = model.sample_states(N, np.random.default_rng(0))
     cells = {tuple(c) for c in np.floor(states / CELL).astype(int)}
-    assert not cells & set(barrier_cells(lines)) and (0, 9) not in cells
+    assert not cells & set(barrier_cells(lines)) and model.goal_cell not in cells
     centres = (model.free_cells + 0.5) * CELL
     np.testing.assert_allclose(states.mean(axis=0), centres.mean(axis=0), atol=0.01)
     np.testing.assert_allclose(states.var(axis=0), centres.var(axis=0) + CELL**2 / 12, rtol=0.05)
