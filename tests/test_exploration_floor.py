@@ -1,0 +1,46 @@
+"""The shipped exploration floor: one value per task for all algorithms; the noise never decays below it."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import yaml
+
+import sb3_ad3  # noqa: F401  (registers the envs)
+from sb3_ad3.zoo import decaying_noise, hyperparams_path
+
+ALGORITHMS = ("ddpg", "td3", "ad3", "uad3", "uddpg")
+
+
+def entries(algorithm):
+    with open(hyperparams_path(algorithm)) as file:
+        return yaml.safe_load(file)
+
+
+def test_every_algorithm_has_the_same_floor_on_a_task_a_tenth_of_the_half_range():
+    tables = {algorithm: entries(algorithm) for algorithm in ALGORITHMS}
+    tasks = set(tables["ad3"])
+    assert len(tasks) == 13
+    for task in tasks:
+        floors = {algorithm: tables[algorithm][task]["noise_min_std"] for algorithm in ALGORITHMS}
+        assert len(set(floors.values())) == 1, f"{task}: {floors}"
+        space = gym.make(task).action_space
+        half_range = float((space.high[0] - space.low[0]) / 2)
+        assert floors["ad3"] == pytest.approx(0.1 * half_range), task
+        assert tables["ad3"][task]["noise_std_units"] == "action"
+
+
+@pytest.mark.parametrize("task", ["AD3/Maze1-v1", "Pendulum-v1"])
+def test_the_decayed_std_stops_at_the_floor(task):
+    entry = entries("uad3")[task]
+    space = gym.make(task).action_space
+    noise = decaying_noise(entry["noise_std"], space, entry["noise_std_units"], entry["noise_decay"],
+                           entry["noise_min_std"])
+    noise.set_num_updates(4_000)  # 10 x 0.9995**4000 = 1.35 action units: above the floor, Table 1's schedule
+    half_range = (space.high - space.low) / 2
+    np.testing.assert_allclose(noise.sigma, entry["noise_std"] / half_range * 0.9995**4_000)
+    noise.set_num_updates(20_000)  # 10 x 0.9995**20000 = 4.5e-4: Table 1's schedule alone would be near zero
+    # the noise is drawn in the policy's scaled units [-1, 1]: the floor 0.1 x half-range is a std of 0.1 there
+    np.testing.assert_allclose(noise.sigma, 0.1)
+    np.random.seed(0)
+    draws = np.array([noise() for _ in range(20_000)])
+    np.testing.assert_allclose(draws.std(axis=0), 0.1, rtol=0.05)
