@@ -44,10 +44,11 @@ if __package__ in (None, ""):
 
 PERIOD = 500  # the paper's update period
 LAST = 3  # evaluations averaged into a run's final score
-ORDER = ["ddpg", "td3", "ad3", "uad3", "uddpg", "ad3-proof", "tqc"]
+ORDER = ["ddpg", "td3", "ad3", "uad3", "uddpg", "utd3", "ad3-proof", "tqc"]
 COLORS = {"ddpg": "tab:blue", "td3": "tab:orange", "ad3": "tab:red", "uad3": "tab:purple", "uddpg": "tab:green",
+          "utd3": "tab:olive",
           "ad3-proof": "tab:brown", "tqc": "tab:gray"}
-LABELS = {"ddpg": "DDPG", "td3": "TD3", "ad3": "AD3", "uad3": "UAD3", "uddpg": "UDDPG",
+LABELS = {"ddpg": "DDPG", "td3": "TD3", "ad3": "AD3", "uad3": "UAD3", "uddpg": "UDDPG", "utd3": "UTD3",
           "ad3-proof": "AD3 (proof sign)", "tqc": "TQC (sb3-contrib)"}
 PAPER = ("ddpg", "td3", "ad3", "uad3", "uddpg")
 FIGURE_TASKS = {
