@@ -13,8 +13,9 @@
    against one AD3 update at batch N, and UDDPG against SB3's DDPG likewise.
 
 Repeats are interleaved (A, B, A, B, ...) so that load from other processes hits both alike;
-the ratio of medians is reported, with the load averages of the machine (other processes) before
-and after.
+the ratio of medians is reported (``--clock cpu``: rates per CPU-second of this process), with the
+load averages of the machine (other processes) before and after. ``--txt`` appends the printed table
+to a text file; ``--out`` appends the rows to a CSV (its columns widened if they differ).
 
     python benchmarks/speed.py                       # [64,64], [256,256], [400,300], batch 256
     python benchmarks/speed.py --arch 256,256 --batch 100 --updates 500 --repeats 5
@@ -61,6 +62,8 @@ ALGOS: dict[str, Callable[..., OffPolicyAlgorithm]] = {
     "TD3-autocast": under_autocast(TD3),
     "AD3-autocast": under_autocast(AD3),
 }
+#: the clock of the timings: wall time (``--clock wall``) or this process's CPU time (``--clock cpu``)
+CLOCK = [time.perf_counter]
 BF16 = ["TD3", "TD3-autocast", "AD3", "AD3-autocast", "AD3-bf16"]
 UNBIASED: dict[str, Callable[..., OffPolicyAlgorithm]] = {"UAD3": UAD3, "UDDPG": UDDPG}
 
@@ -86,9 +89,9 @@ def time_train(model: OffPolicyAlgorithm, updates: int, batch: int) -> float:
     if model.replay_buffer.size() < batch:  # type: ignore[union-attr]
         model.learn(batch + 1)
     model.train(gradient_steps=10, batch_size=batch)  # warm-up
-    start = time.perf_counter()
+    start = CLOCK[0]()
     model.train(gradient_steps=updates, batch_size=batch)
-    return updates / (time.perf_counter() - start)
+    return updates / (CLOCK[0]() - start)
 
 
 def time_learn(model: OffPolicyAlgorithm, updates: int) -> float:
@@ -97,9 +100,9 @@ def time_learn(model: OffPolicyAlgorithm, updates: int) -> float:
         model.learn(getattr(model, "n_samples", 1) * 10 + model.learning_starts)  # warm-up, buffer filled
     start_updates = model._n_updates
     timesteps = updates * getattr(model, "n_samples", 1)
-    start = time.perf_counter()
+    start = CLOCK[0]()
     model.learn(timesteps, reset_num_timesteps=False)
-    return (model._n_updates - start_updates) / (time.perf_counter() - start)
+    return (model._n_updates - start_updates) / (CLOCK[0]() - start)
 
 
 def compare(names: list[str], mode: str, arch: list[int], args: argparse.Namespace, batch: int) -> dict[str, float]:
@@ -123,11 +126,15 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=1, help="torch threads (1 is fastest for small MLPs)")
     parser.add_argument("--n-samples", type=int, default=200, help="N of the unbiased comparison (Table 1: 200)")
     parser.add_argument("--skip-unbiased", action="store_true", help="only AD3 against TD3")
+    parser.add_argument("--clock", choices=("wall", "cpu"), default="wall",
+                        help="wall time, or this process's CPU time (less sensitive to other processes on a busy "
+                        "machine; both count the same work)")
     parser.add_argument("--only-bf16", action="store_true", help="only the bfloat16 comparison (2.)")
     parser.add_argument("--out", help="optional CSV file to append the results to")
     parser.add_argument("--txt", help="optional text file to write the printed table to")
     args = parser.parse_args()
     th.set_num_threads(args.threads)
+    CLOCK[0] = time.perf_counter if args.clock == "wall" else time.process_time
     archs = [[int(x) for x in a.split(",")] for a in (args.arch or ["64,64", "256,256", "400,300"])]
 
     rows = []
@@ -141,7 +148,7 @@ def main() -> None:
         return "load average " + ", ".join(f"{x:.2f}" for x in os.getloadavg()) + " (1, 5, 15 min)"
 
     say(f"torch {th.__version__}, {args.threads} thread(s), {platform.processor() or 'cpu'}, {os.cpu_count()} cpus")
-    say(f"start: {load()}")
+    say(f"start: {load()}; clock: {args.clock} time")
     header = ("comparison", "net_arch", "batch", "mode", "A upd/s", "B upd/s", "A/B")
     say(" | ".join(f"{h:>{w}}" for h, w in zip(header, (26, 10, 5, 5, 8, 8, 5), strict=True)))
 
@@ -151,7 +158,7 @@ def main() -> None:
         say(f"{label:>26} | {arch!s:>10} | {batch:5d} | {mode:>5} | {rates[a]:8.1f} | {rates[b]:8.1f} | {ratio:5.2f}")
         rows.append(dict(a=a, b=b, net_arch=str(arch), batch=batch, mode=mode, threads=args.threads,
                          a_updates_per_s=round(rates[a], 2), b_updates_per_s=round(rates[b], 2),
-                         ratio=round(ratio, 3), machine=platform.node(), cpus=os.cpu_count()))
+                         ratio=round(ratio, 3), machine=platform.node(), cpus=os.cpu_count(), clock=args.clock))
 
     for arch in archs if not args.only_bf16 else []:
         for mode in ("train", "learn"):
@@ -174,16 +181,19 @@ def main() -> None:
             report(a, b + " train()", arch, n, "mixed", {a: learn[a], b + " train()": train_only[b]})
     say(f"end: {load()}")
     if args.txt:
-        with open(args.txt, "w") as f:
-            f.write("\n".join(lines) + "\n")
+        with open(args.txt, "a") as f:
+            f.write(("\n" if f.tell() else "") + "\n".join(lines) + "\n")
     if args.out:
         os.makedirs(os.path.dirname(args.out) or ".", exist_ok=True)
-        new = not os.path.exists(args.out)
-        with open(args.out, "a", newline="") as f:
-            writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-            if new:
-                writer.writeheader()
-            writer.writerows(rows)
+        old: list[dict[str, str]] = []
+        if os.path.exists(args.out):
+            with open(args.out, newline="") as f:
+                old = list(csv.DictReader(f))
+        fields = list(dict.fromkeys([*(old[0] if old else {}), *rows[0]]))
+        with open(args.out, "w", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=fields)
+            writer.writeheader()
+            writer.writerows([*old, *rows])
 
 
 if __name__ == "__main__":
