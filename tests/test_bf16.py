@@ -299,3 +299,17 @@ def test_update_drops_the_copies_of_each_network_it_steps(monkeypatch):
     forgotten.clear()
     model.update(make_batch(), update_policy=False)
     assert forgotten == ["critic"]
+
+
+@pytest.mark.skipif(not th.cuda.is_available(), reason="no CUDA device")
+def test_bf16_runs_on_cuda():
+    """The same path on a GPU: casts, autocast device type and the fp32 outputs follow the model's device."""
+    model = AD3("MlpPolicy", "Pendulum-v1", precision="bf16", learning_starts=20, batch_size=16,
+                policy_kwargs=dict(net_arch=[16]), seed=0, device="cuda")
+    expected = th.bfloat16 if th.cuda.is_bf16_supported() else None
+    assert model._update_dtype == ("bf16", expected)
+    model.learn(40)
+    assert all(th.isfinite(p).all() and p.dtype == th.float32 for p in model.policy.parameters())
+    uddpg = UDDPG("MlpPolicy", "Pendulum-v1", n_samples=16, precision="bf16", policy_kwargs=dict(net_arch=[16]),
+                  seed=0, device="cuda")
+    uddpg.learn(16 * 2)
