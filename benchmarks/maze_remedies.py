@@ -11,7 +11,8 @@ penalty). All run the same number of updates (iterations for UAD3/UDDPG). Every 
 ``--episodes`` deterministic test episodes of Runout (100) steps. At the end, over a grid of maze positions:
 the critic's value at the policy's action Q(s, mu(s)) (the estimate the actor ascends), the discounted
 Monte-Carlo return of the final policy from s, the optimum V*(s) (``sb3_ad3.envs.maze_optimum``) and the
-policy's move.
+policy's move. The grid is 25 x 25 points; the points on cell boundaries (x or y a multiple of 0.1) and in the
+barrier and the goal are left out (444 of 625 on Maze1).
 
 Results: ``benchmarks/results/maze_remedies/<config>__seed<k>.csv`` (evaluations),
 ``..._maps.csv`` (the grid), ``summary.md`` and the figures ``jam_maps.png``.

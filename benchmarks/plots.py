@@ -63,7 +63,9 @@ _OPTIMA: dict[str, float] = {}
 
 def maze_optimal_return(task: str) -> float | None:
     """The optimal evaluation return (Runout steps, undiscounted) of a maze task, from the planner; None elsewhere."""
-    if not task.startswith("AD3/Maze"):
+    import gymnasium as gym
+
+    if not task.startswith("AD3/Maze") or task not in gym.registry:  # e.g. the retired v0 mazes
         return None
     if task not in _OPTIMA:
         from sb3_ad3.envs import maze_optimum
@@ -403,7 +405,7 @@ def lambda_maze(grids: pd.DataFrame, out: Path) -> str | None:
     return "lambda_maze.png"
 
 
-#: the agents the jam figure shows: each algorithm under Table 1's schedule (no floor), then UAD3 with the floor
+#: the agents the jam figure shows: each algorithm under Table 1's schedule (no floor), then each with the floor
 JAM_CONFIGS = ("ad3-floor0", "uad3-floor0", "uddpg-floor0", "ad3-floor0.1", "uad3-floor0.1", "uddpg-floor0.1")
 
 
@@ -443,7 +445,8 @@ def plot_jam_maps(folder: str | Path, seed: int = 0, configs: Sequence[str] = JA
         ax = axs[2]
         image = ax.scatter(data["x"], data["y"], c=data["v_star"], cmap="viridis", s=28, marker="s")
         fig.colorbar(image, ax=ax, shrink=0.85, label="V*(s)")
-        ax.quiver(data["x"], data["y"], data["ax"], data["ay"], angles="xy", scale_units="xy", scale=25, width=0.004)
+        # arrows of the true move length (step 0.2 x the action)
+        ax.quiver(data["x"], data["y"], data["ax"], data["ay"], angles="xy", scale_units="xy", scale=5, width=0.004)
         maze(ax)
         ax.set_title(f"{config} seed {seed}: the policy's moves over V*", fontsize=8)
     fig.tight_layout()

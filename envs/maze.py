@@ -46,15 +46,16 @@ def barrier_cells(lines: int) -> list[tuple[int, int]]:
 
 def _cell_box(cell: tuple[int, int]) -> tuple[float, float, float, float]:
     column, row = cell
-    return (column * CELL, row * CELL, (column + 1) * CELL, (row + 1) * CELL)
+    # k / GRID, not k * CELL: the boundaries are then the floats the planner's fine cells use (3 * 0.1 != 0.3)
+    return (column / GRID, row / GRID, (column + 1) / GRID, (row + 1) / GRID)
 
 
 def barrier_boxes(lines: int) -> list[tuple[float, float, float, float]]:
     """Each line of barriers as one closed box ``(x_min, y_min, x_max, y_max)``."""
     boxes = []
     for k, row in enumerate(BARRIER_ROWS[lines]):
-        x_min, x_max = (0.0, (GRID - GAP) * CELL) if k % 2 == 0 else (GAP * CELL, 1.0)
-        boxes.append((x_min, row * CELL, x_max, (row + 1) * CELL))
+        x_min, x_max = (0.0, (GRID - GAP) / GRID) if k % 2 == 0 else (GAP / GRID, 1.0)
+        boxes.append((x_min, row / GRID, x_max, (row + 1) / GRID))
     return boxes
 
 
@@ -181,8 +182,8 @@ class ContinuousMazeModel(KernelModel):
         states = np.asarray(states, dtype=np.float64).reshape(-1, 2)
         free = np.zeros(len(states), dtype=bool)
         for column, row in self.free_cells:
-            x0, y0 = column * CELL, row * CELL
-            free |= (states[:, 0] > x0) & (states[:, 0] < x0 + CELL) & (states[:, 1] > y0) & (states[:, 1] < y0 + CELL)
+            x0, y0, x1, y1 = _cell_box((int(column), int(row)))
+            free |= (states[:, 0] > x0) & (states[:, 0] < x1) & (states[:, 1] > y0) & (states[:, 1] < y1)
         return free
 
     def optimum(self, gamma: float = 0.9, **kwargs: Any):
@@ -222,7 +223,7 @@ class ContinuousMazeEnv(ModelEnv):
 
     Under Table 1's discount (0.9), reaching the goal is clearly the optimum in all three
     mazes: ``sb3_ad3.envs.maze_optimum`` (value iteration on the exact model) gives V*(start)
-    of about 36, 23 and 13, against at most -4 to -6 for any policy that never reaches the
+    of about 36, 23 and 13, against about -4 to -6 for the best policy that never reaches the
     goal, and optimal paths of 10, 13 and 17 steps (``docs/environments.md``).
 
     ## Action Space
@@ -255,7 +256,9 @@ class ContinuousMazeEnv(ModelEnv):
       it through with `obstacles="pass"` (the paper's remark that the agent "may travel
       through the obstacles ... if no effective guide is provided": crossing costs the jam
       reward, the agent moves);
-    - reaching the goal cell: `goal_reward` (default +100), and the episode terminates;
+    - reaching the goal cell (the end of the move in it): `goal_reward` (default +100), and the
+      episode terminates; with `obstacles="pass"` it wins over the jam of a move that crosses
+      a barrier into the goal (`info` then has `jam` and `is_success` both true);
     - otherwise: minus the Euclidean distance from the agent to the goal cell's centre
       (between 0 and about -1.35).
 

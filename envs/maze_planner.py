@@ -2,21 +2,22 @@
 
 Value iteration on the maze's exact batched model (the same kernel as ``env.step``), with
 positions aggregated into fine square cells (``resolution`` per unit length) and a finite set
-of moves (``n_directions`` headings at a full step and at half a step). Every fine cell is
+of moves (``n_directions`` headings at a full step and at half a step, and staying put). Every fine cell is
 represented by its centre: the transition of a cell is the model's exact step from its centre,
 and the value of any position is the value of the fine cell that holds it. The fine cells tile
-the maze's own cells exactly, so a free position never reads the value of an obstacle.
+the maze's own cells exactly (their boundaries are the same floats), so a free position never reads the value
+of an obstacle.
 
 The greedy policy of the result acts from any continuous position by a one-step look-ahead
 through the exact model (:meth:`MazeOptimum.predict`), and the planner predicts its
 undiscounted evaluation return (Runout steps) by running the same look-ahead on the cell
-centres. ``tests/test_maze_planner.py`` checks both against Monte-Carlo rollouts in the
+centres. ``tests/test_maze_optimum.py`` checks both against Monte-Carlo rollouts in the
 real environment.
 
 The *best never-reaching* value is the same value iteration with every move into the goal
-removed: the most a policy that never reaches the goal can earn (it parks next to the goal,
-or behind a barrier). A maze tests the paper's claim only if reaching the goal is clearly
-worth more than that.
+removed: what the best policy that never reaches the goal earns (it parks next to the goal, or
+behind a barrier), up to the planner's discretisation. A maze tests the paper's claim only if
+reaching the goal is clearly worth more than that.
 """
 
 from __future__ import annotations
@@ -32,10 +33,10 @@ __all__ = ["MazeOptimum", "maze_optimum"]
 
 
 def _moves(n_directions: int, magnitudes: tuple[float, ...]) -> np.ndarray:
-    """The planner's actions, in action units: ``n_directions`` headings times ``magnitudes``."""
+    """The planner's actions, in action units: ``n_directions`` headings times ``magnitudes``, and staying put."""
     angles = 2.0 * np.pi * np.arange(n_directions) / n_directions
     unit = np.stack([np.cos(angles), np.sin(angles)], axis=1)
-    return np.concatenate([m * unit for m in magnitudes]).astype(np.float64)
+    return np.concatenate([m * unit for m in magnitudes] + [np.zeros((1, 2))]).astype(np.float64)
 
 
 @dataclass
@@ -102,11 +103,12 @@ def _cell_centres(resolution: int) -> np.ndarray:
     return np.stack([x.ravel(), y.ravel()], axis=1)
 
 
-def _value_iteration(rewards, terminal, next_index, gamma, tol, max_iterations, allowed=None):
-    """V(c) = max_a r(c, a) + gamma (1 - done) V(c'), to a sup-norm change below ``tol``."""
+def _value_iteration(rewards, terminal, next_index, gamma, tol, max_iterations, fixed, allowed=None):
+    """V(c) = max_a r(c, a) + gamma (1 - done) V(c'), to a sup-norm change below ``tol``; cells where ``fixed``
+    (the goal: terminal, never a state the agent acts from) keep the value 0."""
     continuing = np.where(terminal, 0.0, gamma)
     if allowed is not None:
-        rewards = np.where(allowed, rewards, -np.inf)
+        rewards = np.where(allowed | fixed[:, None], rewards, -np.inf)
     values = np.zeros(rewards.shape[0])
     q = np.empty_like(rewards)
     new_values = np.empty_like(values)
@@ -115,6 +117,7 @@ def _value_iteration(rewards, terminal, next_index, gamma, tol, max_iterations, 
         q *= continuing
         q += rewards
         q.max(axis=1, out=new_values)
+        new_values[fixed] = 0.0
         change = np.max(np.abs(new_values - values))
         values, new_values = new_values, values
         if change < tol:
@@ -167,6 +170,11 @@ def maze_optimum(
                          f"got {resolution!r}")
     if n_directions < 4:
         raise ValueError(f"n_directions must be at least 4, got {n_directions!r}")
+    if not magnitudes or not all(0.0 < m <= 1.0 for m in magnitudes):
+        raise ValueError(f"magnitudes must be step lengths in (0, 1], got {magnitudes!r}")
+    if min(magnitudes) * model.step_size < 1.0 / resolution:
+        raise ValueError(f"the shortest move ({min(magnitudes) * model.step_size:g}) is shorter than a fine cell "
+                         f"(1 / resolution = {1.0 / resolution:g}) and would never leave it: raise the resolution")
     eval_steps = 100 if eval_steps is None else int(eval_steps)
     actions = _moves(n_directions, tuple(magnitudes))
     centres = _cell_centres(resolution)
@@ -183,8 +191,11 @@ def maze_optimum(
     row = np.clip(np.floor(next_states[:, 1] * k).astype(np.int64), 0, k - 1)
     next_index = (row * k + column).astype(np.intp).reshape(shape)
 
-    values, q = _value_iteration(rewards, terminal, next_index, gamma, tol, 10_000)
-    never_values, _ = _value_iteration(rewards, terminal, next_index, gamma, tol, 10_000, allowed=~terminal)
+    gx0, gy0, gx1, gy1 = model.goal_box
+    in_goal = (centres[:, 0] > gx0) & (centres[:, 0] < gx1) & (centres[:, 1] > gy0) & (centres[:, 1] < gy1)
+    values, q = _value_iteration(rewards, terminal, next_index, gamma, tol, 10_000, in_goal)
+    never_values, _ = _value_iteration(rewards, terminal, next_index, gamma, tol, 10_000, in_goal,
+                                       allowed=~terminal)
     greedy = np.argmax(q, axis=1)
 
     # the greedy policy's undiscounted return over eval_steps, on the cells (its prediction)

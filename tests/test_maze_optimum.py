@@ -67,13 +67,25 @@ def test_the_greedy_policy_reaches_the_goal_and_earns_what_the_planner_predicts(
     assert optimum.eval_return > 80.0
 
 
-def test_never_reaching_values_are_below_the_optimum_and_ignore_the_goal(optima):
+def test_never_reaching_values_park_short_of_the_goal(optima):
     optimum = optima[1, "block"]
     free = optimum.free
-    assert np.all(optimum.never_reaching_values[free] <= optimum.values[free] + 1e-9)
-    # parked forever, a never-reaching agent earns at best minus its distance to the goal each step:
-    # it cannot be better than -min_distance / (1 - gamma), the distance to the goal cell's edge being > 0
-    assert optimum.never_reaching_values[free].max() < 0.0
+    # parked forever, a never-reaching agent earns at best minus its distance to the goal's centre each step, and
+    # outside the goal cell that distance is at least half a cell: V <= -0.05 / (1 - gamma) = -0.5 everywhere
+    assert optimum.never_reaching_values[free].max() <= -0.05 / (1 - GAMMA) + 1e-9
+    # and the goal cell itself is terminal: value 0
+    row, column = optimum.cell_index(np.array([optimum.model.goal]))
+    assert optimum.values[row[0], column[0]] == 0.0
+
+
+def test_a_maze_whose_goal_cells_only_move_into_the_goal_converges():
+    # with a step much shorter than the goal cell, every move from the goal's inner fine cells ends in the goal
+    optimum = maze_optimum(ContinuousMazeModel(lines=0, step_size=0.02), GAMMA, n_directions=8)
+    assert np.isfinite(optimum.never_reaching_values).all() and np.isfinite(optimum.values).all()
+    # one short step below the goal, reaching it is worth its reward
+    assert optimum.value(np.array([[0.05, 0.895]]))[0] == pytest.approx(100.0)
+    with pytest.raises(ValueError, match="resolution"):  # a move shorter than a fine cell never leaves it
+        maze_optimum(ContinuousMazeModel(lines=0, step_size=0.02), GAMMA, resolution=20)
 
 
 def test_the_jam_trap_is_what_the_planner_sees():
@@ -100,9 +112,11 @@ def test_passable_barriers_cost_the_jam_reward_and_let_the_agent_through():
     at_wall = np.array([[0.05, 0.05]])
     stayed, _, reward, _ = model.step(at_wall, np.array([[-1.0, 0.0]]))
     assert stayed[0] == pytest.approx([0.05, 0.05]) and reward[0] == -2.0
-    # states inside a barrier can be reached, so the sampler covers them
-    cells = np.floor(model.sample_states(20_000, np.random.default_rng(0)) / CELL).astype(int)
-    assert np.any(cells[:, 1] == 5)
+    # states inside a barrier can be reached, so the sampler covers them (row 5, columns 0-7), and only then
+    for obstacles, covered in (("pass", True), ("block", False)):
+        states = ContinuousMazeModel(lines=1, obstacles=obstacles).sample_states(20_000, np.random.default_rng(0))
+        cells = np.floor(states / CELL).astype(int)
+        assert np.any((cells[:, 1] == 5) & (cells[:, 0] < 8)) == covered
 
 
 def test_bad_arguments_are_refused():
