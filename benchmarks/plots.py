@@ -445,10 +445,12 @@ def plot_jam_maps(folder: str | Path, seed: int = 0, configs: Sequence[str] = JA
         ax = axs[2]
         image = ax.scatter(data["x"], data["y"], c=data["v_star"], cmap="viridis", s=28, marker="s")
         fig.colorbar(image, ax=ax, shrink=0.85, label="V*(s)")
-        # arrows of the true move length (step 0.2 x the action)
-        ax.quiver(data["x"], data["y"], data["ax"], data["ay"], angles="xy", scale_units="xy", scale=5, width=0.004)
+        # every other position; an arrow of length 0.08 is a full action (a move of one step, 0.2)
+        sparse = data[(np.round(data["x"] * 25).astype(int) % 2 == 0) & (np.round(data["y"] * 25).astype(int) % 2 == 0)]
+        ax.quiver(sparse["x"], sparse["y"], sparse["ax"], sparse["ay"], angles="xy", scale_units="xy", scale=12.5,
+                  width=0.005)
         maze(ax)
-        ax.set_title(f"{config} seed {seed}: the policy's moves over V*", fontsize=8)
+        ax.set_title(f"{config} seed {seed}: the policy's moves over V*\n(arrow 0.08 = a full step)", fontsize=8)
     fig.tight_layout()
     fig.savefig(folder / "jam_maps.png", dpi=100)
     plt.close(fig)
