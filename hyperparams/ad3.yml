@@ -28,7 +28,7 @@ AD3/Maze1-v1:
   noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
   noise_std_units: action      # noise_std in the env's action units (the table's convention)
   noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (Table 1 has none; 0 restores it)
+  noise_min_std: 0.3           # our choice: floor of the decayed std, 0.3 x the half-range, best of 0/0.1/0.3 on Maze1 for UAD3, UDDPG, AD3 (Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   env_kwargs:
@@ -61,7 +61,7 @@ AD3/Maze2-v1:
   noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
   noise_std_units: action      # noise_std in the env's action units (the table's convention)
   noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (Table 1 has none; 0 restores it)
+  noise_min_std: 0.3           # our choice: floor of the decayed std, 0.3 x the half-range, best of 0/0.1/0.3 on Maze1 for UAD3, UDDPG, AD3 (Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   env_kwargs:
@@ -94,7 +94,7 @@ AD3/Maze3-v1:
   noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
   noise_std_units: action      # noise_std in the env's action units (the table's convention)
   noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (Table 1 has none; 0 restores it)
+  noise_min_std: 0.3           # our choice: floor of the decayed std, 0.3 x the half-range, best of 0/0.1/0.3 on Maze1 for UAD3, UDDPG, AD3 (Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   env_kwargs:
@@ -127,7 +127,7 @@ AD3/RobotArm2-v0:
   noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
   noise_std_units: action      # noise_std in the env's action units (the table's convention)
   noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (Table 1 has none; 0 restores it)
+  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   env_kwargs:
     max_episode_steps: 200     # Table 1: Max_EPS, steps per training episode
@@ -159,7 +159,7 @@ AD3/RobotArm3-v0:
   noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
   noise_std_units: action      # noise_std in the env's action units (the table's convention)
   noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (Table 1 has none; 0 restores it)
+  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   env_kwargs:
     max_episode_steps: 200     # Table 1: Max_EPS, steps per training episode
@@ -191,7 +191,7 @@ AD3/RobotArm4-v0:
   noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
   noise_std_units: action      # noise_std in the env's action units (the table's convention)
   noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (Table 1 has none; 0 restores it)
+  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   env_kwargs:
     max_episode_steps: 200     # Table 1: Max_EPS, steps per training episode
@@ -223,7 +223,7 @@ AD3/RobotArm5-v0:
   noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
   noise_std_units: action      # noise_std in the env's action units (the table's convention)
   noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (Table 1 has none; 0 restores it)
+  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   env_kwargs:
     max_episode_steps: 200     # Table 1: Max_EPS, steps per training episode
@@ -255,7 +255,7 @@ AD3/RobotArm6-v0:
   noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
   noise_std_units: action      # noise_std in the env's action units (the table's convention)
   noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (Table 1 has none; 0 restores it)
+  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   env_kwargs:
     max_episode_steps: 200     # Table 1: Max_EPS, steps per training episode
@@ -287,7 +287,7 @@ AD3/RobotArm7-v0:
   noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
   noise_std_units: action      # noise_std in the env's action units (the table's convention)
   noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (Table 1 has none; 0 restores it)
+  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   env_kwargs:
     max_episode_steps: 200     # Table 1: Max_EPS, steps per training episode
@@ -319,7 +319,7 @@ AD3/CartPoleContinuous-v0:
   noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-10, 10])
   noise_std_units: action      # noise_std in the env's action units (the table's convention)
   noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 1             # our choice: floor of the decayed std, 0.1 x the half-range (Table 1 has none; 0 restores it)
+  noise_min_std: 1             # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   env_kwargs:
     max_episode_steps: 500     # Table 1: Max_EPS, steps per training episode
@@ -351,7 +351,7 @@ AD3/AcrobotContinuous-v0:
   noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
   noise_std_units: action      # noise_std in the env's action units (the table's convention)
   noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (Table 1 has none; 0 restores it)
+  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   env_kwargs:
@@ -384,7 +384,7 @@ MountainCarContinuous-v0:
   noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
   noise_std_units: action      # noise_std in the env's action units (the table's convention)
   noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (Table 1 has none; 0 restores it)
+  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   env_kwargs:
@@ -417,7 +417,7 @@ Pendulum-v1:
   noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-2, 2])
   noise_std_units: action      # noise_std in the env's action units (the table's convention)
   noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.2           # our choice: floor of the decayed std, 0.1 x the half-range (Table 1 has none; 0 restores it)
+  noise_min_std: 0.2           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std of 5x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~3218 updates.
   env_kwargs:

@@ -16,7 +16,7 @@ def entries(algorithm):
         return yaml.safe_load(file)
 
 
-def test_every_algorithm_has_the_same_floor_on_a_task_a_tenth_of_the_half_range():
+def test_every_algorithm_has_the_same_floor_on_a_task():
     tables = {algorithm: entries(algorithm) for algorithm in ALGORITHMS}
     tasks = set(tables["ad3"])
     assert len(tasks) == 13
@@ -25,7 +25,8 @@ def test_every_algorithm_has_the_same_floor_on_a_task_a_tenth_of_the_half_range(
         assert len(set(floors.values())) == 1, f"{task}: {floors}"
         space = gym.make(task).action_space
         half_range = float((space.high[0] - space.low[0]) / 2)
-        assert floors["ad3"] == pytest.approx(0.1 * half_range), task
+        # 0.3 x the half-range on the mazes (measured there), 0.1 x elsewhere
+        assert floors["ad3"] == pytest.approx((0.3 if "Maze" in task else 0.1) * half_range), task
         assert tables["ad3"][task]["noise_std_units"] == "action"
 
 
@@ -39,8 +40,9 @@ def test_the_decayed_std_stops_at_the_floor(task):
     half_range = (space.high - space.low) / 2
     np.testing.assert_allclose(noise.sigma, entry["noise_std"] / half_range * 0.9995**4_000)
     noise.set_num_updates(20_000)  # 10 x 0.9995**20000 = 4.5e-4: Table 1's schedule alone would be near zero
-    # the noise is drawn in the policy's scaled units [-1, 1]: the floor 0.1 x half-range is a std of 0.1 there
-    np.testing.assert_allclose(noise.sigma, 0.1)
+    # the noise is drawn in the policy's scaled units [-1, 1]: a floor of f x half-range is a std of f there
+    floor = entry["noise_min_std"] / half_range
+    np.testing.assert_allclose(noise.sigma, floor)
     np.random.seed(0)
     draws = np.array([noise() for _ in range(20_000)])
-    np.testing.assert_allclose(draws.std(axis=0), 0.1, rtol=0.05)
+    np.testing.assert_allclose(draws.std(axis=0), floor, rtol=0.05)
