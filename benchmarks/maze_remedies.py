@@ -49,9 +49,12 @@ CONFIGS: dict[str, tuple[str, float, tuple[int, ...], str]] = {
     "ad3-floor0": ("ad3", 0.0, (64, 64), "block"),
     "ad3-floor0.1": ("ad3", 0.1, (64, 64), "block"),
     "uad3-floor0.3": ("uad3", 0.3, (64, 64), "block"),
+    "uddpg-floor0.3": ("uddpg", 0.3, (64, 64), "block"),
+    "ad3-floor0.3": ("ad3", 0.3, (64, 64), "block"),
     "uad3-floor0.1-pass": ("uad3", 0.1, (64, 64), "pass"),
     "uad3-floor0-pass": ("uad3", 0.0, (64, 64), "pass"),
     "uad3-floor0.1-400x300": ("uad3", 0.1, (400, 300), "block"),
+    "uad3-floor0.3-400x300": ("uad3", 0.3, (400, 300), "block"),  # the shipped Maze1 entry as it is
 }
 
 

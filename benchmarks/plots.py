@@ -406,7 +406,7 @@ def lambda_maze(grids: pd.DataFrame, out: Path) -> str | None:
 
 
 #: the agents the jam figure shows: each algorithm under Table 1's schedule (no floor), then each with the floor
-JAM_CONFIGS = ("ad3-floor0", "uad3-floor0", "uddpg-floor0", "ad3-floor0.1", "uad3-floor0.1", "uddpg-floor0.1")
+JAM_CONFIGS = ("ad3-floor0", "uad3-floor0", "uddpg-floor0", "ad3-floor0.3", "uad3-floor0.3", "uddpg-floor0.3")
 
 
 def plot_jam_maps(folder: str | Path, seed: int = 0, configs: Sequence[str] = JAM_CONFIGS) -> str | None:
