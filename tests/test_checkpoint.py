@@ -67,6 +67,13 @@ def build(algo: str):
     return model, total, [*extra, evaluator, bias], {"evaluator": evaluator, "bias": bias}
 
 
+def _signal(marker: Path, text: str) -> None:
+    """Write the marker atomically: the waiting parent must never read it half written."""
+    tmp = marker.with_name(marker.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, marker)
+
+
 class _StopAt(BaseCallback):
     """Stops the process at update ``at`` (mid-iteration, after an env step) until the test kills it."""
 
@@ -76,7 +83,7 @@ class _StopAt(BaseCallback):
 
     def _on_step(self) -> bool:
         if self.model._n_updates >= self.at:
-            self.marker.write_text(str(self.model._n_updates))
+            _signal(self.marker, str(self.model._n_updates))
             time.sleep(300)
         return True
 
@@ -256,7 +263,7 @@ def test_runner_killed_mid_run_and_restarted_writes_the_same_csv(tmp_path):
 
         def evaluate(self, updates):
             if updates == 250:
-                marker.write_text("250")
+                _signal(marker, "250")
                 time.sleep(300)
             original(self, updates)
 
