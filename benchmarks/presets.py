@@ -94,6 +94,10 @@ TRAIN_NUM: dict[str, int] = {
     "Pendulum-v1": 800_000,
 }
 
+#: the tasks where the paper's algorithms separate (Figs. 2-4, 7)
+MEDIUM_TASKS = ("AD3/Maze1-v1", "AD3/Maze2-v1", "AD3/Maze3-v1", "AD3/RobotArm2-v0", "AD3/RobotArm6-v0",
+                "AD3/CartPoleContinuous-v0")
+
 PRESETS: dict[str, Preset] = {
     "quick": Preset(
         name="quick",
@@ -122,11 +126,9 @@ PRESETS: dict[str, Preset] = {
     "medium": Preset(
         name="medium",
         algorithms=("ddpg", "td3", "ad3", "uad3", "uddpg", "tqc"),
-        tasks=("AD3/Maze1-v1", "AD3/Maze2-v1", "AD3/Maze3-v1", "AD3/RobotArm2-v0", "AD3/RobotArm6-v0",
-               "AD3/CartPoleContinuous-v0"),
+        tasks=MEDIUM_TASKS,
         seeds=(0, 1, 2),
-        updates={task: 30_000 for task in ("AD3/Maze1-v1", "AD3/Maze2-v1", "AD3/Maze3-v1", "AD3/RobotArm2-v0",
-                                           "AD3/RobotArm6-v0", "AD3/CartPoleContinuous-v0")},
+        updates={task: 30_000 for task in MEDIUM_TASKS},
         algorithm_tasks={"tqc": ("AD3/Maze1-v1", "AD3/Maze2-v1", "AD3/Maze3-v1")},
         eval_freq=500,
         eval_episodes=100,
