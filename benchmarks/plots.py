@@ -357,6 +357,60 @@ def aggregates(scores: pd.DataFrame, out: Path) -> tuple[list[str], list[str]]:
     return lines, written
 
 
+#: the paper's pairwise claims: (X, Y) reads "X beats Y"
+PAIRS = (("ad3", "td3"), ("uad3", "uddpg"), ("uad3", "ad3"), ("uad3", "td3"))
+
+
+def pair_intervals(x: np.ndarray, y: np.ndarray, reps: int = 2000, seed: int = 0
+                   ) -> dict[str, tuple[float, float, float]]:
+    """For (runs, tasks) score matrices of X and Y: rliable's probability of improvement P(X > Y) (averaged over
+    tasks) and the difference of mean scores mean(X) - mean(Y), each ``(point, low, high)`` with the 95%
+    percentile interval of a stratified bootstrap (runs of each algorithm resampled within each task)."""
+    from rliable import library, metrics
+
+    funcs = {"p_improve": lambda a, b: np.array([metrics.probability_of_improvement(a, b)]),
+             "difference": lambda a, b: np.array([a.mean() - b.mean()])}
+    result = {}
+    for name, func in funcs.items():
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", FutureWarning)
+            np.random.seed(seed)
+            points, intervals = library.get_interval_estimates(
+                {"pair": [x, y]}, func, reps=reps, random_state=np.random.RandomState(seed))
+        result[name] = (float(points["pair"][0]), float(intervals["pair"][0, 0]), float(intervals["pair"][1, 0]))
+    return result
+
+
+def pairwise_table(scores: pd.DataFrame, pairs: Sequence[tuple[str, str]] = PAIRS) -> list[str]:
+    """Markdown table: for each pair (X, Y) of :data:`PAIRS` both ran, per task and over all their common tasks,
+    P(X > Y) and the difference of the final scores (normalised; raw final return per task) with intervals."""
+    present = set(scores["algorithm"])
+    lines = ["| X vs Y | tasks | runs X / Y | P(X > Y) [95% CI] | mean final score X - Y [95% CI] | "
+             "final return X - Y (raw) [95% CI] |", "|---|---|---|---|---|---|"]
+    for x_name, y_name in pairs:
+        if x_name not in present or y_name not in present:
+            continue
+        tasks = [t for t in dict.fromkeys(scores["task"])
+                 if {x_name, y_name} <= set(scores[scores["task"] == t]["algorithm"])]
+        for label, chosen in [*[(t, [t]) for t in tasks], ("all tasks above", tasks)]:
+            x = score_matrix(scores, x_name, chosen, "final_score")
+            y = score_matrix(scores, y_name, chosen, "final_score")
+            if x is None or y is None or len(x) < 2 or len(y) < 2:
+                continue
+            stats = pair_intervals(x, y)
+            p, d = stats["p_improve"], stats["difference"]
+            raw = "-"
+            if len(chosen) == 1:
+                xr = score_matrix(scores, x_name, chosen, "final_return")
+                yr = score_matrix(scores, y_name, chosen, "final_return")
+                r = pair_intervals(xr, yr)["difference"]
+                raw = f"{r[0]:+.2f} [{r[1]:+.2f}, {r[2]:+.2f}]"
+            lines.append(f"| {LABELS.get(x_name, x_name)} vs {LABELS.get(y_name, y_name)} | {label} | "
+                         f"{len(x)} / {len(y)} | {p[0]:.2f} [{p[1]:.2f}, {p[2]:.2f}] | "
+                         f"{d[0]:+.3f} [{d[1]:+.3f}, {d[2]:+.3f}] | {raw} |")
+    return lines
+
+
 def per_task_table(scores: pd.DataFrame) -> list[str]:
     lines = ["| task | algorithm | seeds | final return (mean +/- std over seeds) | fraction of the optimum "
              "(mazes) | final estimate | final true return | final bias | late jitter |",
@@ -378,12 +432,19 @@ def per_task_table(scores: pd.DataFrame) -> list[str]:
 def lambda_maze(grids: pd.DataFrame, out: Path) -> str | None:
     from sb3_ad3.envs.maze import CELL, START_CELL, barrier_boxes, goal_cell
 
-    panels = list(grids.groupby(["task", "algorithm", "seed"]).groups)
-    if not panels:
+    keys = list(grids.groupby(["task", "algorithm", "seed"]).groups)
+    if not keys:
         return None
-    panels = panels[:6]
-    fig, axes = plt.subplots(1, len(panels), figsize=(3.9 * len(panels), 3.6), squeeze=False)
-    for ax, (task, algorithm, seed) in zip(axes[0], panels, strict=False):
+    # one row per maze, its agents (algorithm, seed) side by side, at most 6 a row
+    tasks = list(dict.fromkeys(k[0] for k in sorted(keys)))
+    rows = [[k for k in sorted(keys) if k[0] == task][:6] for task in tasks]
+    width = max(len(row) for row in rows)
+    fig, axes = plt.subplots(len(rows), width, figsize=(3.9 * width, 3.6 * len(rows)), squeeze=False)
+    for ax in axes.flat:
+        ax.set_visible(False)
+    panels = [(axes[r][c], key) for r, row in enumerate(rows) for c, key in enumerate(row)]
+    for ax, (task, algorithm, seed) in panels:
+        ax.set_visible(True)
         data = grids[(grids["task"] == task) & (grids["algorithm"] == algorithm) & (grids["seed"] == seed)]
         xs, ys = np.sort(data["x"].unique()), np.sort(data["y"].unique())
         table = data.pivot_table(index="y", columns="x", values="lambda").loc[ys, xs].to_numpy()
@@ -398,8 +459,9 @@ def lambda_maze(grids: pd.DataFrame, out: Path) -> str | None:
             ax.text((column + 0.5) * CELL, (row + 0.5) * CELL, text, ha="center", va="center", fontsize=8)
         ax.set_title(f"{LABELS.get(algorithm, algorithm)} seed {seed}, {task}", fontsize=8)
         ax.set_xlabel("x")
-    axes[0][0].set_ylabel("y")
-    fig.colorbar(image, ax=axes[0].tolist(), label="lambda(s): weight of Q2", shrink=0.9)
+    for row in axes:
+        row[0].set_ylabel("y")
+    fig.colorbar(image, ax=axes.ravel().tolist(), label="lambda(s): weight of Q2", shrink=0.9)
     fig.savefig(out / "lambda_maze.png", dpi=110, bbox_inches="tight")
     plt.close(fig)
     return "lambda_maze.png"
@@ -501,7 +563,12 @@ def make_all(folders: Sequence[str | Path], out: str | Path | None = None) -> di
     summary = ["# Summary of the results", "",
                f"{frame.groupby(['algorithm', 'task', 'seed']).ngroups} runs; final = mean of the last {LAST} "
                "evaluations; scores normalised per task (min-max over every evaluation of that task).", "",
-               *lines, "## Per task", "", *per_task_table(scores), ""]
+               *lines, "## The paper's pairwise claims", "",
+               "P(X > Y): rliable's probability of improvement, the chance that a run of X scores above a run of Y "
+               "on the same task (0.5 = no difference), averaged over tasks; 95% intervals of a stratified bootstrap "
+               "over runs. With 3 seeds a side, a per-task interval is coarse: it can only say that the two sets of "
+               "runs do or do not separate.", "",
+               *pairwise_table(scores), "", "## Per task", "", *per_task_table(scores), ""]
     (out / "summary.md").write_text("\n".join(summary))
     return {"figures": written, "scores": scores, "summary": out / "summary.md"}
 

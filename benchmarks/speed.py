@@ -8,7 +8,8 @@
 2. bfloat16 (``AD3(precision="bf16")``, see ``sb3_ad3.common.precision``) beside fp32 AD3 and
    fp32 TD3, and, for fairness, the plain wrapper: ``train()`` under ``torch.autocast`` in bf16 (its
    cache off: with it on, the optimizers' in-place steps would leave the passes on stale weights)
-   for TD3 (``TD3-autocast``) and for fp32 AD3 (``AD3-autocast``).
+   for TD3 (``TD3-autocast``) and for fp32 AD3 (``AD3-autocast``); and bf16 AD3 on TD3's schedule
+   (``AD3-bf16(delay=2)``: the actor, lambda and targets every 2nd update).
 3. One UAD3 iteration (N virtual agents: sampling, actions, batched step, one AD3 update)
    against one AD3 update at batch N, and UDDPG against SB3's DDPG likewise.
 
@@ -59,12 +60,13 @@ ALGOS: dict[str, Callable[..., OffPolicyAlgorithm]] = {
     "AD3(delay=2)": lambda *a, **k: AD3(*a, policy_delay=2, **k),
     "DDPG": DDPG,
     "AD3-bf16": lambda *a, **k: AD3(*a, precision="bf16", **k),
+    "AD3-bf16(delay=2)": lambda *a, **k: AD3(*a, precision="bf16", policy_delay=2, **k),
     "TD3-autocast": under_autocast(TD3),
     "AD3-autocast": under_autocast(AD3),
 }
 #: the clock of the timings: wall time (``--clock wall``) or this process's CPU time (``--clock cpu``)
 CLOCK = [time.perf_counter]
-BF16 = ["TD3", "TD3-autocast", "AD3", "AD3-autocast", "AD3-bf16"]
+BF16 = ["TD3", "TD3-autocast", "AD3", "AD3-autocast", "AD3-bf16", "AD3-bf16(delay=2)"]
 UNBIASED: dict[str, Callable[..., OffPolicyAlgorithm]] = {"UAD3": UAD3, "UDDPG": UDDPG}
 
 
@@ -169,7 +171,7 @@ def main() -> None:
         for mode in ("train", "learn"):
             rates = compare(BF16, mode, arch, args, args.batch)
             for a, b in (("AD3-bf16", "TD3"), ("AD3-bf16", "TD3-autocast"), ("AD3-bf16", "AD3"),
-                         ("AD3-bf16", "AD3-autocast"), ("TD3-autocast", "TD3")):
+                         ("AD3-bf16", "AD3-autocast"), ("TD3-autocast", "TD3"), ("AD3-bf16(delay=2)", "TD3")):
                 report(a, b, arch, args.batch, mode, rates)
     if not args.skip_unbiased and not args.only_bf16:
         arch = archs[min(1, len(archs) - 1)]

@@ -11,7 +11,7 @@ Two mechanisms:
 
 - :class:`LowPrecisionCasts` (AD3, UAD3): the bf16 copy of each weight is made once and
   reused by every pass until the update changes that network (the update says when, with
-  :meth:`LowPrecisionCasts.forget`); gradients flow back to the fp32 master weights.
+  :meth:`LowPrecisionCasts.forget`); gradients flow back through the cast to the fp32 master weights.
   ``torch.autocast`` would cast every weight again in every pass, and its own cache is not
   safe here: it is not told when an optimizer step changes a weight in place, and would
   keep serving the old copy until the autocast region ends.
@@ -72,27 +72,14 @@ def resolve_dtype(precision: Precision, device: th.device) -> th.dtype | None:
     return th.bfloat16
 
 
-class _FromLowCopy(th.autograd.Function):
-    """Hands out the low-precision copy ``low`` of ``master`` in the forward pass; the gradient
-    goes back to ``master`` in the master's dtype (what ``master.to(low.dtype)`` would do,
-    without casting again)."""
-
-    @staticmethod
-    def forward(ctx: Any, master: th.Tensor, low: th.Tensor) -> th.Tensor:
-        ctx.master_dtype = master.dtype
-        return low.view_as(low)
-
-    @staticmethod
-    def backward(ctx: Any, grad: th.Tensor) -> tuple[th.Tensor, None]:
-        return grad.to(ctx.master_dtype), None
-
-
 class LowPrecisionCasts:
     """The bf16 copies of the weights used by one update, each cast once.
 
-    ``casts(param)`` returns the copy (cast on first use), attached to the autograd graph when
-    ``param`` needs a gradient. After an optimizer step or a Polyak update changes a network,
-    ``forget(network)`` drops its copies. Copying this object (deepcopy, pickle) gives an empty one.
+    ``casts(param)`` returns the copy (cast on first use). Where ``param`` needs a gradient, the copy
+    is the cast itself, in the graph (its backward hands the gradient to ``param`` in fp32); a copy
+    made without a graph is made again the first time one is needed. After an optimizer step or a
+    Polyak update changes a network, ``forget(network)`` drops its copies. Copying this object
+    (deepcopy, pickle) gives an empty one.
     """
 
     def __init__(self, dtype: th.dtype):
@@ -100,14 +87,13 @@ class LowPrecisionCasts:
         self._copies: dict[int, tuple[th.Tensor, th.Tensor]] = {}
 
     def __call__(self, param: th.Tensor) -> th.Tensor:
+        graph = param.requires_grad and th.is_grad_enabled()
         entry = self._copies.get(id(param))
-        if entry is None or entry[0] is not param:
-            entry = (param, param.detach().to(self.dtype))
+        if entry is None or entry[0] is not param or (graph and entry[1].grad_fn is None):
+            entry = (param, param.to(self.dtype) if graph else param.detach().to(self.dtype))
             self._copies[id(param)] = entry
         low = entry[1]
-        if param.requires_grad and th.is_grad_enabled():
-            return _FromLowCopy.apply(param, low)
-        return low
+        return low if graph or low.grad_fn is None else low.detach()
 
     def forget(self, *modules: nn.Module) -> None:
         for module in modules:
