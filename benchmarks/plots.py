@@ -236,7 +236,7 @@ def run_scores(frame: pd.DataFrame) -> pd.DataFrame:
         rows.append({
             "algorithm": algorithm, "task": task, "seed": seed, "updates": int(data["update"].max()),
             "final_return": final, "final_score": (final - low) / span,
-            "auc_score": ((returns - low) / span).mean(),
+            "auc_return": returns.mean(), "auc_score": ((returns - low) / span).mean(),
             "final_bias": data["bias"].to_numpy()[-LAST:].mean(),
             "final_bias_min": data["bias_min"].to_numpy()[-LAST:].mean(),
             "final_estimate": data["q_estimate"].to_numpy()[-LAST:].mean(),
@@ -244,6 +244,8 @@ def run_scores(frame: pd.DataFrame) -> pd.DataFrame:
             # stability: mean absolute change of the test return between consecutive evaluations, 2nd half
             "late_jitter": float(np.abs(np.diff(returns[len(returns) // 2 :])).mean() / span)
             if len(returns) > 3 else np.nan,
+            # the env's own episode statistics (CartPole: distance, average velocity), last evaluations
+            **{f"final_{c}": data[c].to_numpy()[-LAST:].mean() for c in data.columns if c.startswith("info_")},
         })
     return pd.DataFrame(rows)
 
@@ -413,8 +415,9 @@ def pairwise_table(scores: pd.DataFrame, pairs: Sequence[tuple[str, str]] = PAIR
 
 def per_task_table(scores: pd.DataFrame) -> list[str]:
     lines = ["| task | algorithm | seeds | final return (mean +/- std over seeds) | fraction of the optimum "
-             "(mazes) | final estimate | final true return | final bias | late jitter |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "(mazes) | seeds with final return > 0 | AUC return | final estimate | final true return | final bias "
+             "| late jitter |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for task in dict.fromkeys(scores["task"]):
         data = scores[scores["task"] == task]
         optimum = maze_optimal_return(task)
@@ -424,8 +427,21 @@ def per_task_table(scores: pd.DataFrame) -> list[str]:
             lines.append(
                 f"| {task} | {LABELS.get(algorithm, algorithm)} | {len(d)} | {d['final_return'].mean():.2f} +/- "
                 f"{d['final_return'].std(ddof=1) if len(d) > 1 else 0.0:.2f} | {fraction} | "
+                f"{int((d['final_return'] > 0).sum())}/{len(d)} | {d['auc_return'].mean():.2f} | "
                 f"{d['final_estimate'].mean():.2f} | {d['final_true'].mean():.2f} | {d['final_bias'].mean():.2f} | "
                 f"{d['late_jitter'].mean():.3f} |")
+    info = [c for c in scores.columns if c.startswith("final_info_")]
+    for task in dict.fromkeys(scores["task"]):
+        data = scores[scores["task"] == task].dropna(subset=info, how="all") if info else scores.iloc[:0]
+        if data.empty:
+            continue
+        names = [c[len("final_info_"):].replace("_", " ") for c in info]
+        lines += ["", f"{task}, the env's episode statistics (last {LAST} evaluations, mean +/- std over seeds):", "",
+                  "| algorithm | " + " | ".join(names) + " |", "|---|" + "---|" * len(info)]
+        for algorithm in _algorithms(data):
+            d = data[data["algorithm"] == algorithm]
+            cells = [f"{d[c].mean():.3f} +/- {d[c].std(ddof=1) if len(d) > 1 else 0.0:.3f}" for c in info]
+            lines.append(f"| {LABELS.get(algorithm, algorithm)} | " + " | ".join(cells) + " |")
     return lines
 
 

@@ -83,3 +83,35 @@ def test_plots_run_on_the_results(results, tmp_path):
     assert "fig5_classic.png" in output["figures"] and "bias.png" in output["figures"]
     assert (tmp_path / "fig5_classic.png").stat().st_size > 0
     assert "Pendulum-v1" in output["summary"].read_text()
+
+
+def test_pairwise_claims_separate_only_what_differs():
+    """P(X > Y) and the difference of means, with their intervals, on scores made to differ or not."""
+    import numpy as np
+
+    rng = np.random.default_rng(0)
+    low = rng.uniform(0.0, 0.4, size=(5, 2))
+    high = rng.uniform(0.6, 1.0, size=(5, 2))
+    apart = plots.pair_intervals(high, low, reps=200)
+    assert apart["p_improve"] == (1.0, 1.0, 1.0)  # every run of X above every run of Y, in every resample
+    assert apart["difference"][1] > 0.2
+    assert plots.pair_intervals(low, high, reps=200)["p_improve"] == (0.0, 0.0, 0.0)
+    same = plots.pair_intervals(low, low[::-1].copy(), reps=200)
+    assert same["p_improve"][0] == pytest.approx(0.5, abs=0.05)  # ties count one half
+    assert same["p_improve"][1] < 0.5 < same["p_improve"][2]
+    assert same["difference"][1] < 0 < same["difference"][2]
+
+
+def test_pairwise_table_and_per_task_counts():
+    rows = []
+    for seed in range(3):
+        for task, base in (("A", 0.0), ("B", 10.0)):
+            rows.append(dict(algorithm="ad3", task=task, seed=seed, final_return=base + 5 + seed, final_score=0.9))
+            rows.append(dict(algorithm="td3", task=task, seed=seed, final_return=base - 5 - seed, final_score=0.1))
+    scores = pd.DataFrame(rows)
+    lines = plots.pairwise_table(scores)
+    body = [line for line in lines[2:] if line.startswith("| AD3 vs TD3")]
+    assert [line.split(" | ")[1] for line in body] == ["A", "B", "all tasks above"]
+    assert all("1.00 [1.00, 1.00]" in line for line in body)
+    assert body[0].split(" | ")[-1].startswith("+12.00 [")  # raw final-return difference on A: 6 - (-6)
+    assert len(lines) == 5  # no row for pairs whose algorithms did not run
