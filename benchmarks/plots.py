@@ -385,10 +385,16 @@ def pair_intervals(x: np.ndarray, y: np.ndarray, reps: int = 2000, seed: int = 0
 
 def pairwise_table(scores: pd.DataFrame, pairs: Sequence[tuple[str, str]] = PAIRS) -> list[str]:
     """Markdown table: for each pair (X, Y) of :data:`PAIRS` both ran, per task and over all their common tasks,
-    P(X > Y) and the difference of the final scores (normalised; raw final return per task) with intervals."""
+    P(X > Y) on the final and on the AUC scores, the difference of the final scores (normalised; raw final return
+    per task) and, per task, the difference of the final |bias|, each with its interval."""
     present = set(scores["algorithm"])
-    lines = ["| X vs Y | tasks | runs X / Y | P(X > Y) [95% CI] | mean final score X - Y [95% CI] | "
-             "final return X - Y (raw) [95% CI] |", "|---|---|---|---|---|---|"]
+    lines = ["| X vs Y | tasks | seeds X / Y | P(X > Y), final [95% CI] | P(X > Y), AUC [95% CI] | "
+             "mean final score X - Y [95% CI] | final return X - Y (raw) [95% CI] | final abs(bias) X - Y [95% CI] |",
+             "|---|---|---|---|---|---|---|---|"]
+
+    def cell(stat: tuple[float, float, float], fmt: str) -> str:
+        return f"{stat[0]:{fmt}} [{stat[1]:{fmt}}, {stat[2]:{fmt}}]"
+
     for x_name, y_name in pairs:
         if x_name not in present or y_name not in present:
             continue
@@ -400,16 +406,17 @@ def pairwise_table(scores: pd.DataFrame, pairs: Sequence[tuple[str, str]] = PAIR
             if x is None or y is None or len(x) < 2 or len(y) < 2:
                 continue
             stats = pair_intervals(x, y)
-            p, d = stats["p_improve"], stats["difference"]
-            raw = "-"
+            auc = pair_intervals(score_matrix(scores, x_name, chosen, "auc_score"),
+                                 score_matrix(scores, y_name, chosen, "auc_score"))["p_improve"]
+            raw = bias = "-"
             if len(chosen) == 1:
-                xr = score_matrix(scores, x_name, chosen, "final_return")
-                yr = score_matrix(scores, y_name, chosen, "final_return")
-                r = pair_intervals(xr, yr)["difference"]
-                raw = f"{r[0]:+.2f} [{r[1]:+.2f}, {r[2]:+.2f}]"
+                matrices = {c: (score_matrix(scores, x_name, chosen, c), score_matrix(scores, y_name, chosen, c))
+                            for c in ("final_return", "final_bias")}
+                raw = cell(pair_intervals(*matrices["final_return"])["difference"], "+.2f")
+                bias = cell(pair_intervals(*(np.abs(m) for m in matrices["final_bias"]))["difference"], "+.2f")
             lines.append(f"| {LABELS.get(x_name, x_name)} vs {LABELS.get(y_name, y_name)} | {label} | "
-                         f"{len(x)} / {len(y)} | {p[0]:.2f} [{p[1]:.2f}, {p[2]:.2f}] | "
-                         f"{d[0]:+.3f} [{d[1]:+.3f}, {d[2]:+.3f}] | {raw} |")
+                         f"{len(x)} / {len(y)} | {cell(stats['p_improve'], '.2f')} | {cell(auc, '.2f')} | "
+                         f"{cell(stats['difference'], '+.3f')} | {raw} | {bias} |")
     return lines
 
 
@@ -581,9 +588,10 @@ def make_all(folders: Sequence[str | Path], out: str | Path | None = None) -> di
                "evaluations; scores normalised per task (min-max over every evaluation of that task).", "",
                *lines, "## The paper's pairwise claims", "",
                "P(X > Y): rliable's probability of improvement, the chance that a run of X scores above a run of Y "
-               "on the same task (0.5 = no difference), averaged over tasks; 95% intervals of a stratified bootstrap "
-               "over runs. With 3 seeds a side, a per-task interval is coarse: it can only say that the two sets of "
-               "runs do or do not separate.", "",
+               "on the same task (0.5 = no difference), averaged over tasks, on the final score and on the AUC score "
+               "(learning speed); abs(bias): the final |estimate - Monte-Carlo return|. 95% intervals of a "
+               "stratified bootstrap over runs. With 3 seeds a side, a per-task interval is coarse: it can only say "
+               "that the two sets of runs do or do not separate.", "",
                *pairwise_table(scores), "", "## Per task", "", *per_task_table(scores), ""]
     (out / "summary.md").write_text("\n".join(summary))
     return {"figures": written, "scores": scores, "summary": out / "summary.md"}

@@ -106,12 +106,16 @@ def test_pairwise_table_and_per_task_counts():
     rows = []
     for seed in range(3):
         for task, base in (("A", 0.0), ("B", 10.0)):
-            rows.append(dict(algorithm="ad3", task=task, seed=seed, final_return=base + 5 + seed, final_score=0.9))
-            rows.append(dict(algorithm="td3", task=task, seed=seed, final_return=base - 5 - seed, final_score=0.1))
+            rows.append(dict(algorithm="ad3", task=task, seed=seed, final_return=base + 5 + seed, final_score=0.9,
+                             auc_score=0.2, final_bias=1.0 + seed))
+            rows.append(dict(algorithm="td3", task=task, seed=seed, final_return=base - 5 - seed, final_score=0.1,
+                             auc_score=0.2, final_bias=-4.0 - seed))
     scores = pd.DataFrame(rows)
     lines = plots.pairwise_table(scores)
     body = [line for line in lines[2:] if line.startswith("| AD3 vs TD3")]
     assert [line.split(" | ")[1] for line in body] == ["A", "B", "all tasks above"]
-    assert all("1.00 [1.00, 1.00]" in line for line in body)
-    assert body[0].split(" | ")[-1].startswith("+12.00 [")  # raw final-return difference on A: 6 - (-6)
+    assert all(line.split(" | ")[3] == "1.00 [1.00, 1.00]" for line in body)  # final scores: X always above
+    assert all(line.split(" | ")[4] == "0.50 [0.50, 0.50]" for line in body)  # AUC scores: all tied
+    assert body[0].split(" | ")[-1].startswith("-3.00 [")  # |bias| 2 - 5 on A: X is 3 closer to the truth
+    assert body[0].split(" | ")[-2].startswith("+12.00 [")  # raw final-return difference on A: 6 - (-6)
     assert len(lines) == 5  # no row for pairs whose algorithms did not run
