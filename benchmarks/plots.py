@@ -363,17 +363,19 @@ def aggregates(scores: pd.DataFrame, out: Path) -> tuple[list[str], list[str]]:
 PAIRS = (("ad3", "td3"), ("uad3", "uddpg"), ("uad3", "ad3"), ("uad3", "td3"))
 
 
-def pair_intervals(x: np.ndarray, y: np.ndarray, reps: int = 2000, seed: int = 0
-                   ) -> dict[str, tuple[float, float, float]]:
+def pair_intervals(x: np.ndarray, y: np.ndarray, reps: int = 2000, seed: int = 0,
+                   stats: Sequence[str] = ("p_improve", "difference")) -> dict[str, tuple[float, float, float]]:
     """For (runs, tasks) score matrices of X and Y: rliable's probability of improvement P(X > Y) (averaged over
-    tasks) and the difference of mean scores mean(X) - mean(Y), each ``(point, low, high)`` with the 95%
-    percentile interval of a stratified bootstrap (runs of each algorithm resampled within each task)."""
+    tasks; ``"p_improve"``) and the difference of mean scores mean(X) - mean(Y) (``"difference"``), those of
+    ``stats``, each ``(point, low, high)`` with the 95% percentile interval of a stratified bootstrap (runs of
+    each algorithm resampled within each task)."""
     from rliable import library, metrics
 
     funcs = {"p_improve": lambda a, b: np.array([metrics.probability_of_improvement(a, b)]),
              "difference": lambda a, b: np.array([a.mean() - b.mean()])}
     result = {}
-    for name, func in funcs.items():
+    for name in stats:
+        func = funcs[name]
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", FutureWarning)
             np.random.seed(seed)
@@ -407,13 +409,14 @@ def pairwise_table(scores: pd.DataFrame, pairs: Sequence[tuple[str, str]] = PAIR
                 continue
             stats = pair_intervals(x, y)
             auc = pair_intervals(score_matrix(scores, x_name, chosen, "auc_score"),
-                                 score_matrix(scores, y_name, chosen, "auc_score"))["p_improve"]
+                                 score_matrix(scores, y_name, chosen, "auc_score"), stats=["p_improve"])["p_improve"]
             raw = bias = "-"
             if len(chosen) == 1:
                 matrices = {c: (score_matrix(scores, x_name, chosen, c), score_matrix(scores, y_name, chosen, c))
                             for c in ("final_return", "final_bias")}
-                raw = cell(pair_intervals(*matrices["final_return"])["difference"], "+.2f")
-                bias = cell(pair_intervals(*(np.abs(m) for m in matrices["final_bias"]))["difference"], "+.2f")
+                raw = cell(pair_intervals(*matrices["final_return"], stats=["difference"])["difference"], "+.2f")
+                bias = cell(pair_intervals(*(np.abs(m) for m in matrices["final_bias"]), stats=["difference"])
+                            ["difference"], "+.2f")
             lines.append(f"| {LABELS.get(x_name, x_name)} vs {LABELS.get(y_name, y_name)} | {label} | "
                          f"{len(x)} / {len(y)} | {cell(stats['p_improve'], '.2f')} | {cell(auc, '.2f')} | "
                          f"{cell(stats['difference'], '+.3f')} | {raw} | {bias} |")
