@@ -1,7 +1,7 @@
 """AD3 as a drop-in for SB3's TD3 beyond the paper's tasks: the same constructor call, two standard tasks.
 
     python -m benchmarks.drop_in --jobs 2                       # 2 tasks x 2 algorithms x 3 seeds
-    python -m benchmarks.drop_in --summary                      # the table from the results files
+    python -m benchmarks.drop_in --summary                      # the table and figure from the results files
 
 Both algorithms are built with one and the same call, ``cls("MlpPolicy", env, action_noise=..., seed=k)``: every
 other hyperparameter is each class's default (SB3's TD3 defaults for the generic ones; AD3 adds its own: policy
@@ -12,7 +12,11 @@ Tasks: ``LunarLanderContinuous-v3`` (gymnasium's box2d) and ``HalfCheetah-v5`` (
 ``drop-in`` extra. Every ``--eval-every`` steps, ``--episodes`` deterministic test episodes
 (``evaluate_policy``); the final return is the mean of the last evaluation. One CSV per run with a JSON beside it
 under ``benchmarks/results/drop_in/<task>/``; ``summary.md`` holds per task the final return of each algorithm
-(mean +/- std over seeds), the difference AD3 - TD3 with a 95% bootstrap interval and P(AD3 > TD3).
+(mean +/- std over seeds), the difference AD3 - TD3 with a 95% bootstrap interval and P(AD3 > TD3), and the mean
+wall time per run; ``learning_curves.png`` the evaluation returns against steps (mean and range over seeds).
+
+Like ``benchmarks.run``, it refuses to write into the repository's results folder from a tree with uncommitted
+changes unless ``--allow-dirty`` is given (then each run's diff is stored beside its JSON).
 """
 
 from __future__ import annotations
@@ -48,7 +52,7 @@ def run_one(algorithm: str, task: str, seed: int, steps: int, eval_every: int, e
     from stable_baselines3.common.noise import NormalActionNoise
 
     from benchmarks.presets import load_class
-    from benchmarks.run import git_commit, machine
+    from benchmarks.run import git_commit, git_diff, machine
 
     th.set_num_threads(1)
     env = gym.make(task)
@@ -87,6 +91,8 @@ def run_one(algorithm: str, task: str, seed: int, steps: int, eval_every: int, e
                 "episodes": episodes, "noise_std": NOISE_STD, "hyperparameters": hyperparameters,
                 "git_commit": git_commit(), "machine": machine(), "wall_s": round(time.time() - started, 1)}
     path.with_suffix(".json").write_text(json.dumps(metadata, indent=1))
+    if metadata["git_commit"].endswith("-dirty"):
+        path.with_suffix(".diff").write_text(git_diff())
     return {"algorithm": algorithm, "task": task, "seed": seed, "final": rows[-1]["eval_return_mean"],
             "wall_s": metadata["wall_s"]}
 
@@ -99,12 +105,15 @@ def summary(out: Path = OUT) -> str:
     from benchmarks.plots import pair_intervals
 
     finals: dict[tuple[str, str], list[float]] = {}
+    walls: dict[tuple[str, str], list[float]] = {}
     for path in sorted(Path(out).rglob("*__seed*.csv")):
         frame = pd.read_csv(path)
-        finals.setdefault((frame["task"].iloc[0], frame["algorithm"].iloc[0]), []).append(
-            float(frame["eval_return_mean"].iloc[-1]))
-    lines = ["| task | TD3 final return | AD3 final return | AD3 - TD3 [95% CI] | P(AD3 > TD3) [95% CI] |",
-             "|---|---|---|---|---|"]
+        key = (frame["task"].iloc[0], frame["algorithm"].iloc[0])
+        finals.setdefault(key, []).append(float(frame["eval_return_mean"].iloc[-1]))
+        walls.setdefault(key, []).append(float(frame["wall_s"].iloc[-1]))
+    lines = ["| task | TD3 final return | AD3 final return | AD3 - TD3 [95% CI] | P(AD3 > TD3) [95% CI] "
+             "| wall s per run, TD3 / AD3 |",
+             "|---|---|---|---|---|---|"]
     for task in dict.fromkeys(t for t, _ in finals):
         td3, ad3 = (np.array(finals.get((task, a), [])) for a in ("td3", "ad3"))
         cells = [f"{v.mean():.1f} +/- {v.std(ddof=1) if v.size > 1 else 0.0:.1f} ({v.size} seeds)" if v.size else "-"
@@ -115,8 +124,44 @@ def summary(out: Path = OUT) -> str:
             cells += [f"{d[0]:+.1f} [{d[1]:+.1f}, {d[2]:+.1f}]", f"{p[0]:.2f} [{p[1]:.2f}, {p[2]:.2f}]"]
         else:
             cells += ["-", "-"]
+        cells.append(" / ".join(f"{np.mean(walls[(task, a)]):.0f}" if (task, a) in walls else "-"
+                                for a in ("td3", "ad3")))
         lines.append(f"| {task} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
+
+
+def learning_curves(out: Path = OUT) -> Path | None:
+    """``learning_curves.png``: per task, each algorithm's evaluation return against steps, the mean over seeds
+    with the range of the seeds shaded. None when there are no results."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import pandas as pd
+
+    paths = sorted(Path(out).rglob("*__seed*.csv"))
+    if not paths:
+        return None
+    frame = pd.concat([pd.read_csv(p) for p in paths], ignore_index=True)
+    tasks = list(dict.fromkeys(frame["task"]))
+    fig, axes = plt.subplots(1, len(tasks), figsize=(5 * len(tasks), 3.6), squeeze=False)
+    for ax, task in zip(axes[0], tasks, strict=True):
+        for algorithm, label in (("td3", "SB3 TD3"), ("ad3", "AD3")):
+            runs = frame[(frame["task"] == task) & (frame["algorithm"] == algorithm)]
+            if runs.empty:
+                continue
+            stats = runs.groupby("timesteps")["eval_return_mean"].agg(["mean", "min", "max", "count"])
+            line, = ax.plot(stats.index, stats["mean"], marker="o", label=f"{label} ({stats['count'].max()} seeds)")
+            ax.fill_between(stats.index, stats["min"], stats["max"], color=line.get_color(), alpha=0.2)
+        ax.set_title(task)
+        ax.set_xlabel("environment steps")
+        ax.set_ylabel("evaluation return")
+        ax.legend()
+    fig.tight_layout()
+    path = Path(out) / "learning_curves.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -129,12 +174,26 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--episodes", type=int, default=10)
     parser.add_argument("--jobs", type=int, default=1)
     parser.add_argument("--out", default=str(OUT))
-    parser.add_argument("--summary", action="store_true", help="only write the table from the results")
+    parser.add_argument("--summary", action="store_true", help="only write the table and figure from the results")
+    parser.add_argument("--allow-dirty", action="store_true",
+                        help="write into the repository's results folder from a tree with uncommitted changes "
+                        "(each run's diff is stored beside its JSON)")
     args = parser.parse_args(argv)
     out = Path(args.out)
+    if args.steps <= 0 or args.eval_every <= 0 or args.episodes <= 0:
+        parser.error("--steps, --eval-every and --episodes must be positive")
     if args.steps % args.eval_every:
         parser.error("--steps must be a multiple of --eval-every (the last evaluation is the final one)")
+    unknown = sorted(set(args.algorithms.split(",")) - set(ALGORITHMS))
+    if unknown:
+        parser.error(f"unknown algorithm(s) {unknown}: choose from {sorted(ALGORITHMS)}")
     if not args.summary:
+        from benchmarks.run import DirtyTreeError, check_clean, git_commit
+
+        try:
+            check_clean(out, git_commit(), args.allow_dirty)
+        except DirtyTreeError as error:
+            parser.error(str(error))
         runs = [(a, t, int(s)) for t in args.tasks.split(",") for a in args.algorithms.split(",")
                 for s in args.seeds.split(",")]
         runs = [r for r in runs if not (out / r[1].replace("/", "_") / f"{r[0]}__seed{r[2]}.csv").exists()]
@@ -150,6 +209,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     text = summary(out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "summary.md").write_text(text + "\n")
+    learning_curves(out)
     print(text)
     return 0
 
