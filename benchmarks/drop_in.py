@@ -138,6 +138,7 @@ def learning_curves(out: Path = OUT) -> Path | None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import pandas as pd
+    from matplotlib.ticker import FuncFormatter
 
     paths = sorted(Path(out).rglob("*__seed*.csv"))
     if not paths:
@@ -154,6 +155,7 @@ def learning_curves(out: Path = OUT) -> Path | None:
             line, = ax.plot(stats.index, stats["mean"], marker="o", label=f"{label} ({stats['count'].max()} seeds)")
             ax.fill_between(stats.index, stats["min"], stats["max"], color=line.get_color(), alpha=0.2)
         ax.set_title(task)
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x / 1000:g}k"))
         ax.set_xlabel("environment steps")
         ax.set_ylabel("evaluation return")
         ax.legend()
