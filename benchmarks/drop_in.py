@@ -100,17 +100,16 @@ def run_one(algorithm: str, task: str, seed: int, steps: int, eval_every: int, e
 def summary(out: Path = OUT) -> str:
     """Per task: final return per algorithm, AD3 - TD3 with its interval, P(AD3 > TD3)."""
     import numpy as np
-    import pandas as pd
 
     from benchmarks.plots import pair_intervals
 
     finals: dict[tuple[str, str], list[float]] = {}
     walls: dict[tuple[str, str], list[float]] = {}
-    for path in sorted(Path(out).rglob("*__seed*.csv")):
-        frame = pd.read_csv(path)
-        key = (frame["task"].iloc[0], frame["algorithm"].iloc[0])
-        finals.setdefault(key, []).append(float(frame["eval_return_mean"].iloc[-1]))
-        walls.setdefault(key, []).append(float(frame["wall_s"].iloc[-1]))
+    frame = load_runs(out)
+    last = frame.groupby(["task", "algorithm", "seed"], sort=False).last().reset_index() if len(frame) else frame
+    for row in last.itertuples():
+        finals.setdefault((row.task, row.algorithm), []).append(float(row.eval_return_mean))
+        walls.setdefault((row.task, row.algorithm), []).append(float(row.wall_s))
     lines = ["| task | TD3 final return | AD3 final return | AD3 - TD3 [95% CI] | P(AD3 > TD3) [95% CI] "
              "| wall s per run, TD3 / AD3 |",
              "|---|---|---|---|---|---|"]
@@ -130,6 +129,14 @@ def summary(out: Path = OUT) -> str:
     return "\n".join(lines)
 
 
+def load_runs(out: Path = OUT) -> Any:
+    """Every run's evaluations under ``out``, one DataFrame (empty when there are none)."""
+    import pandas as pd
+
+    paths = sorted(Path(out).rglob("*__seed*.csv"))
+    return pd.concat([pd.read_csv(p) for p in paths], ignore_index=True) if paths else pd.DataFrame()
+
+
 def learning_curves(out: Path = OUT) -> Path | None:
     """``learning_curves.png``: per task, each algorithm's evaluation return against steps, the mean over seeds
     with the range of the seeds shaded. None when there are no results."""
@@ -137,13 +144,11 @@ def learning_curves(out: Path = OUT) -> Path | None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    import pandas as pd
     from matplotlib.ticker import FuncFormatter
 
-    paths = sorted(Path(out).rglob("*__seed*.csv"))
-    if not paths:
+    frame = load_runs(out)
+    if frame.empty:
         return None
-    frame = pd.concat([pd.read_csv(p) for p in paths], ignore_index=True)
     tasks = list(dict.fromkeys(frame["task"]))
     fig, axes = plt.subplots(1, len(tasks), figsize=(5 * len(tasks), 3.6), squeeze=False)
     for ax, task in zip(axes[0], tasks, strict=True):

@@ -82,15 +82,15 @@ def _algorithms(frame: pd.DataFrame) -> list[str]:
     return [a for a in ORDER if a in present] + [a for a in present if a not in ORDER]
 
 
+def finished_runs(folder: str | Path) -> list[Path]:
+    """The CSVs of the finished runs under ``folder`` (not ``*.partial.csv`` nor ``*__lambda.csv``), sorted."""
+    return [path for path in sorted(Path(folder).rglob("*.csv"))
+            if "__seed" in path.name and not path.name.endswith((".partial.csv", "__lambda.csv"))]
+
+
 def load_results(folders: Sequence[str | Path]) -> pd.DataFrame:
-    """Every finished run's CSV under ``folders`` (not ``*.partial.csv`` nor ``*__lambda.csv``), concatenated."""
-    frames = []
-    for folder in folders:
-        for path in sorted(Path(folder).rglob("*.csv")):
-            name = path.name
-            if name.endswith(".partial.csv") or name.endswith("__lambda.csv") or "__seed" not in name:
-                continue
-            frames.append(pd.read_csv(path))
+    """Every finished run's CSV under ``folders`` (:func:`finished_runs`), concatenated."""
+    frames = [pd.read_csv(path) for folder in folders for path in finished_runs(folder)]
     if not frames:
         raise FileNotFoundError(f"no results files under {list(map(str, folders))}")
     frame = pd.concat(frames, ignore_index=True)

@@ -34,9 +34,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     out = Path(args.out) if args.out else results / "width" / "figures"
     out.mkdir(parents=True, exist_ok=True)
     # the widths whose preset has finished runs (the figures folder lives in the width preset's own folder)
-    folders = {label: [results / preset] for label, preset in WIDTHS.items()
-               if any(path.name.endswith(".csv") and "__seed" in path.name and not path.name.endswith(".partial.csv")
-                      for path in (results / preset).rglob("*.csv"))}
+    folders = {label: [results / preset] for label, preset in WIDTHS.items() if plots.finished_runs(results / preset)}
     scores = plots.width_scores(folders, WIDTH_TASKS, PRESETS["width"].algorithms, WIDE_UPDATES)
     scores.to_csv(out / "width_scores.csv", index=False)
     name = plots.width_figure(scores, list(WIDTHS), out)
