@@ -31,9 +31,18 @@ U = 2.0**-8  # bf16's unit roundoff (8 significant bits)
 ROUNDINGS = 16  # 2 x the 8 roundings of the longest path
 NETWORKS = ("actor", "actor_target", "critic", "critic_target", "weight", "weight_target")
 
-needs_bf16 = pytest.mark.skipif(
-    not precision_module.has_fast_bf16(th.device("cpu")), reason="this CPU has no native bf16 (AMX/AVX512-BF16)"
-)
+
+
+@pytest.fixture
+def force_bf16(monkeypatch):
+    """The bf16 code path on every CPU. Without native bf16 (AMX/AVX512-BF16) ``resolve_dtype`` would fall back
+    to fp32; here it does not, and torch emulates the bf16 products (slower, the same format: each product is
+    rounded to bf16's 8 bits either way, so the tolerance below holds on both kinds of CPU). Only speed needs
+    the native hardware, and no test here measures speed."""
+    monkeypatch.setattr(precision_module, "has_fast_bf16", lambda device: True)
+
+
+needs_bf16 = pytest.mark.usefixtures("force_bf16")
 
 
 @pytest.fixture
@@ -210,12 +219,50 @@ def golden_fp32_run() -> float:
     return float(sum(p.detach().double().sum() for name in NETWORKS for p in getattr(model, name).parameters()))
 
 
-def test_fp32_is_bit_identical_to_before_the_option():
-    """The default path is unchanged: this checksum is that of the code before ``precision`` existed."""
-    assert golden_fp32_run().hex() == GOLDEN_FP32
+class DtypesSeen(th.overrides.TorchFunctionMode):
+    """Records the dtype of every floating-point tensor that a torch function returns."""
+
+    def __init__(self):
+        super().__init__()
+        self.dtypes: set[th.dtype] = set()
+
+    def __torch_function__(self, func, types, args=(), kwargs=None):
+        out = func(*args, **(kwargs or {}))
+        for value in out if isinstance(out, (tuple, list)) else (out,):
+            if isinstance(value, th.Tensor) and value.is_floating_point():
+                self.dtypes.add(value.dtype)
+        return out
 
 
-GOLDEN_FP32 = "-0x1.b7969377d2600p+3"
+def test_fp32_update_never_leaves_fp32():
+    """The default path is untouched by the option: no tensor of the update is anything but fp32 (a cast to
+    bf16 anywhere in it fails this, on any CPU)."""
+    model = AD3("MlpPolicy", gym.make("Pendulum-v1"), batch_size=8, policy_kwargs=dict(net_arch=[16, 16]), seed=0,
+                device="cpu")
+    gen = th.Generator().manual_seed(3)
+    obs, next_obs = th.randn(8, 3, generator=gen), th.randn(8, 3, generator=gen)
+    data = ReplayBufferSamples(obs, th.rand(8, 1, generator=gen) * 2 - 1, next_obs, th.zeros(8, 1),
+                               th.randn(8, 1, generator=gen))
+    with DtypesSeen() as seen:
+        model.update(data)
+    assert seen.dtypes == {th.float32}
+    with DtypesSeen() as seen, precision_module.low_precision(model._networks, th.bfloat16):
+        model.critic(obs, data.actions)
+    assert th.bfloat16 in seen.dtypes  # the recorder sees a cast where there is one
+
+
+def test_fp32_is_the_code_before_the_option():
+    """The default path computes what the code before ``precision`` existed computed: the checksum of three
+    updates, recorded then (on an Intel CPU with AVX-512), to within a tolerance for another CPU's fp32 kernels.
+
+    Tolerance: other CPUs sum the matrix products in another order (vector width, FMA), which moves each
+    parameter by a few fp32 ulps (2**-24 relative); on an AMD EPYC (AVX2) the checksum moved by 5e-9.
+    ``ATOL`` = 1e-6 is 200 times that. A change of the update itself moves the parameters it touches by a
+    share of a step (Adam's steps are about lr = 1e-3 each), three orders of magnitude above ``ATOL``."""
+    assert golden_fp32_run() == pytest.approx(float.fromhex(GOLDEN_FP32), abs=1e-6, rel=0)
+
+
+GOLDEN_FP32 = "-0x1.b7969377d2600p+3"  # Intel (AVX-512); this AMD EPYC (AVX2) gives -0x1.b796937512600p+3
 
 
 def test_precision_is_validated():
