@@ -57,6 +57,7 @@ LABELS = {"ddpg": "DDPG", "td3": "TD3", "ad3": "AD3", "uad3": "UAD3", "uddpg": "
 FIGURE_TASKS = {
     "fig2_maze": ["AD3/Maze1-v1", "AD3/Maze2-v1", "AD3/Maze3-v1"],
     "fig3_arm": [f"AD3/RobotArm{k}-v0" for k in range(2, 8)],
+    "fig3_arm_v1": [f"AD3/RobotArm{k}-v1" for k in range(2, 8)],
     "fig5_classic": ["Pendulum-v1", "AD3/AcrobotContinuous-v0", "MountainCarContinuous-v0"],
 }
 

@@ -8,6 +8,8 @@ Every run starts from the Table 1 entry of ``hyperparams/<algo>.yml`` for its ta
   a 2-core machine in about 150 minutes with ``--jobs 2``.
 - ``wide``: the medium preset's protocol at the networks the YAMLs ship ([400, 300]), on the tasks whose
   medium verdicts turn on the width (Maze2, Maze3, RobotArm2), 20,000 updates per run.
+- ``arm``: Fig. 3 at the YAMLs' networks: the five paper algorithms on ``AD3/RobotArm{2..7}-v1`` (the goal box of
+  the public robot-arm tutorial), the wide preset's protocol and budget; 2, 4 and 6 sections run first.
 - ``width``: the middle of the width study, [256, 256], for TD3, AD3, UAD3 and UDDPG on Maze3 and RobotArm2,
   with the wide preset's budget (its ends: ``medium`` at [64, 64], ``wide`` at [400, 300]).
 - ``paper``: Table 1 as it stands: full Train_num, learning starts when the memory is full, the
@@ -95,6 +97,7 @@ class Preset:
 TRAIN_NUM: dict[str, int] = {
     **{f"AD3/Maze{k}-v1": 800_000 for k in (1, 2, 3)},
     **{f"AD3/RobotArm{k}-v0": 800_000 for k in range(2, 8)},
+    **{f"AD3/RobotArm{k}-v1": 800_000 for k in range(2, 8)},
     "AD3/CartPoleContinuous-v0": 100_000,
     "AD3/AcrobotContinuous-v0": 800_000,
     "MountainCarContinuous-v0": 800_000,
@@ -110,6 +113,10 @@ WIDE_TASKS = ("AD3/Maze2-v1", "AD3/Maze3-v1", "AD3/RobotArm2-v0")
 WIDE_UPDATES = 20_000
 #: the width study's tasks: the two verdicts that contradict the paper most at [64, 64]
 WIDTH_TASKS = ("AD3/Maze3-v1", "AD3/RobotArm2-v0")
+
+#: Fig. 3 at the networks we ship: the arm with the tutorial's goal box (v1), 2, 4 and 6 sections first, so that the
+#: first half of the grid already spans the figure's range
+ARM_TASKS = tuple(f"AD3/RobotArm{k}-v1" for k in (2, 4, 6, 3, 5, 7))
 
 #: the protocol of the presets shorter than Table 1's budget: the paper's evaluation every 500 updates with 100
 #: test episodes, 2,000 value states, learning from 1,000 transitions (Table 1 waits for a full memory)
@@ -159,6 +166,17 @@ PRESETS: dict[str, Preset] = {
         net_arch=None,
         description="the medium preset at the YAMLs' own networks ([400, 300]): Maze2, Maze3, RobotArm2; 20k updates "
         "(2.5% of Train_num), learning from 1,000 transitions, 2,000 value states",
+    ),
+    "arm": Preset(
+        name="arm",
+        algorithms=PAPER_ALGORITHMS,
+        tasks=ARM_TASKS,
+        seeds=(0, 1, 2),
+        updates={task: WIDE_UPDATES for task in ARM_TASKS},
+        **SHORT_PROTOCOL,
+        net_arch=None,
+        description="Fig. 3 at the YAMLs' own networks ([400, 300]): RobotArm2-7 at v1 (the tutorial's goal box, side "
+        "0.2), 20k updates (2.5% of Train_num), learning from 1,000 transitions, 2,000 value states",
     ),
     "width": Preset(
         name="width",

@@ -27,12 +27,13 @@ from .cartpole_continuous import CartPoleContinuousEnv, CartPoleContinuousModel
 from .gymnasium_models import ContinuousMountainCarModel, PendulumModel
 from .maze import ContinuousMazeEnv, ContinuousMazeModel
 from .maze_planner import MazeOptimum, maze_optimum
-from .robot_arm import RobotArmEnv, RobotArmModel
+from .robot_arm import TUTORIAL_BOX_SIZE, RobotArmEnv, RobotArmModel
 
 __all__ = [
     "ENV_IDS",
     "EVAL_MAX_EPISODE_STEPS",
     "TRAIN_MAX_EPISODE_STEPS",
+    "TUTORIAL_BOX_SIZE",
     "AcrobotContinuousEnv",
     "AcrobotContinuousModel",
     "BatchedModel",
@@ -63,6 +64,13 @@ _MAZE, _ARM, _CARTPOLE, _ACROBOT_MOUNTAINCAR, _PENDULUM = (500, 100), (200, 100)
 _OUR_ENVS: dict[str, tuple[str, dict[str, Any], tuple[int, int]]] = {
     **{f"AD3/Maze{k}-v1": ("sb3_ad3.envs.maze:ContinuousMazeEnv", {"lines": k}, _MAZE) for k in (1, 2, 3)},
     **{f"AD3/RobotArm{k}-v0": ("sb3_ad3.envs.robot_arm:RobotArmEnv", {"sections": k}, _ARM) for k in range(2, 8)},
+    # v1: the goal box of the public robot-arm tutorial whose Table 1 column this is (side 0.2 of the reach);
+    # v0 keeps our first, unsourced 0.1
+    **{
+        f"AD3/RobotArm{k}-v1": ("sb3_ad3.envs.robot_arm:RobotArmEnv", {"sections": k, "box_size": TUTORIAL_BOX_SIZE},
+                                _ARM)
+        for k in range(2, 8)
+    },
     "AD3/CartPoleContinuous-v0": ("sb3_ad3.envs.cartpole_continuous:CartPoleContinuousEnv", {}, _CARTPOLE),
     "AD3/AcrobotContinuous-v0": ("sb3_ad3.envs.acrobot_continuous:AcrobotContinuousEnv", {}, _ACROBOT_MOUNTAINCAR),
 }

@@ -17,6 +17,9 @@ __all__ = ["RobotArmEnv", "RobotArmModel"]
 REACH = 1.0  # total length of the arm; the base is at the origin of the square [-1, 1]^2
 GOAL_RANGE = 0.7  # the goal box's centre stays in [-GOAL_RANGE, GOAL_RANGE]^2, always reachable
 MIN_SECTIONS, MAX_SECTIONS = 2, 7
+#: the goal box's side in ``AD3/RobotArm{n}-v1``: the public robot-arm tutorial's (40 px for a reach of 200 px), whose
+#: Table 1 column (200 steps per episode, memory 30,000) the paper's is; the paper gives none. v0 has 0.1 (ours).
+TUTORIAL_BOX_SIZE = 0.2
 TWO_PI = 2.0 * math.pi
 
 
@@ -188,7 +191,7 @@ class RobotArmEnv(ModelEnv):
 
     ## Rewards
 
-    1 when the finger is inside the goal box (a square of side `box_size`, default 0.1),
+    1 when the finger is inside the goal box (a square of side `box_size`: 0.2 in v1, 0.1 in v0),
     otherwise minus the distance from the finger to the box's centre.
 
     ## Transition
@@ -215,13 +218,13 @@ class RobotArmEnv(ModelEnv):
 
     ```python
     >>> import gymnasium as gym, sb3_ad3
-    >>> env = gym.make("AD3/RobotArm7-v0", render_mode="rgb_array", hold_steps=50)
+    >>> env = gym.make("AD3/RobotArm7-v1", render_mode="rgb_array", hold_steps=50)
     ```
 
-    - `sections`: 2 to 7 (`AD3/RobotArm2-v0` ... `AD3/RobotArm7-v0`).
+    - `sections`: 2 to 7 (`AD3/RobotArm2-v1` ... `AD3/RobotArm7-v1`).
     - `max_rotation`: radians per step of a full action, in (0, pi]. Default 0.1.
     - `goal_speed`: the largest random move of the box per step and axis. Default 0.01.
-    - `box_size`: side of the goal box. Default 0.1.
+    - `box_size`: side of the goal box. Default 0.1 (v0's); v1 registers 0.2, the tutorial's.
     - `hold_steps`: consecutive steps in the box needed to succeed. Default 50.
     - `render_mode`: `"rgb_array"` or `"human"`.
 
@@ -230,7 +233,10 @@ class RobotArmEnv(ModelEnv):
 
     ## Version History
 
-    * v0: Initial version.
+    * v1: the goal box of side 0.2 of the reach (`box_size=0.2`), that of the public robot-arm tutorial
+      whose Table 1 column (200 steps per episode, memory 30,000) the paper uses; the paper gives no size.
+      Everything else, the reward among it, is v0's.
+    * v0: Initial version (`box_size=0.1`, our choice, unsourced).
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 30}

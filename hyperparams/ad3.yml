@@ -111,7 +111,7 @@ AD3/Maze3-v1:
     weight_init: 0.5           # our choice: initial lambda
 
 # Robot arm, 2 sections: Table 1 Max_EPS 200, Runout 100, memory 30000, Train_num 800000
-AD3/RobotArm2-v0:
+AD3/RobotArm2-v0: &RobotArm2
   n_timesteps: 830000          # memory 30000 + Train_num 800000 updates
   policy: MlpPolicy
   learning_rate: 0.001         # Table 1: LR_a = LR_c1 = LR_c2
@@ -143,7 +143,7 @@ AD3/RobotArm2-v0:
     weight_init: 0.5           # our choice: initial lambda
 
 # Robot arm, 3 sections: Table 1 Max_EPS 200, Runout 100, memory 30000, Train_num 800000
-AD3/RobotArm3-v0:
+AD3/RobotArm3-v0: &RobotArm3
   n_timesteps: 830000          # memory 30000 + Train_num 800000 updates
   policy: MlpPolicy
   learning_rate: 0.001         # Table 1: LR_a = LR_c1 = LR_c2
@@ -175,7 +175,7 @@ AD3/RobotArm3-v0:
     weight_init: 0.5           # our choice: initial lambda
 
 # Robot arm, 4 sections: Table 1 Max_EPS 200, Runout 100, memory 30000, Train_num 800000
-AD3/RobotArm4-v0:
+AD3/RobotArm4-v0: &RobotArm4
   n_timesteps: 830000          # memory 30000 + Train_num 800000 updates
   policy: MlpPolicy
   learning_rate: 0.001         # Table 1: LR_a = LR_c1 = LR_c2
@@ -207,7 +207,7 @@ AD3/RobotArm4-v0:
     weight_init: 0.5           # our choice: initial lambda
 
 # Robot arm, 5 sections: Table 1 Max_EPS 200, Runout 100, memory 30000, Train_num 800000
-AD3/RobotArm5-v0:
+AD3/RobotArm5-v0: &RobotArm5
   n_timesteps: 830000          # memory 30000 + Train_num 800000 updates
   policy: MlpPolicy
   learning_rate: 0.001         # Table 1: LR_a = LR_c1 = LR_c2
@@ -239,7 +239,7 @@ AD3/RobotArm5-v0:
     weight_init: 0.5           # our choice: initial lambda
 
 # Robot arm, 6 sections: Table 1 Max_EPS 200, Runout 100, memory 30000, Train_num 800000
-AD3/RobotArm6-v0:
+AD3/RobotArm6-v0: &RobotArm6
   n_timesteps: 830000          # memory 30000 + Train_num 800000 updates
   policy: MlpPolicy
   learning_rate: 0.001         # Table 1: LR_a = LR_c1 = LR_c2
@@ -271,7 +271,7 @@ AD3/RobotArm6-v0:
     weight_init: 0.5           # our choice: initial lambda
 
 # Robot arm, 7 sections: Table 1 Max_EPS 200, Runout 100, memory 30000, Train_num 800000
-AD3/RobotArm7-v0:
+AD3/RobotArm7-v0: &RobotArm7
   n_timesteps: 830000          # memory 30000 + Train_num 800000 updates
   policy: MlpPolicy
   learning_rate: 0.001         # Table 1: LR_a = LR_c1 = LR_c2
@@ -432,3 +432,12 @@ Pendulum-v1:
     weight_type: state         # the paper's experiments: a state-dependent lambda(s)
     weight_squash: clip        # Appendix: lambda clipped to [0, 1]
     weight_init: 0.5           # our choice: initial lambda
+
+# Robot arm v1 (AD3/RobotArm{n}-v1): Table 1's entries above, unchanged. v1 differs from v0 in the env alone,
+# its goal box of side 0.2 (the public robot-arm tutorial's; v0: 0.1, ours), docs/environments.md.
+AD3/RobotArm2-v1: *RobotArm2
+AD3/RobotArm3-v1: *RobotArm3
+AD3/RobotArm4-v1: *RobotArm4
+AD3/RobotArm5-v1: *RobotArm5
+AD3/RobotArm6-v1: *RobotArm6
+AD3/RobotArm7-v1: *RobotArm7

@@ -98,7 +98,7 @@ AD3/Maze3-v1:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
 
 # Robot arm, 2 sections: Table 1 Max_EPS 200, Runout 100, memory 30000, Train_num 800000
-AD3/RobotArm2-v0:
+AD3/RobotArm2-v0: &RobotArm2
   n_timesteps: 830000          # memory 30000 + Train_num 800000 updates
   policy: MlpPolicy
   learning_rate: 0.001         # Table 1: LR_a = LR_c
@@ -125,7 +125,7 @@ AD3/RobotArm2-v0:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
 
 # Robot arm, 3 sections: Table 1 Max_EPS 200, Runout 100, memory 30000, Train_num 800000
-AD3/RobotArm3-v0:
+AD3/RobotArm3-v0: &RobotArm3
   n_timesteps: 830000          # memory 30000 + Train_num 800000 updates
   policy: MlpPolicy
   learning_rate: 0.001         # Table 1: LR_a = LR_c
@@ -152,7 +152,7 @@ AD3/RobotArm3-v0:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
 
 # Robot arm, 4 sections: Table 1 Max_EPS 200, Runout 100, memory 30000, Train_num 800000
-AD3/RobotArm4-v0:
+AD3/RobotArm4-v0: &RobotArm4
   n_timesteps: 830000          # memory 30000 + Train_num 800000 updates
   policy: MlpPolicy
   learning_rate: 0.001         # Table 1: LR_a = LR_c
@@ -179,7 +179,7 @@ AD3/RobotArm4-v0:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
 
 # Robot arm, 5 sections: Table 1 Max_EPS 200, Runout 100, memory 30000, Train_num 800000
-AD3/RobotArm5-v0:
+AD3/RobotArm5-v0: &RobotArm5
   n_timesteps: 830000          # memory 30000 + Train_num 800000 updates
   policy: MlpPolicy
   learning_rate: 0.001         # Table 1: LR_a = LR_c
@@ -206,7 +206,7 @@ AD3/RobotArm5-v0:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
 
 # Robot arm, 6 sections: Table 1 Max_EPS 200, Runout 100, memory 30000, Train_num 800000
-AD3/RobotArm6-v0:
+AD3/RobotArm6-v0: &RobotArm6
   n_timesteps: 830000          # memory 30000 + Train_num 800000 updates
   policy: MlpPolicy
   learning_rate: 0.001         # Table 1: LR_a = LR_c
@@ -233,7 +233,7 @@ AD3/RobotArm6-v0:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
 
 # Robot arm, 7 sections: Table 1 Max_EPS 200, Runout 100, memory 30000, Train_num 800000
-AD3/RobotArm7-v0:
+AD3/RobotArm7-v0: &RobotArm7
   n_timesteps: 830000          # memory 30000 + Train_num 800000 updates
   policy: MlpPolicy
   learning_rate: 0.001         # Table 1: LR_a = LR_c
@@ -369,3 +369,12 @@ Pendulum-v1:
   callback: sb3_ad3.NoiseDecayCallback  # Var_dr decay per update (TD3 does not do it)
   policy_kwargs:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
+
+# Robot arm v1 (AD3/RobotArm{n}-v1): Table 1's entries above, unchanged. v1 differs from v0 in the env alone,
+# its goal box of side 0.2 (the public robot-arm tutorial's; v0: 0.1, ours), docs/environments.md.
+AD3/RobotArm2-v1: *RobotArm2
+AD3/RobotArm3-v1: *RobotArm3
+AD3/RobotArm4-v1: *RobotArm4
+AD3/RobotArm5-v1: *RobotArm5
+AD3/RobotArm6-v1: *RobotArm6
+AD3/RobotArm7-v1: *RobotArm7

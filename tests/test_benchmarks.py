@@ -241,3 +241,21 @@ def test_arm_diagnosis_finger_distance_by_hand():
     distance, inside = finger_goal(model, states)
     np.testing.assert_allclose(distance, [0.3, 0.3, math.hypot(0.04, 0.04)], atol=1e-12)
     assert inside.tolist() == [False, False, True]  # |dx| = |dy| = 0.04 <= half the box
+
+
+def test_arm_preset_is_fig3_at_v1_with_complete_tasks_first():
+    preset = PRESETS["arm"]
+    runs = preset.grid()
+    assert len(runs) == 90 and {task for _, task, _ in runs} == {f"AD3/RobotArm{k}-v1" for k in range(2, 8)}
+    # any prefix of 15 x k runs is k complete tasks (5 algorithms x 3 seeds), 2, 4 and 6 sections first
+    order = list(dict.fromkeys(task for _, task, _ in runs))
+    assert order[:3] == ["AD3/RobotArm2-v1", "AD3/RobotArm4-v1", "AD3/RobotArm6-v1"]
+    for k, task in enumerate(order):
+        block = runs[15 * k: 15 * (k + 1)]
+        assert {t for _, t, _ in block} == {task}
+        assert {(a, s) for a, _, s in block} == {(a, s) for a in preset.algorithms for s in (0, 1, 2)}
+    settings = run_settings(preset, "uad3", "AD3/RobotArm6-v1")
+    assert settings["policy_kwargs"]["net_arch"] == [400, 300]  # the YAML's own networks
+    assert settings["n_timesteps"] == 20_000 * 200  # 200 virtual agents per iteration
+    td3 = run_settings(preset, "td3", "AD3/RobotArm6-v1")
+    assert td3["learning_starts"] == 1_000 and td3["buffer_size"] == 30_000 and td3["n_timesteps"] == 21_000

@@ -52,10 +52,38 @@ def random_actions(space: gym.spaces.Box, n: int, rng: np.random.Generator, over
 # ----------------------------------------------------------------------------------------
 # registration and episode limits
 # ----------------------------------------------------------------------------------------
+@pytest.mark.parametrize("sections", range(2, 8))
+def test_arm_v1_is_v0_with_the_tutorials_box(sections):
+    v0, v1 = gym.make(f"AD3/RobotArm{sections}-v0"), gym.make(f"AD3/RobotArm{sections}-v1")
+    assert v0.unwrapped.model.box_size == 0.1 and v1.unwrapped.model.box_size == 0.2
+    assert get_batched_model(v1).box_size == 0.2 and get_batched_model(v0).box_size == 0.1
+    kwargs = dict(v1.spec.kwargs)
+    assert kwargs.pop("box_size") == 0.2 and kwargs == v0.spec.kwargs  # nothing else differs
+    assert v1.spec.max_episode_steps == v0.spec.max_episode_steps == 200
+    for name in ("sections", "max_rotation", "goal_speed", "hold_steps"):
+        assert getattr(v1.unwrapped.model, name) == getattr(v0.unwrapped.model, name)
+    # the same episode up to where the boxes differ: a finger 0.07 off the centre is in v1's box only
+    obs0, _ = v0.reset(seed=3)
+    obs1, _ = v1.reset(seed=3)
+    assert np.array_equal(obs0, obs1)
+    # a pose whose finger is well inside the goal's range, the box's centre 0.07 to its left; the box moves by at
+    # most 0.01 per axis: the finger stays inside v1's box (half side 0.1) and outside v0's (0.05)
+    q = np.zeros(sections)
+    q[sections // 2] = 2.8  # the arm folded back on itself halfway: the finger near the base
+    fx, fy = v0.unwrapped.model.joints(list(q), SCALAR)[-1]
+    assert max(abs(fx), abs(fy)) < 0.6
+    state = np.array([[*q, fx - 0.07, fy, 0.0]])
+    action = np.zeros((1, sections), dtype=np.float32)
+    _, _, r0, _ = v0.unwrapped.model.step(state, action, rng=np.random.default_rng(0))
+    _, _, r1, _ = v1.unwrapped.model.step(state, action, rng=np.random.default_rng(0))
+    assert r1[0] == 1.0 and -0.07 - 0.015 < r0[0] < -0.07 + 0.015
+
+
 def test_ids_and_limits():
     assert ENV_IDS == (
         "AD3/Maze1-v1", "AD3/Maze2-v1", "AD3/Maze3-v1",
         *(f"AD3/RobotArm{k}-v0" for k in range(2, 8)),
+        *(f"AD3/RobotArm{k}-v1" for k in range(2, 8)),
         "AD3/CartPoleContinuous-v0", "AD3/AcrobotContinuous-v0",
     )  # fmt: skip
     table = {"Maze": (500, 100), "RobotArm": (200, 100), "CartPole": (500, 1000), "Acrobot": (500, 500)}

@@ -42,7 +42,7 @@ zoo.register()
 # Table 1, written out again here (not read from the package): (initial variance, memory, Train_num)
 TABLE_1 = {
     **{f"AD3/Maze{k}-v1": (10.0, 10_000, 800_000) for k in (1, 2, 3)},
-    **{f"AD3/RobotArm{k}-v0": (1.0, 30_000, 800_000) for k in range(2, 8)},
+    **{f"AD3/RobotArm{k}-v{v}": (1.0, 30_000, 800_000) for k in range(2, 8) for v in (0, 1)},
     "AD3/CartPoleContinuous-v0": (10.0, 50_000, 100_000),
     "AD3/AcrobotContinuous-v0": (10.0, 10_000, 800_000),
     "MountainCarContinuous-v0": (10.0, 10_000, 800_000),
@@ -50,7 +50,7 @@ TABLE_1 = {
 }
 MAX_EPS = {
     **{f"AD3/Maze{k}-v1": 500 for k in (1, 2, 3)},
-    **{f"AD3/RobotArm{k}-v0": 200 for k in range(2, 8)},
+    **{f"AD3/RobotArm{k}-v{v}": 200 for k in range(2, 8) for v in (0, 1)},
     "AD3/CartPoleContinuous-v0": 500,
     "AD3/AcrobotContinuous-v0": 500,
     "MountainCarContinuous-v0": 500,

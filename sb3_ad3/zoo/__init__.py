@@ -4,7 +4,7 @@
                                                                    # a short run: about a minute
     sb3-ad3-zoo train --algo uad3 --env AD3/Maze1-v1 -n 400000     # 2,000 iterations of 200 agents
     sb3-ad3-zoo train --algo ad3 --env Pendulum-v1                 # Table 1's full budget: many hours
-    sb3-ad3-zoo train --algo td3 --env AD3/RobotArm3-v0            # the baseline, also from Table 1
+    sb3-ad3-zoo train --algo td3 --env AD3/RobotArm3-v1            # the baseline, also from Table 1
     sb3-ad3-zoo train --algo ad3 --env Pendulum-v1 -n 20000 -params learning_starts:1000 -optimize --n-trials 20
     sb3-ad3-zoo enjoy --algo ad3 --env Pendulum-v1 --no-render
     sb3-ad3-zoo record_video --algo ad3 --env Pendulum-v1 -n 200
