@@ -714,6 +714,16 @@ def _bias_section(scores: pd.DataFrame) -> list[str]:
             *table, ""]
 
 
+def seeds_a_side(scores: pd.DataFrame, pairs: Sequence[tuple[str, str]] = PAIRS) -> str:
+    """How many seeds each side of the pairwise claims has, per task: ``3 seeds``, or ``2-3 seeds`` when the
+    number varies (the algorithms of the pairs that ran; every algorithm when none did)."""
+    present = set(scores["algorithm"])
+    compared = {name for pair in pairs if set(pair) <= present for name in pair} or present
+    counts = scores[scores["algorithm"].isin(compared)].groupby(["algorithm", "task"])["seed"].nunique()
+    low, high = int(counts.min()), int(counts.max())
+    return f"{low} seed{'s' if high > 1 else ''}" if low == high else f"{low}-{high} seeds"
+
+
 def make_all(folders: Sequence[str | Path], out: str | Path | None = None) -> dict[str, object]:
     """Every figure and ``summary.md`` (tables) into ``out`` (default ``<first folder>/figures``)."""
     frame = load_results(folders)
@@ -742,8 +752,8 @@ def make_all(folders: Sequence[str | Path], out: str | Path | None = None) -> di
                "P(X > Y): rliable's probability of improvement, the chance that a run of X scores above a run of Y "
                "on the same task (0.5 = no difference), averaged over tasks, on the final score and on the AUC score "
                "(learning speed); abs(bias): the final |estimate - Monte-Carlo return|. 95% intervals of a "
-               "stratified bootstrap over runs. With 3 seeds a side, a per-task interval is coarse: it can only say "
-               "that the two sets of runs do or do not separate.", "",
+               f"stratified bootstrap over runs. With {seeds_a_side(scores)} a side, a per-task interval is coarse: "
+               "it can only say that the two sets of runs do or do not separate.", "",
                *pairwise_table(scores), "", *_bias_section(scores), "## Per task", "", *per_task_table(scores), ""]
     (out / "summary.md").write_text("\n".join(summary))
     return {"figures": written, "scores": scores, "summary": out / "summary.md"}

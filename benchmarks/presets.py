@@ -104,6 +104,9 @@ TRAIN_NUM: dict[str, int] = {
     "Pendulum-v1": 800_000,
 }
 
+#: the paper's 13 tasks, the arm at v1 (its v0 keeps Table 1's budget in TRAIN_NUM for the older presets)
+PAPER_TASKS = tuple(task for task in TRAIN_NUM if not (task.startswith("AD3/RobotArm") and task.endswith("-v0")))
+
 #: the tasks where the paper's algorithms separate (Figs. 2-4, 7)
 MEDIUM_TASKS = ("AD3/Maze1-v1", "AD3/Maze2-v1", "AD3/Maze3-v1", "AD3/RobotArm2-v0", "AD3/RobotArm6-v0",
                 "AD3/CartPoleContinuous-v0")
@@ -138,10 +141,10 @@ PRESETS: dict[str, Preset] = {
     "paper": Preset(
         name="paper",
         algorithms=("ddpg", "td3", "ad3", "uad3", "uddpg", "tqc", "ad3-proof"),
-        tasks=tuple(TRAIN_NUM),
+        tasks=PAPER_TASKS,
         seeds=tuple(range(5)),
-        updates=dict(TRAIN_NUM),
-        algorithm_tasks={"ad3-proof": ("Pendulum-v1", "AD3/Maze1-v1", "AD3/RobotArm2-v0")},
+        updates={task: TRAIN_NUM[task] for task in PAPER_TASKS},
+        algorithm_tasks={"ad3-proof": ("Pendulum-v1", "AD3/Maze1-v1", "AD3/RobotArm2-v1")},
         description="Table 1 as given: full Train_num, learning when the memory is full, the YAML networks",
     ),
     "medium": Preset(

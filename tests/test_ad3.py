@@ -13,7 +13,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from sb3_ad3 import AD3, DecayingNormalActionNoise
+from sb3_ad3 import AD3, UAD3, UDDPG, UTD3, DecayingNormalActionNoise
 from sb3_ad3.ad3.policies import AD3Policy
 
 SMALL = dict(net_arch=[16, 16], weight_net_arch=[8])
@@ -368,9 +368,12 @@ def test_weight_does_not_stick_at_a_bound(squash):
 # ----- bad input -----
 
 
-def test_discrete_action_space_refused():
-    with pytest.raises(AssertionError, match="only supports"):
-        AD3("MlpPolicy", "CartPole-v1")
+@pytest.mark.parametrize("cls", [AD3, UAD3, UDDPG, UTD3])
+def test_discrete_action_space_refused(cls):
+    with pytest.raises(ValueError, match=f"{cls.__name__} needs a continuous \\(Box\\) action space") as error:
+        cls("MlpPolicy", "CartPole-v1")
+    assert isinstance(error.value, AssertionError)  # what SB3 raises for the same mistake, still caught as before
+    assert "Discrete(2)" in str(error.value)
 
 
 @pytest.mark.parametrize(
@@ -501,6 +504,72 @@ def test_fast_adam_equals_torch_fused_adam_bit_for_bit(tmp_path):
             assert th.equal(p, q)
     assert opt_a._fast is not None
     assert opt_a.state_dict()["state"][0]["step"] == opt_b.state_dict()["state"][0]["step"] == 6
+
+
+def test_ad3_learns_without_torchs_private_fused_adam(monkeypatch):
+    """A torch without ``torch._fused_adam_``: FastAdam is torch.optim.Adam (one warning), and AD3 learns."""
+    import sb3_ad3.common.optim as optim_module
+
+    monkeypatch.delattr(th, "_fused_adam_")
+    monkeypatch.setattr(optim_module, "_warned_no_fused_adam", False)
+    with pytest.warns(UserWarning, match="_fused_adam_") as record:
+        model = small_ad3()
+    assert len(record) == 1 and record[0].filename == __file__  # once, at the user's line
+    before = [p.detach().clone() for p in model.policy.parameters()]
+    model.learn(120)
+    assert model._n_updates > 0
+    assert all(th.isfinite(p).all() for p in model.policy.parameters())
+    assert any(not th.equal(p, q) for p, q in zip(model.policy.parameters(), before, strict=True))
+    assert model.actor.optimizer._fast is None and not model.actor.optimizer._fast_path
+    # torch.optim.Adam's own step, bit for bit
+    th.manual_seed(0)
+    nets = [th.nn.Linear(3, 2) for _ in range(2)]
+    nets[1].load_state_dict(nets[0].state_dict())
+    opts = [optim_module.FastAdam(nets[0].parameters(), lr=1e-2), th.optim.Adam(nets[1].parameters(), lr=1e-2)]
+    x = th.randn(8, 3)
+    for _ in range(3):
+        for net, opt in zip(nets, opts, strict=True):
+            opt.zero_grad()
+            (net(x) ** 2).sum().backward()
+            opt.step()
+    for p, q in zip(nets[0].parameters(), nets[1].parameters(), strict=True):
+        assert th.equal(p, q)
+
+
+def test_fast_adam_falls_back_where_torch_refuses_fused(monkeypatch):
+    """An older torch whose Adam has no fused CPU kernel raises on ``fused=True``: plain Adam, one warning."""
+    import sb3_ad3.common.optim as optim_module
+
+    original = th.optim.Adam.__init__
+
+    def no_fused(self, params, *args, fused=None, **kwargs):
+        if fused:
+            raise RuntimeError("`fused=True` requires all the params to be floating point Tensors of supported devices")
+        original(self, params, *args, fused=fused, **kwargs)
+
+    monkeypatch.setattr(th.optim.Adam, "__init__", no_fused)
+    monkeypatch.setattr(optim_module, "_warned_no_fused_adam", False)
+    with pytest.warns(UserWarning, match="fused=True"):
+        opt = optim_module.FastAdam(th.nn.Linear(2, 1).parameters())
+    assert not opt._fast_path and not opt.param_groups[0]["fused"]
+
+
+def test_soft_update_without_torchs_private_foreach_lerp(monkeypatch):
+    """Eq. 10 through the public ``Tensor.lerp_`` where torch lacks ``_foreach_lerp_``: the same update."""
+    from stable_baselines3.common.type_aliases import ReplayBufferSamples
+
+    gen = th.Generator().manual_seed(0)
+    data = ReplayBufferSamples(th.randn(16, 3, generator=gen), th.rand(16, 1, generator=gen) * 2 - 1,
+                               th.randn(16, 3, generator=gen), th.zeros(16, 1), th.randn(16, 1, generator=gen))
+    models = [small_ad3(), small_ad3()]
+    models[0].update(data)
+    monkeypatch.delattr(th, "_foreach_lerp_")
+    models[1].update(data)
+    for p, q in zip(models[0].policy.parameters(), models[1].policy.parameters(), strict=True):
+        assert th.equal(p, q)
+    moved = [not th.equal(p, q) for p, q in zip(models[1].critic_target.parameters(),
+                                                 small_ad3().critic_target.parameters(), strict=True)]
+    assert all(moved)  # the targets did move
 
 
 # ----- learning (slow, excluded by default: pytest -m slow) -----

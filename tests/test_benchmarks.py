@@ -83,6 +83,19 @@ def test_plots_run_on_the_results(results, tmp_path):
     assert "fig5_classic.png" in output["figures"] and "bias.png" in output["figures"]
     assert (tmp_path / "fig5_classic.png").stat().st_size > 0
     assert "Pendulum-v1" in output["summary"].read_text()
+    assert "With 1 seed a side" in output["summary"].read_text()  # one td3 run: the seeds from the data
+
+
+def test_seeds_a_side_from_the_data():
+    """summary.md's "N seeds a side" counts the seeds of the compared algorithms, a range where they differ."""
+    def scores(cells):
+        return pd.DataFrame([{"algorithm": a, "task": t, "seed": s} for (a, t), n in cells.items() for s in range(n)])
+
+    assert plots.seeds_a_side(scores({("ad3", "Pendulum-v1"): 2, ("td3", "Pendulum-v1"): 2})) == "2 seeds"
+    assert plots.seeds_a_side(scores({("ad3", "Maze1"): 3, ("td3", "Maze1"): 2, ("ad3", "Arm2"): 3})) == "2-3 seeds"
+    # an algorithm in no pair does not count; none in a pair: every algorithm does
+    assert plots.seeds_a_side(scores({("ad3", "Maze1"): 3, ("td3", "Maze1"): 3, ("tqc", "Maze1"): 1})) == "3 seeds"
+    assert plots.seeds_a_side(scores({("tqc", "Maze1"): 1})) == "1 seed"
 
 
 def test_pairwise_claims_separate_only_what_differs():

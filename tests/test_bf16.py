@@ -275,6 +275,10 @@ def test_precision_is_validated():
 def test_no_native_bf16_warns_once_and_runs_fp32(monkeypatch, make_model, make_batch, bf16_model):
     monkeypatch.setattr(precision_module, "has_fast_bf16", lambda device: False)
     monkeypatch.setattr(precision_module, "_warned_devices", set())
+    with pytest.warns(UserWarning, match="no native bfloat16") as record:
+        AD3("MlpPolicy", "Pendulum-v1", precision="bf16", policy_kwargs=dict(net_arch=[8]), device="cpu")
+    assert record[0].filename == __file__  # the warning points at the user's line, not at library code
+    monkeypatch.setattr(precision_module, "_warned_devices", set())
     with pytest.warns(UserWarning, match="no native bfloat16"):
         assert resolve_dtype("bf16", th.device("cpu")) is None
     with warnings.catch_warnings():

@@ -386,12 +386,12 @@ def test_zoo_train_ctrl_c_checkpoints_and_says_how_to_resume(tmp_path, capsys, m
     assert "Ctrl-C: stopping at the end of this iteration, with a checkpoint" in out.err
     interrupted = tmp_path / "ad3" / "Pendulum-v1_2"
     assert AD3.load(interrupted / "Pendulum-v1.zip")._n_updates == 60  # saved, as RL-Zoo does on Ctrl-C
-    hint = re.search(r"^  sb3-ad3-zoo (train .*)$", out.out, re.MULTILINE)
-    assert hint, out.out
+    hint = re.search(r"^  (.+?) (train .*)$", out.out, re.MULTILINE)
+    assert hint and Path(shlex.split(hint[1])[0]).is_file(), out.out  # an executable that exists, not a bare name
     checkpoint = interrupted / "checkpoints" / "checkpoint_000000060_updates.zip"
-    assert hint[1].endswith(f"--resume-checkpoint {checkpoint}") and checkpoint.is_file()
+    assert hint[2].endswith(f"--resume-checkpoint {checkpoint}") and checkpoint.is_file()
     monkeypatch.setattr(AD3, "train", train)
-    zoo.main(shlex.split(hint[1]))  # Pendulum-v1_3
+    zoo.main(shlex.split(hint[2]))  # Pendulum-v1_3
     whole, resumed = AD3.load(tmp_path / "ad3" / "Pendulum-v1_1" / "Pendulum-v1.zip"), AD3.load(
         tmp_path / "ad3" / "Pendulum-v1_3" / "Pendulum-v1.zip")
     assert resumed._n_updates == 200 and _same_policy(whole, resumed)

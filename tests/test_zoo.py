@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import importlib.util
 import io
 import math
 import re
 import shlex
 from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 import numpy as np
@@ -670,6 +672,58 @@ def test_optimize_in_memory_two_jobs(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "Number of finished trials:  2" in out and "Best trial number:" in out
     assert "Value:  -inf" not in out
+
+
+def test_optimize_hint_trains_what_was_tuned(tmp_path, capsys):
+    """The command printed after -optimize starts with an executable that exists (not a bare name that may
+    not be on PATH) and carries the study's -n, -params and --env-kwargs (not Table 1's budget), less the
+    -params keys the trial sets (the sampled value won in the study); pasted, it trains the best trial so."""
+    storage = tmp_path / "study.log"
+    run_zoo(
+        "train --algo td3 --env Pendulum-v1 -n 40 -params buffer_size:100 learning_starts:20 gamma:0.5 "
+        "--env-kwargs max_episode_steps:30 -optimize --n-trials 1 --no-optim-plots --eval-episodes 1 "
+        f"--storage {storage} --study-name hint --seed 0 -f {tmp_path}/logs"
+    )
+    out = capsys.readouterr().out
+    hint = next(line for line in out.splitlines() if line.startswith("Train with it: "))
+    words = shlex.split(hint.removeprefix("Train with it: "))
+    executable, args = words[: words.index("train")], words[words.index("train") + 1 :]
+    assert Path(executable[0]).is_file(), hint
+    assert Path(executable[0]).name == "sb3-ad3-zoo" or executable[1:] == ["-m", "sb3_ad3.zoo"], hint
+    line = shlex.join(args)
+    for part in ("--algo td3", "--env Pendulum-v1", "-n 40", "-params buffer_size:100 learning_starts:20",
+                 "--env-kwargs max_episode_steps:30", f"--storage {storage}", "--study-name hint", "--trial-id 0"):
+        assert part in line, (part, hint)
+    for study_only in ("gamma:0.5", "-optimize", "--n-trials", "--no-optim-plots"):
+        assert study_only not in args, (study_only, hint)
+    best = optuna.load_study(storage=_journal(storage), study_name="hint").best_trial
+    run_zoo(shlex.join(["train", *args]))
+    (model_path,) = (tmp_path / "logs" / "td3").glob("Pendulum-v1_*/Pendulum-v1.zip")
+    model = ALGOS["td3"].load(model_path)
+    with open(model_path.parent / "Pendulum-v1" / "args.yml") as file:
+        run_args = dict(yaml.load(file, Loader=yaml.UnsafeLoader))
+    assert run_args["n_timesteps"] == 40 and run_args["env_kwargs"] == {"max_episode_steps": 30}
+    assert model.buffer_size == 100 and model.learning_starts == 20
+    assert math.isclose(model.gamma, 1 - best.params["one_minus_gamma"])  # the trial's, not -params'
+
+
+def test_command_name_is_how_the_process_started(monkeypatch):
+    """The hints name the front end as it was started, also while a command runs (the front end then
+    sets sys.argv to RL-Zoo's), and otherwise by a path or interpreter that exists."""
+    monkeypatch.setattr(zoo.config.sys, "argv", ["sb3-ad3-zoo train", "--algo", "ad3"])
+    script = ModuleType("__main__")
+    script.__file__ = "/somewhere/.venv/bin/sb3-ad3-zoo"
+    monkeypatch.setitem(zoo.config.sys.modules, "__main__", script)
+    monkeypatch.setattr(zoo.config.sys, "orig_argv", ["python", ".venv/bin/sb3-ad3-zoo", "train"])
+    assert zoo.config.command_name() == ".venv/bin/sb3-ad3-zoo"
+    module = ModuleType("__main__")
+    module.__spec__ = importlib.util.find_spec("sb3_ad3.zoo.__main__")
+    monkeypatch.setitem(zoo.config.sys.modules, "__main__", module)
+    monkeypatch.setattr(zoo.config.sys, "orig_argv", [".venv/bin/python", "-m", "sb3_ad3.zoo", "train"])
+    assert zoo.config.command_name() == ".venv/bin/python -m sb3_ad3.zoo"
+    monkeypatch.setitem(zoo.config.sys.modules, "__main__", ModuleType("__main__"))  # called from Python
+    first = shlex.split(zoo.config.command_name())[0]
+    assert Path(first).is_file() and first != "sb3-ad3-zoo"
 
 
 def test_reload_td3_trials_with_and_without_noise(tmp_path):

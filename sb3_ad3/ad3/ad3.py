@@ -14,8 +14,9 @@ from stable_baselines3.td3.policies import Actor
 from torch.nn import functional as F
 
 from sb3_ad3.ad3.policies import AD3Policy, CnnPolicy, MlpPolicy, MultiInputPolicy, WeightNetwork
-from sb3_ad3.common.checks import check_hyperparameters, check_saved_by
+from sb3_ad3.common.checks import check_hyperparameters, check_saved_by, continuous_actions_only
 from sb3_ad3.common.noise import bind_noise, record_noise_std, set_noise_num_updates
+from sb3_ad3.common.optim import polyak_lerp_
 from sb3_ad3.common.precision import Precision, check_precision, low_precision, resolve_dtype
 from sb3_ad3.common.virtual_agents import VirtualAgentBatch, VirtualAgentsMixin
 
@@ -74,12 +75,13 @@ class AD3(OffPolicyAlgorithm):
     0.9, batch 200) and the per-task ones (memory, noise, budgets), are in the shipped RL-Zoo
     files ``hyperparams/ad3.yml``.
 
+    The parameters are TD3's, in TD3's order (a positional argument means what it means to ``TD3``),
+    then AD3's own, keyword-only: ``weight_learning_rate``, ``sign_rule``, ``precision``.
+
     :param policy: The policy model to use (MlpPolicy, CnnPolicy, MultiInputPolicy)
     :param env: The environment to learn from (if registered in Gym, can be str)
     :param learning_rate: learning rate of the actor and both critics (LR_a, LR_c1, LR_c2), SB3's 1e-3
         (Table 1: 0.001); it can be a function of the current progress remaining (from 1 to 0)
-    :param weight_learning_rate: learning rate of the weight head (LR_lambda); ``None`` uses
-        ``learning_rate``
     :param buffer_size: size of the replay buffer, SB3's 1e6 (Table 1 "Memory", per task, in ``hyperparams/ad3.yml``)
     :param learning_starts: how many steps of the model to collect transitions for before
         learning starts, SB3's 100 (Algorithm 1 starts when the buffer is full: ``buffer_size``)
@@ -101,13 +103,6 @@ class AD3(OffPolicyAlgorithm):
         ``policy_delay`` critic updates; 1 (every iteration) is Algorithm 1
     :param target_policy_noise: standard deviation of TD3's target smoothing noise; 0 (none) is the paper
     :param target_noise_clip: limit of the absolute value of the target smoothing noise
-    :param sign_rule: ``"text"`` (default, eq. 8's definition) or ``"proof"`` (Theorem 2's proof);
-        see :func:`sign_of` and the README's "The sign rule"
-    :param precision: ``"fp32"`` (default) or ``"bf16"``: the network passes of the update run in
-        bfloat16 (hidden layers only; master weights, optimizers, targets, outputs, losses and
-        eq. 8's sign stay fp32; see :mod:`sb3_ad3.common.precision`). Much faster at large
-        networks on CPUs with AMX and on recent GPUs; a device without native bf16 warns once and
-        runs fp32. Its effect on learning is measured in ``benchmarks/results/BF16.md``.
     :param stats_window_size: Window size for the rollout logging
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
     :param policy_kwargs: additional arguments to be passed to the policy on creation, for example
@@ -116,6 +111,15 @@ class AD3(OffPolicyAlgorithm):
     :param seed: Seed for the pseudo random generators
     :param device: Device (cpu, cuda, ...) on which the code should be run.
     :param _init_setup_model: Whether or not to build the network at the creation of the instance
+    :param weight_learning_rate: learning rate of the weight head (LR_lambda); ``None`` uses
+        ``learning_rate``
+    :param sign_rule: ``"text"`` (default, eq. 8's definition) or ``"proof"`` (Theorem 2's proof);
+        see :func:`sign_of` and the README's "The sign rule"
+    :param precision: ``"fp32"`` (default) or ``"bf16"``: the network passes of the update run in
+        bfloat16 (hidden layers only; master weights, optimizers, targets, outputs, losses and
+        eq. 8's sign stay fp32; see :mod:`sb3_ad3.common.precision`). Much faster at large
+        networks on CPUs with AMX and on recent GPUs; a device without native bf16 warns once and
+        runs fp32. Its effect on learning is measured in ``benchmarks/results/BF16.md``.
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
@@ -136,7 +140,6 @@ class AD3(OffPolicyAlgorithm):
         policy: str | type[AD3Policy],
         env: GymEnv | str,
         learning_rate: float | Schedule = 1e-3,
-        weight_learning_rate: float | Schedule | None = None,
         buffer_size: int = 1_000_000,
         learning_starts: int = 100,
         batch_size: int = 256,
@@ -152,8 +155,6 @@ class AD3(OffPolicyAlgorithm):
         policy_delay: int = 1,
         target_policy_noise: float = 0.0,
         target_noise_clip: float = 0.0,
-        sign_rule: SignRule = "text",
-        precision: Precision = "fp32",
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
         policy_kwargs: dict[str, Any] | None = None,
@@ -161,6 +162,11 @@ class AD3(OffPolicyAlgorithm):
         seed: int | None = None,
         device: th.device | str = "auto",
         _init_setup_model: bool = True,
+        *,
+        # AD3's own parameters come after all of TD3's, keyword-only: every positional slot means what it does in TD3
+        weight_learning_rate: float | Schedule | None = None,
+        sign_rule: SignRule = "text",
+        precision: Precision = "fp32",
     ):
         check_hyperparameters(
             learning_rate=learning_rate,
@@ -177,32 +183,33 @@ class AD3(OffPolicyAlgorithm):
         if sign_rule not in SIGN_RULES:
             raise ValueError(f"sign_rule must be one of {SIGN_RULES}, got {sign_rule!r}")
         check_precision(precision)
-        super().__init__(
-            policy,
-            env,
-            learning_rate,
-            buffer_size,
-            learning_starts,
-            batch_size,
-            tau,
-            gamma,
-            train_freq,
-            gradient_steps,
-            action_noise=action_noise,
-            replay_buffer_class=replay_buffer_class,
-            replay_buffer_kwargs=replay_buffer_kwargs,
-            optimize_memory_usage=optimize_memory_usage,
-            n_steps=n_steps,
-            policy_kwargs=policy_kwargs,
-            stats_window_size=stats_window_size,
-            tensorboard_log=tensorboard_log,
-            verbose=verbose,
-            device=device,
-            seed=seed,
-            sde_support=False,
-            supported_action_spaces=(spaces.Box,),
-            support_multi_env=True,
-        )
+        with continuous_actions_only(type(self).__name__):
+            super().__init__(
+                policy,
+                env,
+                learning_rate,
+                buffer_size,
+                learning_starts,
+                batch_size,
+                tau,
+                gamma,
+                train_freq,
+                gradient_steps,
+                action_noise=action_noise,
+                replay_buffer_class=replay_buffer_class,
+                replay_buffer_kwargs=replay_buffer_kwargs,
+                optimize_memory_usage=optimize_memory_usage,
+                n_steps=n_steps,
+                policy_kwargs=policy_kwargs,
+                stats_window_size=stats_window_size,
+                tensorboard_log=tensorboard_log,
+                verbose=verbose,
+                device=device,
+                seed=seed,
+                sde_support=False,
+                supported_action_spaces=(spaces.Box,),
+                support_multi_env=True,
+            )
         self.weight_learning_rate = learning_rate if weight_learning_rate is None else weight_learning_rate
         self.policy_delay = policy_delay
         self.target_policy_noise = target_policy_noise
@@ -391,7 +398,7 @@ class AD3(OffPolicyAlgorithm):
 
         # Step 5 (eq. 10): soft updates of omega', Omega', theta' and lambda'.
         with th.no_grad():
-            th._foreach_lerp_(self._polyak_target, self._polyak_online, self.tau)
+            polyak_lerp_(self._polyak_target, self._polyak_online, self.tau)
         # (the casts end with this update: nothing is used after the weight's and targets' steps)
         if self.batch_norm_stats:
             polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)

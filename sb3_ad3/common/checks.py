@@ -8,12 +8,55 @@ algorithm the same ranges and the same messages.
 
 from __future__ import annotations
 
+import contextlib
+import sys
+import warnings
+from collections.abc import Iterator
+from pathlib import Path
 from typing import Any
 
 import numpy as np
+import stable_baselines3
 from stable_baselines3.common.type_aliases import Schedule
 
-__all__ = ["check_hyperparameters", "check_saved_by"]
+__all__ = ["UnsupportedActionSpaceError", "check_hyperparameters", "check_saved_by", "continuous_actions_only",
+           "warn_user"]
+
+#: folders of the library code a warning should not point at: this package, its environments (installed as
+#: ``sb3_ad3.envs`` from their own folder) and Stable-Baselines3
+_LIBRARY_FOLDERS = tuple(
+    str(folder) + "/" for folder in (Path(__file__).resolve().parents[1], Path(__file__).resolve().parents[2] / "envs",
+                                     Path(stable_baselines3.__file__).resolve().parent)
+)
+
+
+def warn_user(message: str, category: type[Warning] = UserWarning) -> None:
+    """``warnings.warn`` pointing at the first frame outside the library: the user's own line (an ``AD3(...)``
+    call, an ``AD3.load``), however deep inside the constructors the warning is raised."""
+    frame, level = sys._getframe(1), 2
+    while frame.f_back is not None and str(Path(frame.f_code.co_filename).resolve()).startswith(_LIBRARY_FOLDERS):
+        frame, level = frame.f_back, level + 1
+    warnings.warn(message, category, stacklevel=level)
+
+
+class UnsupportedActionSpaceError(ValueError, AssertionError):
+    """An algorithm of this package given an env whose actions are not continuous (a ``ValueError``; also an
+    ``AssertionError``, what Stable-Baselines3 raises for the same mistake)."""
+
+
+@contextlib.contextmanager
+def continuous_actions_only(algorithm: str) -> Iterator[None]:
+    """Turns Stable-Baselines3's generic assertion about action spaces, raised while the algorithm is built,
+    into an error that says what is needed."""
+    try:
+        yield
+    except AssertionError as error:
+        if isinstance(error, UnsupportedActionSpaceError) or "as action spaces but" not in str(error):
+            raise
+        raise UnsupportedActionSpaceError(
+            f"{algorithm} needs a continuous (Box) action space, as TD3 and DDPG do: {error}. For discrete actions "
+            "use an algorithm made for them (e.g. SB3's DQN or PPO)."
+        ) from error
 
 
 def check_hyperparameters(

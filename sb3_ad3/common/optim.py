@@ -1,11 +1,37 @@
-"""Adam with less per-call overhead: the same fused kernel as ``torch.optim.Adam(fused=True)``."""
+"""Adam with less per-call overhead: the same fused kernel as ``torch.optim.Adam(fused=True)``, and the
+soft update of eq. 10 in one call.
+
+Both use private torch ops (``torch._fused_adam_``, ``torch._foreach_lerp_``), which a torch release may drop
+or change: each checks for its op where it is used and falls back to public torch (``torch.optim.Adam``,
+``Tensor.lerp_``), :class:`FastAdam` with one warning.
+"""
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
 import torch as th
+
+from sb3_ad3.common.checks import warn_user
+
+_warned_no_fused_adam = False
+
+
+def has_fused_adam() -> bool:
+    """Whether this torch has the fused Adam kernel that :class:`FastAdam` calls (a private op)."""
+    return callable(getattr(th, "_fused_adam_", None))
+
+
+def polyak_lerp_(targets: Sequence[th.Tensor], onlines: Sequence[th.Tensor], tau: float) -> None:
+    """``target <- (1 - tau) target + tau online`` for every pair (eq. 10), in one call where torch has
+    ``_foreach_lerp_``, else tensor by tensor with the public ``Tensor.lerp_`` (the same arithmetic)."""
+    foreach = getattr(th, "_foreach_lerp_", None)
+    if callable(foreach):
+        foreach(targets, onlines, tau)
+        return
+    for target, online in zip(targets, onlines, strict=True):
+        target.lerp_(online, tau)
 
 
 class FastAdam(th.optim.Adam):
@@ -18,17 +44,31 @@ class FastAdam(th.optim.Adam):
     The result is bit-for-bit that of ``torch.optim.Adam(fused=True)`` (same kernel, same
     arguments; tested), its ``state_dict`` is Adam's, and every case the fast path does not
     cover (several parameter groups, AMSGrad, a closure, a missing gradient, capturable or
-    differentiable mode) falls back to ``torch.optim.Adam.step``.
+    differentiable mode) falls back to ``torch.optim.Adam.step``. A torch without the private kernel
+    (``torch._fused_adam_``), or one whose Adam refuses ``fused=True`` on these parameters, gets plain
+    ``torch.optim.Adam`` (torch's default implementation), with one warning per process.
     """
 
     def __init__(self, params: Iterable[Any], lr: float = 1e-3, fused: bool | None = True, **kwargs: Any):
-        super().__init__(params, lr=lr, fused=fused, **kwargs)
+        params = list(params)
         self._fast: tuple[list[th.Tensor], list[th.Tensor], list[th.Tensor], list[th.Tensor]] | None = None
+        self._fast_path = bool(fused) and has_fused_adam()
+        if fused and not self._fast_path:
+            _warn_no_fused_adam("this torch has no torch._fused_adam_")
+            fused = None
+        try:
+            super().__init__(params, lr=lr, fused=fused, **kwargs)
+        except (RuntimeError, ValueError) as error:  # e.g. a torch whose fused Adam does not run on this device
+            if not fused:
+                raise
+            _warn_no_fused_adam(f"torch.optim.Adam(fused=True) failed ({error})")
+            self._fast_path = False
+            super().__init__(params, lr=lr, fused=None, **kwargs)
 
     def _fast_lists(self) -> tuple[list[th.Tensor], list[th.Tensor], list[th.Tensor], list[th.Tensor]] | None:
         if self._fast is not None:
             return self._fast
-        if len(self.param_groups) != 1:
+        if not self._fast_path or len(self.param_groups) != 1:
             return None
         group = self.param_groups[0]
         if (
@@ -102,3 +142,13 @@ class FastAdam(th.optim.Adam):
     def __setstate__(self, state: dict[str, Any]) -> None:
         super().__setstate__(state)
         self._fast = None
+        self._fast_path = bool(self.param_groups and self.param_groups[0].get("fused")) and has_fused_adam()
+
+
+def _warn_no_fused_adam(reason: str) -> None:
+    global _warned_no_fused_adam
+    if _warned_no_fused_adam:
+        return
+    _warned_no_fused_adam = True
+    warn_user(f"FastAdam: {reason}; running as torch.optim.Adam with torch's default implementation "
+              f"(the same algorithm, slower on small networks; torch {th.__version__})")

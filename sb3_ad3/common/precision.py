@@ -22,13 +22,14 @@ Two mechanisms:
 from __future__ import annotations
 
 import contextlib
-import warnings
 from collections.abc import Iterator
 from typing import Any, Literal
 
 import torch as th
 from torch import nn
 from torch.nn import functional as F
+
+from sb3_ad3.common.checks import warn_user
 
 Precision = Literal["fp32", "bf16"]
 PRECISIONS: tuple[str, ...] = ("fp32", "bf16")
@@ -63,10 +64,9 @@ def resolve_dtype(precision: Precision, device: th.device) -> th.dtype | None:
     if not has_fast_bf16(device):
         if device.type not in _warned_devices:
             _warned_devices.add(device.type)
-            warnings.warn(
+            warn_user(
                 f"precision='bf16' asked for, but this {device.type} device has no native bfloat16 "
-                "(CPU: AMX or AVX512-BF16; CUDA: compute capability 8.0+): running in fp32",
-                stacklevel=3,
+                "(CPU: AMX or AVX512-BF16; CUDA: compute capability 8.0+): running in fp32"
             )
         return None
     return th.bfloat16
@@ -159,10 +159,15 @@ class AutocastTrainMixin:
     """Runs the host algorithm's ``train()`` under ``torch.autocast`` in bf16 (the cache off:
     the host's optimizers change the weights in place inside the region).
 
-    Put it before the host class: ``class UDDPG(AutocastTrainMixin, ..., DDPG)``, and set
-    ``self.precision`` in the constructor before ``_setup_model``."""
+    Put it before the host class: ``class UDDPG(AutocastTrainMixin, ..., DDPG)``; it takes the keyword
+    ``precision`` and sets it before the rest of the constructor runs (and so before ``_setup_model``)."""
 
     precision: Precision = "fp32"
+
+    def __init__(self, *args: Any, precision: Precision = "fp32", **kwargs: Any) -> None:
+        check_precision(precision)
+        self.precision = precision
+        super().__init__(*args, **kwargs)  # type: ignore[call-arg]
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         device = th.device(self.device)  # type: ignore[attr-defined]

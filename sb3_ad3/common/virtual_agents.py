@@ -30,9 +30,18 @@ from stable_baselines3.common.noise import ActionNoise, NormalActionNoise, Vecto
 from stable_baselines3.common.type_aliases import MaybeCallback, ReplayBufferSamples, RolloutReturn, TrainFreq
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
-from sb3_ad3.common.checks import check_saved_by
+from sb3_ad3.common.checks import check_hyperparameters, check_saved_by, continuous_actions_only
 from sb3_ad3.common.noise import DecayingNormalActionNoise, record_noise_std, set_noise_num_updates
 from sb3_ad3.envs.batched import BatchedModel, NoBatchedModelError, get_batched_model
+
+#: the host keywords the mixin checks (``check_hyperparameters``) before the host is built
+_CHECKED = ("tau", "gamma", "weight_learning_rate", "policy_delay", "target_policy_noise", "target_noise_clip")
+
+
+def check_n_samples(n_samples: Any) -> None:
+    if isinstance(n_samples, bool) or not (isinstance(n_samples, (int, np.integer)) and n_samples >= 1):
+        raise ValueError(f"n_samples (Table 1 'Sample', the number of virtual agents) must be an integer >= 1, "
+                         f"got {n_samples!r}")
 
 
 class VirtualAgentBatch(BaseBuffer):
@@ -94,11 +103,38 @@ class VirtualAgentsMixin:
     _batched_model: BatchedModel | None
     _virtual_rng: np.random.Generator
 
-    def _setup_virtual_agents(self, n_samples: int) -> None:
-        if not (isinstance(n_samples, (int, np.integer)) and n_samples >= 1):
-            raise ValueError(
-                f"n_samples (Table 1 'Sample', the number of virtual agents) must be >= 1, got {n_samples}"
+    def __init__(
+        self,
+        policy: Any,
+        env: Any,
+        learning_rate: Any = 1e-3,
+        *,
+        n_samples: int = 200,
+        _init_setup_model: bool = True,
+        **host_kwargs: Any,
+    ) -> None:
+        """The host's constructor on the virtual agents' data source: ``buffer_size = batch_size = n_samples``
+        and :data:`VIRTUAL_AGENT_SETTINGS`, then the virtual agents, then the model. ``host_kwargs`` are the
+        host's own keywords (tau, gamma, action_noise, ...); they are checked here, whatever the host."""
+        check_n_samples(n_samples)
+        check_hyperparameters(learning_rate=learning_rate, **{k: host_kwargs[k] for k in _CHECKED if k in host_kwargs})
+        with continuous_actions_only(type(self).__name__):
+            super().__init__(  # type: ignore[call-arg]
+                policy,
+                env,
+                learning_rate,
+                buffer_size=int(n_samples),
+                batch_size=int(n_samples),
+                _init_setup_model=False,
+                **VIRTUAL_AGENT_SETTINGS,
+                **host_kwargs,
             )
+        self._setup_virtual_agents(n_samples)
+        if _init_setup_model:
+            self._setup_model()  # type: ignore[attr-defined]
+
+    def _setup_virtual_agents(self, n_samples: int) -> None:
+        check_n_samples(n_samples)
         self.n_samples = int(n_samples)
         #: the class that built the model, saved with it and checked when a file is loaded
         self.algorithm_name = type(self).__name__

@@ -7,7 +7,7 @@ from stable_baselines3.common.type_aliases import GymEnv, Schedule
 
 from sb3_ad3.ad3.ad3 import AD3, SignRule
 from sb3_ad3.common.precision import Precision
-from sb3_ad3.common.virtual_agents import VIRTUAL_AGENT_SETTINGS, VirtualAgentsMixin
+from sb3_ad3.common.virtual_agents import VirtualAgentsMixin
 from sb3_ad3.uad3.policies import AD3Policy, CnnPolicy, MlpPolicy, MultiInputPolicy
 
 
@@ -30,6 +30,9 @@ class UAD3(VirtualAgentsMixin, AD3):
     gamma 0.99), AD3's own ones to AD3's; ``n_samples`` is Table 1's "Sample". The paper's values
     (Table 1: learning rates 0.001, tau 0.01, gamma 0.9, per-task noise and budgets) are in
     ``hyperparams/uad3.yml``.
+
+    ``policy``, ``env`` and ``learning_rate`` are positional as in ``TD3``; the rest are keyword-only, because
+    ``TD3``'s next positional parameter, ``buffer_size``, has no counterpart on the virtual agents.
 
     :param policy: The policy model to use (MlpPolicy, ...), AD3's policies
     :param env: The environment; it must have a batched model. The virtual agents step as the env does:
@@ -68,17 +71,15 @@ class UAD3(VirtualAgentsMixin, AD3):
         self,
         policy: str | type[AD3Policy],
         env: GymEnv | str,
-        n_samples: int = 200,
         learning_rate: float | Schedule = 1e-3,
-        weight_learning_rate: float | Schedule | None = None,
+        *,
+        n_samples: int = 200,
         tau: float = 0.005,
         gamma: float = 0.99,
         action_noise: ActionNoise | None = None,
         policy_delay: int = 1,
         target_policy_noise: float = 0.0,
         target_noise_clip: float = 0.0,
-        sign_rule: SignRule = "text",
-        precision: Precision = "fp32",
         stats_window_size: int = 100,
         tensorboard_log: str | None = None,
         policy_kwargs: dict[str, Any] | None = None,
@@ -86,31 +87,31 @@ class UAD3(VirtualAgentsMixin, AD3):
         seed: int | None = None,
         device: th.device | str = "auto",
         _init_setup_model: bool = True,
+        weight_learning_rate: float | Schedule | None = None,
+        sign_rule: SignRule = "text",
+        precision: Precision = "fp32",
     ):
+        # TD3's positional slots keep TD3's meaning: after the learning rate (TD3's third) comes TD3's buffer_size,
+        # which the virtual agents do not have, so everything else is keyword-only
         super().__init__(
             policy,
             env,
-            learning_rate=learning_rate,
-            weight_learning_rate=weight_learning_rate,
-            buffer_size=max(int(n_samples), 1),
-            batch_size=max(int(n_samples), 1),
+            learning_rate,
+            n_samples=n_samples,
             tau=tau,
             gamma=gamma,
             action_noise=action_noise,
             policy_delay=policy_delay,
             target_policy_noise=target_policy_noise,
             target_noise_clip=target_noise_clip,
-            sign_rule=sign_rule,
-            precision=precision,
             stats_window_size=stats_window_size,
             tensorboard_log=tensorboard_log,
             policy_kwargs=policy_kwargs,
             verbose=verbose,
             seed=seed,
             device=device,
-            _init_setup_model=False,
-            **VIRTUAL_AGENT_SETTINGS,  # type: ignore[arg-type]
+            _init_setup_model=_init_setup_model,
+            weight_learning_rate=weight_learning_rate,
+            sign_rule=sign_rule,
+            precision=precision,
         )
-        self._setup_virtual_agents(n_samples)
-        if _init_setup_model:
-            self._setup_model()

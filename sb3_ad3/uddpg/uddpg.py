@@ -6,9 +6,8 @@ from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, Schedule
 
-from sb3_ad3.common.checks import check_hyperparameters
-from sb3_ad3.common.precision import AutocastTrainMixin, Precision, check_precision
-from sb3_ad3.common.virtual_agents import VIRTUAL_AGENT_SETTINGS, VirtualAgentsMixin
+from sb3_ad3.common.precision import AutocastTrainMixin, Precision
+from sb3_ad3.common.virtual_agents import VirtualAgentsMixin
 from sb3_ad3.uddpg.policies import CnnPolicy, MlpPolicy, MultiInputPolicy, TD3Policy
 
 
@@ -25,6 +24,9 @@ class UDDPG(AutocastTrainMixin, VirtualAgentsMixin, DDPG):
     The generic hyperparameters default to SB3's DDPG defaults (learning rate 1e-3, tau 0.005,
     gamma 0.99); ``n_samples`` is Table 1's "Sample". The paper's values (Table 1: learning rates
     0.001, tau 0.01, gamma 0.9, per-task noise and budgets) are in ``hyperparams/uddpg.yml``.
+
+    ``policy``, ``env`` and ``learning_rate`` are positional as in ``DDPG``; the rest are keyword-only, because
+    ``DDPG``'s next positional parameter, ``buffer_size``, has no counterpart on the virtual agents.
 
     :param policy: The policy model to use (MlpPolicy, ...), DDPG's policies
     :param env: The environment; it must have a batched model. The virtual agents step as the env does:
@@ -57,27 +59,28 @@ class UDDPG(AutocastTrainMixin, VirtualAgentsMixin, DDPG):
         self,
         policy: str | type[TD3Policy],
         env: GymEnv | str,
-        n_samples: int = 200,
         learning_rate: float | Schedule = 1e-3,
+        *,
+        n_samples: int = 200,
         tau: float = 0.005,
         gamma: float = 0.99,
         action_noise: ActionNoise | None = None,
-        precision: Precision = "fp32",
         tensorboard_log: str | None = None,
         policy_kwargs: dict[str, Any] | None = None,
         verbose: int = 0,
         seed: int | None = None,
         device: th.device | str = "auto",
         _init_setup_model: bool = True,
+        precision: Precision = "fp32",
     ):
-        check_hyperparameters(learning_rate=learning_rate, tau=tau, gamma=gamma)
-        check_precision(precision)
+        # DDPG's positional slots keep DDPG's meaning: after the learning rate comes DDPG's buffer_size, which the
+        # virtual agents do not have, so everything else is keyword-only
         super().__init__(
             policy,
             env,
-            learning_rate=learning_rate,
-            buffer_size=max(int(n_samples), 1),
-            batch_size=max(int(n_samples), 1),
+            learning_rate,
+            precision=precision,
+            n_samples=n_samples,
             tau=tau,
             gamma=gamma,
             action_noise=action_noise,
@@ -86,10 +89,5 @@ class UDDPG(AutocastTrainMixin, VirtualAgentsMixin, DDPG):
             verbose=verbose,
             seed=seed,
             device=device,
-            _init_setup_model=False,
-            **VIRTUAL_AGENT_SETTINGS,  # type: ignore[arg-type]
+            _init_setup_model=_init_setup_model,
         )
-        self.precision = precision
-        self._setup_virtual_agents(n_samples)
-        if _init_setup_model:
-            self._setup_model()

@@ -6,8 +6,7 @@ from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, Schedule
 
-from sb3_ad3.common.checks import check_hyperparameters
-from sb3_ad3.common.virtual_agents import VIRTUAL_AGENT_SETTINGS, VirtualAgentsMixin
+from sb3_ad3.common.virtual_agents import VirtualAgentsMixin
 from sb3_ad3.utd3.policies import CnnPolicy, MlpPolicy, MultiInputPolicy, TD3Policy
 
 
@@ -28,6 +27,9 @@ class UTD3(VirtualAgentsMixin, TD3):
     (learning rate 1e-3, tau 0.005, gamma 0.99, policy delay 2, target noise 0.2 clipped at 0.5).
     Table 1's values (learning rates 0.001, tau 0.01, gamma 0.9, per-task noise and budgets) are
     in ``hyperparams/utd3.yml``.
+
+    ``policy``, ``env`` and ``learning_rate`` are positional as in ``TD3``; the rest are keyword-only, because
+    ``TD3``'s next positional parameter, ``buffer_size``, has no counterpart on the virtual agents.
 
     :param policy: The policy model to use (MlpPolicy, ...), TD3's policies
     :param env: The environment; it must have a batched model. The virtual agents step as the env does:
@@ -62,8 +64,9 @@ class UTD3(VirtualAgentsMixin, TD3):
         self,
         policy: str | type[TD3Policy],
         env: GymEnv | str,
-        n_samples: int = 200,
         learning_rate: float | Schedule = 1e-3,
+        *,
+        n_samples: int = 200,
         tau: float = 0.005,
         gamma: float = 0.99,
         action_noise: ActionNoise | None = None,
@@ -78,16 +81,13 @@ class UTD3(VirtualAgentsMixin, TD3):
         device: th.device | str = "auto",
         _init_setup_model: bool = True,
     ):
-        check_hyperparameters(
-            learning_rate=learning_rate, tau=tau, gamma=gamma, policy_delay=policy_delay,
-            target_policy_noise=target_policy_noise, target_noise_clip=target_noise_clip,
-        )
+        # TD3's positional slots keep TD3's meaning: after the learning rate comes TD3's buffer_size, which the
+        # virtual agents do not have, so everything else is keyword-only
         super().__init__(
             policy,
             env,
-            learning_rate=learning_rate,
-            buffer_size=max(int(n_samples), 1),
-            batch_size=max(int(n_samples), 1),
+            learning_rate,
+            n_samples=n_samples,
             tau=tau,
             gamma=gamma,
             action_noise=action_noise,
@@ -100,9 +100,5 @@ class UTD3(VirtualAgentsMixin, TD3):
             verbose=verbose,
             seed=seed,
             device=device,
-            _init_setup_model=False,
-            **VIRTUAL_AGENT_SETTINGS,  # type: ignore[arg-type]
+            _init_setup_model=_init_setup_model,
         )
-        self._setup_virtual_agents(n_samples)
-        if _init_setup_model:
-            self._setup_model()

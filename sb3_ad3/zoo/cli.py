@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import argparse
 import runpy
-import shlex
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -20,7 +19,7 @@ from sb3_ad3.zoo.config import (
     PAPER_EVAL_EPISODES,
     PAPER_EVAL_FREQ,
     ZooError,
-    command_name,
+    train_command,
     uses_paper_protocol,
     warn,
 )
@@ -166,7 +165,8 @@ def _train(prog: str, argv: list[str]) -> None:
     from sb3_ad3.zoo.manager import ZooExperimentManager  # imports RL-Zoo: only when a run starts
 
     rest, (every, resume) = checkpoint_options(argv)
-    options = ZooExperimentManager.front_end_options(ALLOW_NO_UPDATES in rest, every, resume)
+    command = [*rest, *([CHECKPOINT_EVERY, str(every)] if every else [])]  # as typed, for the hints
+    options = ZooExperimentManager.front_end_options(ALLOW_NO_UPDATES in rest, every, resume, command)
     try:
         with options:
             _run(prog, train_argv([arg for arg in rest if arg != ALLOW_NO_UPDATES]), train, _TRAIN_HELP)
@@ -182,8 +182,8 @@ def resume_hint(argv: Sequence[str], every: int, checkpoint: Path | None) -> str
     if checkpoint is None:
         return ("Interrupted. The run has no checkpoint to resume from (only off-policy algorithms write them): "
                 "start it again to train it")
-    args = ["train", *argv, *([CHECKPOINT_EVERY, str(every)] if every else []), RESUME_CHECKPOINT, str(checkpoint)]
-    return f"Interrupted. Resume the run from its checkpoint {checkpoint} with:\n  {command_name()} {shlex.join(args)}"
+    args = [*argv, *([CHECKPOINT_EVERY, str(every)] if every else []), RESUME_CHECKPOINT, str(checkpoint)]
+    return f"Interrupted. Resume the run from its checkpoint {checkpoint} with:\n  {train_command(args)}"
 
 
 CHECKPOINT_EVERY = "--checkpoint-every"

@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import inspect
+import shlex
 import sys
+import sysconfig
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -66,10 +69,37 @@ def uses_paper_protocol(algo: str, env_id: str, conf_file: str | None) -> bool:
     return algo in PAPER_ALGOS or (algo in BASELINE_ALGOS and resolve_config(algo, env_id, conf_file)[1])
 
 
+COMMAND = "sb3-ad3-zoo"
+
+
 def command_name() -> str:
-    """``sb3-ad3-zoo`` as it was typed when that is how this process started (e.g. ``.venv/bin/sb3-ad3-zoo``),
-    for the commands the front end prints."""
-    return sys.argv[0] if Path(sys.argv[0]).name == "sb3-ad3-zoo" else "sb3-ad3-zoo"
+    """How to start the front end again, for the commands it prints: ``sb3-ad3-zoo`` as it was typed when
+    that is how this process started (e.g. ``.venv/bin/sb3-ad3-zoo``), ``python -m sb3_ad3.zoo`` (the
+    interpreter as typed) when that is; otherwise (the front end called from Python) this environment's
+    ``sb3-ad3-zoo`` script, or this interpreter with ``-m sb3_ad3.zoo``. Never a bare name that may not be
+    on ``PATH``.
+
+    Read from how the process started (``__main__`` and ``sys.orig_argv``), not from ``sys.argv``, which
+    the front end replaces with RL-Zoo's while a command runs."""
+    main = sys.modules.get("__main__")
+    script = getattr(main, "__file__", None)
+    spec = getattr(main, "__spec__", None)
+    typed = list(getattr(sys, "orig_argv", []))
+    if script is not None and Path(script).name == COMMAND:  # the console script
+        as_typed = next((arg for arg in typed[1:] if Path(arg).name == COMMAND), script)
+        return shlex.quote(as_typed)
+    if spec is not None and spec.name in ("sb3_ad3.zoo", "sb3_ad3.zoo.__main__"):  # python -m sb3_ad3.zoo
+        return f"{shlex.quote(typed[0] if typed else sys.executable)} -m sb3_ad3.zoo"
+    installed = Path(sysconfig.get_path("scripts")) / COMMAND
+    if installed.is_file():
+        return shlex.quote(str(installed))
+    return f"{shlex.quote(sys.executable)} -m sb3_ad3.zoo"
+
+
+def train_command(argv: Sequence[str]) -> str:
+    """The ``train`` command with these arguments, as a line to paste into a shell (the hints after
+    Ctrl-C and after ``-optimize``)."""
+    return f"{command_name()} {shlex.join(['train', *argv])}"
 
 
 def warn(message: str) -> None:

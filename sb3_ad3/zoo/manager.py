@@ -8,7 +8,7 @@ from __future__ import annotations
 import contextlib
 import inspect
 import shutil
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -63,6 +63,9 @@ class ZooExperimentManager(StudyMixin, ExperimentManager):
     #: ``--checkpoint-every N`` (0: none) and ``--resume-checkpoint PATH`` (:meth:`front_end_options`)
     checkpoint_every = 0
     resume_checkpoint: str | None = None
+    #: ``train``'s arguments as the user gave them (:meth:`front_end_options`; None: ``sys.argv``), for the
+    #: command printed after ``-optimize``
+    command_argv: list[str] | None = None
     #: print an estimate of the duration, from a timed probe, before a run that is not short
     estimate_duration = True
     #: seconds the probe spends on updates
@@ -99,16 +102,19 @@ class ZooExperimentManager(StudyMixin, ExperimentManager):
     @classmethod
     @contextlib.contextmanager
     def front_end_options(
-        cls, allow_no_updates: bool = False, checkpoint_every: int = 0, resume_checkpoint: str | None = None
+        cls, allow_no_updates: bool = False, checkpoint_every: int = 0, resume_checkpoint: str | None = None,
+        command_argv: Sequence[str] | None = None,
     ) -> Iterator[None]:
-        """The front end's own options of ``train``, for the runs made while the block is open."""
-        saved = cls.allow_no_updates, cls.checkpoint_every, cls.resume_checkpoint
+        """The front end's own options of ``train``, and its arguments as typed (``command_argv``), for the
+        runs made while the block is open."""
+        saved = cls.allow_no_updates, cls.checkpoint_every, cls.resume_checkpoint, cls.command_argv
         cls.allow_no_updates, cls.checkpoint_every, cls.resume_checkpoint = (
             allow_no_updates, checkpoint_every, resume_checkpoint)
+        cls.command_argv = None if command_argv is None else list(command_argv)
         try:
             yield
         finally:
-            cls.allow_no_updates, cls.checkpoint_every, cls.resume_checkpoint = saved
+            cls.allow_no_updates, cls.checkpoint_every, cls.resume_checkpoint, cls.command_argv = saved
 
     # --- hyperparameters ------------------------------------------------------------------------------
 

@@ -3,19 +3,23 @@ the trial evaluations of the unbiased algorithms (a mixin of :class:`sb3_ad3.zoo
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import os
 import socket
+import sys
+from collections.abc import Collection, Sequence
 from typing import Any
 
 from rl_zoo3.callbacks import TrialEvalCallback
+from rl_zoo3.hyperparams_opt import HYPERPARAMS_CONVERTER
 from rl_zoo3.utils import ALGOS
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from sb3_ad3.common.yaml_entry import is_unbiased
 from sb3_ad3.zoo import sizing
 from sb3_ad3.zoo.checkpointing import save_best_model_atomically
-from sb3_ad3.zoo.config import command_name
+from sb3_ad3.zoo.config import train_command
 
 
 class StudyMixin:
@@ -69,10 +73,42 @@ class StudyMixin:
             return
         print(f"Best trial number: {best.number} (value {best.value})")
         if self.storage is not None:
-            print(
-                f"Train with it: {command_name()} train --algo {self.algo} --env {self.env_name.gym_id} "
-                f"--storage {self.storage} --study-name {study.study_name} --trial-id {best.number}"
-            )
+            typed = getattr(self, "command_argv", None)  # the front end's; RL-Zoo's own train: sys.argv
+            argv = sys.argv[1:] if typed is None else typed
+            trial_keys = set(HYPERPARAMS_CONVERTER.get(self.algo, dict)(best.params))
+            argv = trial_train_argv(argv, self.storage, study.study_name, best.number, trial_keys)
+            print(f"Train with it: {train_command(argv)}")
+
+
+#: RL-Zoo's options of ``-optimize`` alone (the study, not the runs), with whether each takes a value
+_STUDY_OPTIONS = {
+    ("-optimize", "--optimize-hyperparameters"): False, ("--no-optim-plots",): False, ("--n-trials",): True,
+    ("--max-total-trials",): True, ("--n-jobs",): True, ("--sampler",): True, ("--pruner",): True,
+    ("--n-startup-trials",): True, ("--n-evaluations",): True, ("--optimization-log-path",): True,
+    ("--storage",): True, ("--study-name",): True, ("--trial-id",): True,
+}
+
+
+def trial_train_argv(
+    argv: Sequence[str], storage: str, study_name: str, trial_id: int, trial_keys: Collection[str] = (),
+) -> list[str]:
+    """``train``'s arguments that train a study's trial as it was tuned: the ``-optimize`` command's own
+    (``-n``, ``-params``, ``--env-kwargs``, ``--conf-file``, ...: everything that made the trials what they
+    were), less the options of the study alone, with ``--storage``, ``--study-name`` and ``--trial-id``.
+
+    ``-params`` entries for keys the trial sets (``trial_keys``, its converted parameters) are left out: in
+    the study the sampled value replaced them, while on a reload ``-params`` would override the trial's.
+    """
+    parser = argparse.ArgumentParser(add_help=False)  # abbreviations as RL-Zoo's parser takes them
+    for names, takes_value in _STUDY_OPTIONS.items():
+        parser.add_argument(*names, action="store" if takes_value else "store_true")
+    parser.add_argument("-params", "--hyperparams", nargs="+", default=None)
+    options, rest = parser.parse_known_args(list(argv))
+    params = [item for item in options.hyperparams or [] if item.split(":", 1)[0] not in trial_keys]
+    return [
+        *rest, *(["-params", *params] if params else []),
+        "--storage", storage, "--study-name", study_name, "--trial-id", str(trial_id),
+    ]
 
 
 class VirtualAgentsTrialEvalCallback(TrialEvalCallback):
