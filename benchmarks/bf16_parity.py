@@ -27,7 +27,6 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import os
 import sys
 import time
 from pathlib import Path
@@ -40,6 +39,7 @@ if __package__ in (None, ""):  # python benchmarks/bf16_parity.py
 
 from benchmarks.presets import Preset, run_settings
 from benchmarks.run import REPO, build_model, git_commit, machine, task_slug
+from sb3_ad3.common.utils import write_csv_atomically
 
 DEFAULT_OUT = REPO / "benchmarks" / "results" / "bf16"
 PRECISIONS = ("fp32", "bf16")
@@ -115,12 +115,7 @@ def run_one(task: str, precision: str, seed: int, args: argparse.Namespace) -> P
 
     model.learn(total_timesteps=int(settings["n_timesteps"]), callback=CallbackList([*callbacks,
                                                                                        Recorder(args.eval_freq)]))
-    tmp = path.with_suffix(".tmp")
-    with open(tmp, "w", newline="") as file:
-        writer = csv.DictWriter(file, fieldnames=COLUMNS)
-        writer.writeheader()
-        writer.writerows(rows)
-    os.replace(tmp, path)
+    write_csv_atomically(path, rows, COLUMNS)
     with open(path.with_suffix(".json"), "w") as file:
         json.dump({"task": task, "precision": precision, "seed": seed, "updates": int(model._n_updates),
                    "settings": {k: v if isinstance(v, (int, float, str, list, dict, type(None))) else repr(v)

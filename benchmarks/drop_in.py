@@ -51,8 +51,8 @@ def run_one(algorithm: str, task: str, seed: int, steps: int, eval_every: int, e
     from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.noise import NormalActionNoise
 
-    from benchmarks.presets import load_class
     from benchmarks.run import git_commit, git_diff, machine
+    from sb3_ad3.common.utils import load_class
 
     th.set_num_threads(1)
     env = gym.make(task)

@@ -21,9 +21,7 @@ Results: ``benchmarks/results/maze_remedies/<config>__seed<k>.csv`` (evaluations
 from __future__ import annotations
 
 import argparse
-import csv
 import json
-import os
 import sys
 import time
 from collections.abc import Sequence
@@ -35,6 +33,7 @@ if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from benchmarks.presets import Preset, run_settings
+from sb3_ad3.common.utils import write_csv_atomically
 
 REPO = Path(__file__).resolve().parent.parent
 OUT = REPO / "benchmarks" / "results" / "maze_remedies"
@@ -138,12 +137,7 @@ def run_one(config: str, seed: int, updates: int, eval_every: int, episodes: int
 
 
 def _write(path: Path, rows: list[dict[str, Any]]) -> None:
-    tmp = path.with_suffix(".tmp")
-    with open(tmp, "w", newline="") as file:
-        writer = csv.DictWriter(file, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    os.replace(tmp, path)
+    write_csv_atomically(path, rows, list(rows[0]))
 
 
 def summary(out: Path = OUT, at: Sequence[int] = (10_000, 20_000)) -> str:

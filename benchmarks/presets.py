@@ -25,7 +25,6 @@ Algorithm labels: ``ddpg``, ``td3`` (SB3's own, with ``NoiseDecayCallback`` from
 from __future__ import annotations
 
 import copy
-import importlib
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -205,11 +204,6 @@ PRESETS: dict[str, Preset] = {
         description="smoke test",
     ),
 }
-
-
-def load_class(path: str) -> type:
-    module, name = path.split(":")
-    return getattr(importlib.import_module(module), name)
 
 
 def table1_entry(algorithm: str, task: str) -> dict[str, Any]:

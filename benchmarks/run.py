@@ -63,7 +63,8 @@ from typing import Any
 if __package__ in (None, ""):  # python benchmarks/run.py
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from benchmarks.presets import INFO_KEYS, PRESETS, UNBIASED, Preset, load_class, run_settings
+from benchmarks.presets import INFO_KEYS, PRESETS, UNBIASED, Preset, run_settings
+from sb3_ad3.common.utils import load_class, write_csv_atomically
 
 REPO = Path(__file__).resolve().parent.parent
 DEFAULT_OUT = REPO / "benchmarks" / "results"
@@ -210,13 +211,9 @@ def _maze_lambda_grid(model: Any, task: str, path: Path, resolution: int = 50) -
     obs = np.stack([xs.ravel(), ys.ravel()], axis=1).astype(np.float32)
     with th.no_grad():
         weight = model.weight(th.as_tensor(obs)).reshape(-1).numpy()
-    tmp = path.with_suffix(".tmp")
-    with open(tmp, "w", newline="") as file:
-        writer = csv.writer(file)
-        writer.writerow(["task", "x", "y", "lambda"])
-        for (x, y), w in zip(obs, weight, strict=False):
-            writer.writerow([task, f"{x:.4f}", f"{y:.4f}", f"{w:.6g}"])
-    os.replace(tmp, path)
+    rows = [{"task": task, "x": f"{x:.4f}", "y": f"{y:.4f}", "lambda": f"{w:.6g}"}
+            for (x, y), w in zip(obs, weight, strict=True)]
+    write_csv_atomically(path, rows, ["task", "x", "y", "lambda"])
 
 
 def execute(preset_name: str, algorithm: str, task: str, seed: int, out: str, overrides: dict[str, Any] | None = None,
@@ -286,12 +283,7 @@ def execute(preset_name: str, algorithm: str, task: str, seed: int, out: str, ov
     resumed: list[int] = []
 
     def write_partial() -> None:
-        tmp = partial.with_suffix(".tmp")
-        with open(tmp, "w", newline="") as file:
-            writer = csv.DictWriter(file, fieldnames=columns)
-            writer.writeheader()
-            writer.writerows(rows)
-        os.replace(tmp, partial)
+        write_csv_atomically(partial, rows, columns)
 
     class Recorder(EveryUpdates):
         """Evaluates returns and bias at the same update and appends one row."""
@@ -369,12 +361,7 @@ def execute(preset_name: str, algorithm: str, task: str, seed: int, out: str, ov
         path.with_suffix(".diff").write_text(diff)
     with open(path.with_suffix(".json"), "w") as file:
         json.dump(metadata, file, indent=1, default=str)
-    tmp = path.with_suffix(".tmp")
-    with open(tmp, "w", newline="") as file:
-        writer = csv.DictWriter(file, fieldnames=columns)
-        writer.writeheader()
-        writer.writerows(rows)
-    os.replace(tmp, path)
+    write_csv_atomically(path, rows, columns)
     if partial.exists():
         partial.unlink()
     shutil.rmtree(checkpoints, ignore_errors=True)

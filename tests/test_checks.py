@@ -105,3 +105,26 @@ def test_sb3_td3_cannot_load_an_ad3_file(tmp_path):
     with pytest.raises(KeyError, match=r"policy\.optimizer") as error:
         TD3.load(tmp_path / "ad3", device="cpu")
     assert "weight.optimizer" in str(error.value.__context__)
+
+
+def test_load_class_reads_both_path_forms_and_refuses_others():
+    from sb3_ad3 import AD3, NoiseDecayCallback
+    from sb3_ad3.common.utils import load_class
+
+    assert load_class("sb3_ad3:AD3") is AD3 and load_class("sb3_ad3.NoiseDecayCallback") is NoiseDecayCallback
+    assert load_class("sb3_ad3.common.utils:load_class") is load_class
+    with pytest.raises(ValueError, match="class path"):
+        load_class("AD3")
+
+
+def test_atomic_writes_leave_the_old_file_when_writing_fails(tmp_path):
+    from sb3_ad3.common.utils import atomic_open, write_csv_atomically
+
+    path = tmp_path / "runs.csv"
+    write_csv_atomically(path, [{"a": 1, "b": 2}], ["a", "b"])
+    assert path.read_text().splitlines() == ["a,b", "1,2"]
+    with pytest.raises(RuntimeError), atomic_open(path) as file:
+        file.write("half a new fi")
+        raise RuntimeError("killed while writing")
+    assert path.read_text().splitlines() == ["a,b", "1,2"]  # as it was
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["runs.csv"]  # no temporary file left

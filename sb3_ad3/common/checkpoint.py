@@ -37,7 +37,6 @@ from __future__ import annotations
 
 import copy
 import hashlib
-import importlib
 import io
 import json
 import os
@@ -59,6 +58,7 @@ from stable_baselines3.common.callbacks import BaseCallback, CallbackList, EvalC
 from stable_baselines3.common.monitor import ResultsWriter
 from stable_baselines3.common.type_aliases import MaybeCallback
 
+from sb3_ad3.common.utils import atomic_open, load_class
 from sb3_ad3.common.virtual_agents import VirtualAgentBatch
 
 __all__ = [
@@ -203,14 +203,6 @@ def _class_path(cls: type) -> str:
     return f"{cls.__module__}:{cls.__qualname__}"
 
 
-def _load_class(path: str) -> type:
-    module, _, name = path.partition(":")
-    obj: Any = importlib.import_module(module)
-    for part in name.split("."):
-        obj = getattr(obj, part)
-    return obj
-
-
 def _reopen_results_writer(filename: str, extra_keys: tuple[str, ...]) -> ResultsWriter:
     """A ``Monitor`` log file, reopened to append (no second header)."""
     return ResultsWriter(filename, extra_keys=extra_keys, override_existing=False)
@@ -278,15 +270,11 @@ def save_checkpoint(
         "format_version": FORMAT_VERSION,
         "sha256": {name: hashlib.sha256(data).hexdigest() for name, data in members.items()},
     }
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as file:
+    with atomic_open(path, "wb") as file:
         with zipfile.ZipFile(file, mode="w", compression=zipfile.ZIP_STORED) as archive:
             for name, data in members.items():
                 archive.writestr(name, data)
             archive.writestr("manifest.json", json.dumps(manifest, indent=1))  # last: a whole file has it
-        file.flush()
-        os.fsync(file.fileno())
-    os.replace(tmp, path)
     _fsync_dir(path.parent)
     return path
 
@@ -407,7 +395,7 @@ def _load_one(path: Path, env: Any, device: str | th.device, custom_objects: dic
             "so the run is not an exact continuation",
             stacklevel=3,
         )
-    cls = _load_class(state["algorithm"])
+    cls = load_class(state["algorithm"])
     # Without env: ``load`` would reseed it (``set_random_seed``); it is attached below as it was saved
     model = cls.load(io.BytesIO(members["model.zip"]), env=None, device=device, custom_objects=custom_objects)  # type: ignore[attr-defined]
     model.set_env(env, force_reset=not env_restored)

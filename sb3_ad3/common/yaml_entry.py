@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import ast
 import copy
-import importlib
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -34,6 +33,7 @@ from stable_baselines3.common.noise import ActionNoise, NormalActionNoise, Ornst
 import sb3_ad3.envs
 import sb3_ad3.hyperparams
 from sb3_ad3.common.noise import DecayingNormalActionNoise
+from sb3_ad3.common.utils import load_class
 from sb3_ad3.common.virtual_agents import VirtualAgentsMixin
 
 #: folder of the shipped files (installed as the package ``sb3_ad3.hyperparams``)
@@ -224,10 +224,10 @@ def build_action_noise(
 
 
 def _load_class(path: str) -> type:
-    module, _, name = path.rpartition(".")
-    if not module:
-        raise ValueError(f"callback: {path!r} is not a class path such as sb3_ad3.NoiseDecayCallback")
-    return getattr(importlib.import_module(module), name)
+    try:
+        return load_class(path)
+    except ValueError as error:
+        raise ValueError(f"callback: {error}") from None
 
 
 def build_callbacks(spec: Any) -> list[BaseCallback]:

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import contextlib
 import io
-import os
 import signal
 import sys
 import threading
@@ -17,6 +16,7 @@ from typing import Any
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList, EvalCallback
 
 from sb3_ad3.common.checkpoint import Checkpoint, TrainingCheckpointCallback
+from sb3_ad3.common.utils import write_atomically
 from sb3_ad3.zoo.config import ZooError
 
 #: the name of the :class:`RunRecord` among a checkpoint's tracked objects
@@ -37,14 +37,6 @@ class RunInterrupted(Exception):
         self.checkpoint = checkpoint
 
 
-def write_atomically(path: Path, data: bytes) -> None:
-    """``data`` into ``path`` through a temporary file renamed over it: the file is whole or as it was."""
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as file:
-        file.write(data)
-        file.flush()
-        os.fsync(file.fileno())
-    os.replace(tmp, path)
 
 
 class RunRecord:
