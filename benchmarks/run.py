@@ -370,6 +370,24 @@ def execute(preset_name: str, algorithm: str, task: str, seed: int, out: str, ov
             "path": str(path)}
 
 
+#: relative cost of a run per update (AD3's iteration does about twice TD3's work; TQC's quantile critics more)
+RUN_WEIGHT = {"tqc": 3.0, "ad3": 2.0, "ad3-proof": 2.0, "uad3": 2.0}
+
+
+def execution_order(runs: Sequence[tuple[str, str, int]], tasks: Sequence[str],
+                    updates: int | dict[str, int]) -> list[tuple[str, str, int]]:
+    """The order the runs start in: task by task in the preset's order, so that the runs finished at any time
+    are whole tasks but for the last (all algorithms and seeds of each), and within a task the longest first,
+    so that parallel workers finish the task together."""
+    position = {task: k for k, task in enumerate(tasks)}
+
+    def cost(run: tuple[str, str, int]) -> float:
+        budget = updates if isinstance(updates, int) else updates[run[1]]
+        return RUN_WEIGHT.get(run[0], 1.0) * budget
+
+    return sorted(runs, key=lambda run: (position.get(run[1], len(position)), -cost(run)))
+
+
 def _preset(name: str, overrides: dict[str, Any] | None) -> Preset:
     preset = PRESETS[name]
     if overrides:
@@ -434,9 +452,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             parser.error(str(error))
     print(f"preset {preset.name}: {len(runs)} runs in this slice, {len(runs) - len(todo)} done, {len(todo)} to run",
           flush=True)
-    # Longest first, so that parallel workers finish together
-    weight = {"tqc": 3.0, "ad3": 2.0, "ad3-proof": 2.0, "uad3": 2.0}
-    todo.sort(key=lambda run: -weight.get(run[0], 1.0) * (overrides.get("updates") or preset.updates)[run[1]])
+    todo = execution_order(todo, preset.tasks, overrides.get("updates") or preset.updates)
     started = time.time()
     failures = 0
 

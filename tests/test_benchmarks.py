@@ -272,3 +272,14 @@ def test_arm_preset_is_fig3_at_v1_with_complete_tasks_first():
     assert settings["n_timesteps"] == 20_000 * 200  # 200 virtual agents per iteration
     td3 = run_settings(preset, "td3", "AD3/RobotArm6-v1")
     assert td3["learning_starts"] == 1_000 and td3["buffer_size"] == 30_000 and td3["n_timesteps"] == 21_000
+
+
+def test_runs_start_task_by_task_longest_first_within_a_task():
+    preset = PRESETS["arm"]
+    order = run.execution_order(list(reversed(preset.grid())), preset.tasks, preset.updates)
+    tasks = [task for _, task, _ in order]
+    blocks = list(dict.fromkeys(tasks))
+    assert blocks == list(preset.tasks)  # RobotArm2, 4, 6, 3, 5, 7: each task whole before the next starts
+    assert tasks == sorted(tasks, key=blocks.index)
+    first = [algorithm for algorithm, task, _ in order if task == "AD3/RobotArm2-v1"]
+    assert set(first[:6]) == {"ad3", "uad3"} and set(first[6:]) == {"ddpg", "td3", "uddpg"}  # longest first
