@@ -634,9 +634,11 @@ def width_scores(folders: dict[str, Sequence[str | Path]], tasks: Sequence[str],
     return pd.DataFrame(rows, columns=["width", "algorithm", "task", "seed", "final_return"])
 
 
-def width_figure(scores: pd.DataFrame, widths: Sequence[str], out: Path, name: str = "width_study.png") -> str | None:
-    """Final return against network width, per task (panels) and algorithm (lines through the means, a dot
-    per seed), the maze optimum drawn."""
+def width_figure(scores: pd.DataFrame, widths: Sequence[str], out: Path, name: str = "width_study.png",
+                 by: str = "width", xlabel: str = "actor and critic hidden layers",
+                 title: str = "Final return against network width") -> str | None:
+    """Final return against network width (or another setting, the column ``by`` of ``scores``), per task
+    (panels) and algorithm (lines through the means, a dot per seed), the maze optimum drawn."""
     if scores.empty:
         return None
     tasks = list(dict.fromkeys(scores["task"]))
@@ -649,7 +651,7 @@ def width_figure(scores: pd.DataFrame, widths: Sequence[str], out: Path, name: s
             offset = (k - (len(algorithms) - 1) / 2) * 0.06
             xs, means = [], []
             for j, width in enumerate(widths):
-                values = d[d["width"] == width]["final_return"].to_numpy()
+                values = d[d[by] == width]["final_return"].to_numpy()
                 if values.size:
                     ax.plot(np.full(values.size, j + offset), values, "o", color=COLORS.get(algorithm), ms=3.5,
                             alpha=0.7)
@@ -660,12 +662,12 @@ def width_figure(scores: pd.DataFrame, widths: Sequence[str], out: Path, name: s
         if optimum is not None:
             ax.axhline(optimum, color="k", ls="--", lw=1.0, label=f"optimum ({optimum:.1f})")
         ax.set_xticks(range(len(widths)), list(widths))
-        ax.set_xlabel("actor and critic hidden layers")
+        ax.set_xlabel(xlabel)
         ax.set_ylabel("final test return")
         ax.set_title(task, fontsize=10)
         ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=8)
-    fig.suptitle("Final return against network width (a dot per seed, lines through the means)", fontsize=10)
+    fig.suptitle(f"{title} (a dot per seed, lines through the means)", fontsize=10)
     fig.tight_layout()
     fig.savefig(out / name, dpi=110)
     plt.close(fig)
@@ -673,16 +675,17 @@ def width_figure(scores: pd.DataFrame, widths: Sequence[str], out: Path, name: s
 
 
 def width_table(scores: pd.DataFrame, widths: Sequence[str],
-                pairs: Sequence[tuple[str, str]] = (("uad3", "ad3"), ("ad3", "td3"), ("uad3", "uddpg"))) -> list[str]:
-    """Markdown: per task and width, each algorithm's final return (mean +/- std, seeds above 0), and the
-    raw final-return difference of each pair with its 95% bootstrap interval."""
+                pairs: Sequence[tuple[str, str]] = (("uad3", "ad3"), ("ad3", "td3"), ("uad3", "uddpg")),
+                by: str = "width") -> list[str]:
+    """Markdown: per task and width (or the column ``by``), each algorithm's final return (mean +/- std, seeds
+    above 0), and the raw final-return difference of each pair with its 95% bootstrap interval."""
     algorithms = [a for a in ORDER if a in set(scores["algorithm"])]
-    lines = ["| task | width | " + " | ".join(LABELS.get(a, a) for a in algorithms) + " | "
+    lines = [f"| task | {by} | " + " | ".join(LABELS.get(a, a) for a in algorithms) + " | "
              + " | ".join(f"{LABELS[x]} - {LABELS[y]} [95% CI]" for x, y in pairs) + " |",
              "|---|---|" + "---|" * (len(algorithms) + len(pairs))]
     for task in dict.fromkeys(scores["task"]):
         for width in widths:
-            data = scores[(scores["task"] == task) & (scores["width"] == width)]
+            data = scores[(scores["task"] == task) & (scores[by] == width)]
             if data.empty:
                 continue
             cells = []

@@ -283,3 +283,38 @@ def test_runs_start_task_by_task_longest_first_within_a_task():
     assert tasks == sorted(tasks, key=blocks.index)
     first = [algorithm for algorithm, task, _ in order if task == "AD3/RobotArm2-v1"]
     assert set(first[:6]) == {"ad3", "uad3"} and set(first[6:]) == {"ddpg", "td3", "uddpg"}  # longest first
+
+
+def test_arm_study_scores_and_verdict_words(tmp_path):
+    """Hand-made runs: UAD3 far above the rest, TD3 rising then falling; the words follow the intervals."""
+    from benchmarks import arm_study
+
+    folder = tmp_path / "arm" / "AD3_RobotArm6-v1"
+    folder.mkdir(parents=True)
+    updates = list(range(500, 4001, 500))
+    level = {"ddpg": 10.0, "td3": 0.0, "ad3": 20.0, "uad3": 60.0, "uddpg": 12.0}
+    for algorithm, base in level.items():
+        for seed in range(3):
+            if algorithm == "td3":  # up by 1 per evaluation to the middle, then down by 4
+                returns = [base + min(k, 4) - 4 * max(k - 4, 0) + 0.1 * seed for k in range(len(updates))]
+            else:
+                returns = [base + 0.5 * seed + (k % 2) for k in range(len(updates))]
+            pd.DataFrame({"algorithm": algorithm, "task": "AD3/RobotArm6-v1", "seed": seed, "update": updates,
+                          "eval_return_mean": returns}).to_csv(folder / f"{algorithm}__seed{seed}.csv", index=False)
+    scores = arm_study.arm_scores(tmp_path / "arm", ["AD3/RobotArm6-v1"], updates=4000)
+    assert len(scores) == 15 and set(scores["sections"]) == {6}
+    td3 = scores[scores["algorithm"] == "td3"]
+    # the second half (updates 2,000-4,000): -4 per 500 updates after the peak at 2,500 -> steeply negative
+    assert (td3["late_slope"] < -40).all()
+    assert scores[scores["algorithm"] == "ad3"]["late_slope"].abs().max() < 5
+    rows = {(r["claim"], r["sections"]): r for r in arm_study.verdict_rows(scores)}
+    assert rows[("UAD3 best", "6")]["verdict"] == "reproduced"
+    assert rows[("AD3 above zero and above DDPG", "6")]["verdict"] == "reproduced"
+    assert rows[("TD3 diverges", "6")]["verdict"] == "reproduced"
+    assert rows[("TD3 diverges", "7")]["verdict"] == "pending"
+    assert arm_study.word([1, 0]) == "partly" and arm_study.word([1, -1]) == "contradicted"
+    assert arm_study.word([0, 0]) == "not established"
+    # UAD3 below AD3 on every seed: contradicted
+    flipped = scores.copy()
+    flipped.loc[flipped["algorithm"] == "uad3", "final_return"] = 15.0 + flipped["seed"]
+    assert arm_study.claim_uad3_best(flipped)[0] == "contradicted"
