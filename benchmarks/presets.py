@@ -79,6 +79,8 @@ class Preset:
     #: None keeps the YAML's networks; else actor and critic hidden layers for every algorithm
     net_arch: tuple[int, ...] | None = None
     description: str = ""
+    #: a smoke test: its results go to a temporary folder unless ``--out`` is given (``benchmarks.run``)
+    scratch: bool = False
 
     def grid(self) -> list[tuple[str, str, int]]:
         """Every ``(algorithm, task, seed)`` of the preset, in a fixed order."""
@@ -202,6 +204,7 @@ PRESETS: dict[str, Preset] = {
         learning_starts=100,
         net_arch=(16, 16),
         description="smoke test",
+        scratch=True,
     ),
 }
 

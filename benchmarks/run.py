@@ -54,6 +54,7 @@ import shutil
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -68,6 +69,9 @@ from sb3_ad3.common.utils import load_class, write_csv_atomically
 
 REPO = Path(__file__).resolve().parent.parent
 DEFAULT_OUT = REPO / "benchmarks" / "results"
+#: where a scratch preset (the smoke test) writes unless told: outside the repository, so that trying the runner
+#: leaves ``git status`` clean
+SCRATCH_OUT = Path(tempfile.gettempdir()) / "sb3_ad3_benchmarks"
 
 #: columns of every results file, in order (info_* columns follow for tasks that have them)
 COLUMNS = [
@@ -406,7 +410,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--updates", type=int, help="override the updates of every task")
     parser.add_argument("--shard", help="i/n: run only every n-th run of the grid, from the i-th (1-based)")
     parser.add_argument("--jobs", type=int, default=1, help="runs in parallel processes (1 torch thread each)")
-    parser.add_argument("--out", default=str(DEFAULT_OUT), help="results folder (default benchmarks/results)")
+    parser.add_argument("--out", default=None, help="results folder (default benchmarks/results; for the smoke-test "
+                        "preset tiny, a folder of the system's temporary directory)")
     parser.add_argument("--checkpoint-every", type=int, default=None, metavar="N",
                         help="checkpoint every N updates (default: 10,000 for presets with runs of 100,000 updates "
                         "or more, else none; 0: none); a restarted run continues from its newest checkpoint")
@@ -439,7 +444,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         runs = shard(runs, args.shard)
     except ValueError as error:
         parser.error(str(error))
-    out = Path(args.out)
+    out = Path(args.out) if args.out else SCRATCH_OUT if preset.scratch else DEFAULT_OUT
     todo = [run for run in runs if not run_path(out, preset.name, *run).exists()]
     if args.list:
         for run in runs:
@@ -450,8 +455,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             check_clean(out, git_commit(), args.allow_dirty)
         except DirtyTreeError as error:
             parser.error(str(error))
-    print(f"preset {preset.name}: {len(runs)} runs in this slice, {len(runs) - len(todo)} done, {len(todo)} to run",
-          flush=True)
+    print(f"preset {preset.name}: {len(runs)} runs in this slice, {len(runs) - len(todo)} done, {len(todo)} to run "
+          f"(results in {out})", flush=True)
     todo = execution_order(todo, preset.tasks, overrides.get("updates") or preset.updates)
     started = time.time()
     failures = 0

@@ -123,67 +123,69 @@ class AcrobotContinuousModel(KernelModel):
 
 class AcrobotContinuousEnv(ModelEnv):
     """
-    ## Description
+    .. rubric:: Description
 
     Gymnasium's Acrobot-v1 (Sutton 1996; Sutton and Barto's book dynamics) with its
-    discrete torque set `{-1, 0, 1}` replaced by a continuous torque: two links hang from
+    discrete torque set ``{-1, 0, 1}`` replaced by a continuous torque: two links hang from
     a fixed joint, the joint between them is actuated, and the free end must be swung above
     a line one link length above the fixed joint. Everything else (RK4 integration with
-    `dt = 0.2`, velocity bounds, reward, termination) is Acrobot-v1's.
+    ``dt = 0.2``, velocity bounds, reward, termination) is Acrobot-v1's.
 
-    ## Action Space
+    .. rubric:: Action Space
 
-    The action is a `ndarray` with shape `(1,)`: the torque on the actuated joint, clipped
-    to `[-max_torque, max_torque]` (default 1).
+    The action is a ``ndarray`` with shape ``(1,)``: the torque on the actuated joint, clipped
+    to ``[-max_torque, max_torque]`` (default 1).
 
-    | Num | Action | Min | Max |
-    |-----|--------|-----|-----|
-    | 0   | torque | -1  | 1   |
+    ===  ======  ===  ===
+    Num  Action  Min  Max
+    ===  ======  ===  ===
+    0    torque  -1   1
+    ===  ======  ===  ===
 
-    ## Observation Space
+    .. rubric:: Observation Space
 
-    As Acrobot-v1, a `ndarray` with shape `(6,)`:
+    As Acrobot-v1, a ``ndarray`` with shape ``(6,)``:
 
-    | Num | Observation                  | Min      | Max     |
-    |-----|------------------------------|----------|---------|
-    | 0   | cos(`theta1`)                | -1       | 1       |
-    | 1   | sin(`theta1`)                | -1       | 1       |
-    | 2   | cos(`theta2`)                | -1       | 1       |
-    | 3   | sin(`theta2`)                | -1       | 1       |
-    | 4   | angular velocity of `theta1` | -4 pi    | 4 pi    |
-    | 5   | angular velocity of `theta2` | -9 pi    | 9 pi    |
+    ===  ==============================  =====  ====
+    Num  Observation                     Min    Max
+    ===  ==============================  =====  ====
+    0    cos(``theta1``)                 -1     1
+    1    sin(``theta1``)                 -1     1
+    2    cos(``theta2``)                 -1     1
+    3    sin(``theta2``)                 -1     1
+    4    angular velocity of ``theta1``  -4 pi  4 pi
+    5    angular velocity of ``theta2``  -9 pi  9 pi
+    ===  ==============================  =====  ====
 
-    `theta1` is the first joint's angle (0 pointing down), `theta2` the second link's angle
+    ``theta1`` is the first joint's angle (0 pointing down), ``theta2`` the second link's angle
     relative to the first.
 
-    ## Rewards
+    .. rubric:: Rewards
 
     -1 per step, 0 on the step that reaches the target height (as Acrobot-v1).
 
-    ## Starting State
+    .. rubric:: Starting State
 
-    Each of `theta1`, `theta2` and the two angular velocities uniform in `[-0.1, 0.1]`.
+    Each of ``theta1``, ``theta2`` and the two angular velocities uniform in ``[-0.1, 0.1]``.
 
-    ## Episode End
+    .. rubric:: Episode End
 
     1. Termination: the free end reaches the target height,
-       `-cos(theta1) - cos(theta2 + theta1) > 1`.
-    2. Truncation (added by `gym.make`): 500 steps, Table 1's Max_EPS for training;
-       evaluation uses Runout = 500 steps (`sb3_ad3.envs.make_eval_env`).
+       ``-cos(theta1) - cos(theta2 + theta1) > 1``.
+    2. Truncation (added by ``gym.make``): 500 steps, Table 1's Max_EPS for training;
+       evaluation uses Runout = 500 steps (``sb3_ad3.envs.make_eval_env``).
 
-    ## Arguments
+    .. rubric:: Arguments
 
-    ```python
     >>> import gymnasium as gym, sb3_ad3
     >>> env = gym.make("AD3/AcrobotContinuous-v0", render_mode="rgb_array")
-    ```
 
-    - `max_torque`: the largest torque. Default 1.
-    - `render_mode`: `"rgb_array"` or `"human"`.
+    - ``max_torque``: the largest torque. Default 1.
+    - ``render_mode``: ``"rgb_array"`` or ``"human"``.
 
-    `env.unwrapped.batched_model()` is the vectorised model (UAD3, UDDPG).
+    ``env.unwrapped.batched_model()`` is the vectorised model (UAD3, UDDPG).
 
-    ## Version History
+    .. rubric:: Version History
 
     * v0: Initial version.
     """

@@ -73,6 +73,8 @@ class ModelEnv(gym.Env):
         return {}
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """Gymnasium's ``reset``: seeds ``np_random`` if ``seed`` is given, draws the initial state and
+        returns ``(observation, {})``."""
         super().reset(seed=seed)
         self._state = [float(v) for v in self._initial_state(options)]
         if self.render_mode == "human":
@@ -80,6 +82,9 @@ class ModelEnv(gym.Env):
         return self.model.observe_one(self._state), {}
 
     def step(self, action):
+        """Gymnasium's ``step``: the model's kernel on the current state and ``action``, returning
+        ``(observation, reward, terminated, truncated, info)``; ``truncated`` is always ``False`` (the
+        ``TimeLimit`` that ``gym.make`` adds truncates). Before the first ``reset``: ``ResetNeeded``."""
         if self._state is None:
             raise ResetNeeded("Call reset before step")
         action = self.model.check_action(action)

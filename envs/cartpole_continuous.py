@@ -137,79 +137,81 @@ class CartPoleContinuousModel(KernelModel):
 
 class CartPoleContinuousEnv(ModelEnv):
     """
-    ## Description
+    .. rubric:: Description
 
     Gymnasium's CartPole (Barto, Sutton and Anderson's cart-pole) with a continuous force
     and the revised reward of "Deep Reinforcement Learning with Adaptive Combined Critics":
     "the distance and average velocity of the cart are added to the rewards to stimulate the
     cart to go farther and faster", so balancing in place is not enough. The dynamics are
-    CartPole-v1's (Euler integration, `tau = 0.02` s), with the force taken from the action.
+    CartPole-v1's (Euler integration, ``tau = 0.02`` s), with the force taken from the action.
 
-    ## Action Space
+    .. rubric:: Action Space
 
-    The action is a `ndarray` with shape `(1,)`: the force pushing the cart, in newtons,
-    clipped to `[-force_mag, force_mag]` (default 10, CartPole's push).
+    The action is a ``ndarray`` with shape ``(1,)``: the force pushing the cart, in newtons,
+    clipped to ``[-force_mag, force_mag]`` (default 10, CartPole's push).
 
-    | Num | Action | Min         | Max        |
-    |-----|--------|-------------|------------|
-    | 0   | force  | -force_mag  | force_mag  |
+    ===  ======  ==========  =========
+    Num  Action  Min         Max
+    ===  ======  ==========  =========
+    0    force   -force_mag  force_mag
+    ===  ======  ==========  =========
 
-    ## Observation Space
+    .. rubric:: Observation Space
 
-    The observation is a `ndarray` with shape `(6,)`: CartPole's four, then what the reward
+    The observation is a ``ndarray`` with shape ``(6,)``: CartPole's four, then what the reward
     needs to be a function of the observation (so it is Markov):
 
-    | Num | Observation                                  | Min    | Max   |
-    |-----|----------------------------------------------|--------|-------|
-    | 0   | cart position `x`                            | -4.8   | 4.8   |
-    | 1   | cart velocity                                | -Inf   | Inf   |
-    | 2   | pole angle (rad)                             | -0.419 | 0.419 |
-    | 3   | pole angular velocity                        | -Inf   | Inf   |
-    | 4   | displacement `x - x0` from the start         | -Inf   | Inf   |
-    | 5   | elapsed time `t * tau` (s)                   | 0      | Inf   |
+    ===  ======================================  ======  =====
+    Num  Observation                             Min     Max
+    ===  ======================================  ======  =====
+    0    cart position ``x``                     -4.8    4.8
+    1    cart velocity                           -Inf    Inf
+    2    pole angle (rad)                        -0.419  0.419
+    3    pole angular velocity                   -Inf    Inf
+    4    displacement ``x - x0`` from the start  -Inf    Inf
+    5    elapsed time ``t * tau`` (s)            0       Inf
+    ===  ======================================  ======  =====
 
-    ## Rewards
+    .. rubric:: Rewards
 
-    After each step, with `t` the steps taken so far in the episode and `x0` the start:
+    After each step, with ``t`` the steps taken so far in the episode and ``x0`` the start:
 
-    `reward = 1 + distance_weight * distance + velocity_weight * average_velocity`
+    ``reward = 1 + distance_weight * distance + velocity_weight * average_velocity``
 
-    where `distance = |x - x0|` and `average_velocity = distance / (t * tau)` (the mean speed
-    away from the start). The weights default to 1 (the paper does not give them). `info`
-    carries `distance` and `average_velocity` (the paper's Fig. 4(b)-(c)).
+    where ``distance = |x - x0|`` and ``average_velocity = distance / (t * tau)`` (the mean speed
+    away from the start). The weights default to 1 (the paper does not give them). ``info``
+    carries ``distance`` and ``average_velocity`` (the paper's Fig. 4(b)-(c)).
 
-    ## Starting State
+    .. rubric:: Starting State
 
-    `x`, `x_dot`, `theta`, `theta_dot` uniform in `[-0.05, 0.05]` (as CartPole-v1); `x0 = x`,
-    `t = 0`.
+    ``x``, ``x_dot``, ``theta``, ``theta_dot`` uniform in ``[-0.05, 0.05]`` (as CartPole-v1); ``x0 = x``,
+    ``t = 0``.
 
-    ## Episode End
+    .. rubric:: Episode End
 
-    1. Termination: `|theta| > 12` degrees or `|x| > 2.4` (as CartPole-v1).
-    2. Truncation (added by `gym.make`): 500 steps, Table 1's Max_EPS for training;
-       evaluation uses Runout = 1000 steps (`sb3_ad3.envs.make_eval_env`).
+    1. Termination: ``|theta| > 12`` degrees or ``|x| > 2.4`` (as CartPole-v1).
+    2. Truncation (added by ``gym.make``): 500 steps, Table 1's Max_EPS for training;
+       evaluation uses Runout = 1000 steps (``sb3_ad3.envs.make_eval_env``).
 
-    ## Arguments
+    .. rubric:: Arguments
 
-    ```python
     >>> import gymnasium as gym, sb3_ad3
     >>> env = gym.make("AD3/CartPoleContinuous-v0", distance_weight=1.0, velocity_weight=1.0)
-    ```
 
-    - `force_mag`: the largest force (N). Default 10.
-    - `distance_weight`, `velocity_weight`: the reward's weights. Default 1 each.
-    - `sample_max_steps`: the elapsed steps of the batched model's sampled states are below
+    - ``force_mag``: the largest force (N). Default 10.
+    - ``distance_weight``, ``velocity_weight``: the reward's weights. Default 1 each.
+    - ``sample_max_steps``: the elapsed steps of the batched model's sampled states are below
       it. Default 1000 (Runout, the evaluation horizon: UAD3 and UDDPG learn on every state
       an evaluation episode acts in).
-    - `render_mode`: `"rgb_array"` or `"human"`.
+    - ``render_mode``: ``"rgb_array"`` or ``"human"``.
 
-    `env.unwrapped.batched_model()` is the vectorised model (UAD3, UDDPG).
+    ``env.unwrapped.batched_model()`` is the vectorised model (UAD3, UDDPG).
 
-    ## Version History
+    .. rubric:: Version History
 
     * v0: Initial version. (The batched model's sampler, not the environment, later grew to
       the evaluation horizon and the reachable velocities: t below 1000 steps instead of 500,
-      |x_dot| <= 7 and |theta_dot| <= 4.5 instead of 2. `step` and `reset` are unchanged.)
+      ``|x_dot| <= 7`` and ``|theta_dot| <= 4.5`` instead of 2. ``step`` and ``reset`` are unchanged.)
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 50}

@@ -189,7 +189,7 @@ class ContinuousMazeModel(KernelModel):
 
 class ContinuousMazeEnv(ModelEnv):
     """
-    ## Description
+    .. rubric:: Description
 
     The continuous maze of "Deep Reinforcement Learning with Adaptive Combined Critics"
     (Fig. 1a, 2). The maze is the closed unit square, walled at its edge and divided into
@@ -202,94 +202,96 @@ class ContinuousMazeEnv(ModelEnv):
     two cells) per step. Since the reward pulls it straight towards the goal, the barriers
     are traps: the agent must first move away from the goal.
 
-    ```
-    lines=1:  G . . . . . . . . .    lines=2:  . . . . . . . . . G    lines=3:  G . . . . . . . . .
-              . . . . . . . . . .              . . . . . . . . . .              # # # # # # # # . .
-              . . . . . . . . . .              . . . . . . . . . .              . . . . . . . . . .
-              . . . . . . . . . .              . . # # # # # # # #              . . . . . . . . . .
-              # # # # # # # # . .              . . . . . . . . . .              . . # # # # # # # #
-              . . . . . . . . . .              . . . . . . . . . .              . . . . . . . . . .
-              . . . . . . . . . .              # # # # # # # # . .              . . . . . . . . . .
-              . . . . . . . . . .              . . . . . . . . . .              # # # # # # # # . .
-              . . . . . . . . . .              . . . . . . . . . .              . . . . . . . . . .
-              S . . . . . . . . .              S . . . . . . . . .              S . . . . . . . . .
-    ```
+    ::
+
+        lines=1:  G . . . . . . . . .    lines=2:  . . . . . . . . . G    lines=3:  G . . . . . . . . .
+                  . . . . . . . . . .              . . . . . . . . . .              # # # # # # # # . .
+                  . . . . . . . . . .              . . . . . . . . . .              . . . . . . . . . .
+                  . . . . . . . . . .              . . # # # # # # # #              . . . . . . . . . .
+                  # # # # # # # # . .              . . . . . . . . . .              . . # # # # # # # #
+                  . . . . . . . . . .              . . . . . . . . . .              . . . . . . . . . .
+                  . . . . . . . . . .              # # # # # # # # . .              . . . . . . . . . .
+                  . . . . . . . . . .              . . . . . . . . . .              # # # # # # # # . .
+                  . . . . . . . . . .              . . . . . . . . . .              . . . . . . . . . .
+                  S . . . . . . . . .              S . . . . . . . . .              S . . . . . . . . .
 
     Under Table 1's discount (0.9), reaching the goal is clearly the optimum in all three
     mazes: ``sb3_ad3.envs.maze_optimum`` (value iteration on the exact model) gives V*(start)
     of about 36, 23 and 13, against about -4 to -6 for the best policy that never reaches the
     goal, and optimal paths of 10, 13 and 17 steps (``docs/environments.md``).
 
-    ## Action Space
+    .. rubric:: Action Space
 
-    The action is a `ndarray` with shape `(2,)`: the desired move, in step sizes. It is
-    clipped to `[-1, 1]`; a move longer than one step size (norm above 1) is scaled down to
+    The action is a ``ndarray`` with shape ``(2,)``: the desired move, in step sizes. It is
+    clipped to ``[-1, 1]``; a move longer than one step size (norm above 1) is scaled down to
     one step size.
 
-    | Num | Action        | Min | Max |
-    |-----|---------------|-----|-----|
-    | 0   | move along x  | -1  | 1   |
-    | 1   | move along y  | -1  | 1   |
+    ===  ============  ===  ===
+    Num  Action        Min  Max
+    ===  ============  ===  ===
+    0    move along x  -1   1
+    1    move along y  -1   1
+    ===  ============  ===  ===
 
-    ## Observation Space
+    .. rubric:: Observation Space
 
-    The observation is a `ndarray` with shape `(2,)`, the agent's position (the goal and
+    The observation is a ``ndarray`` with shape ``(2,)``, the agent's position (the goal and
     the barriers never move, so it is Markov):
 
-    | Num | Observation | Min | Max |
-    |-----|-------------|-----|-----|
-    | 0   | x           | 0   | 1   |
-    | 1   | y           | 0   | 1   |
+    ===  ===========  ===  ===
+    Num  Observation  Min  Max
+    ===  ===========  ===  ===
+    0    x            0    1
+    1    y            0    1
+    ===  ===========  ===  ===
 
-    ## Rewards
+    .. rubric:: Rewards
 
     - a *jam*, a move whose end leaves the square or whose segment touches an obstacle
       cell (the whole segment is checked, so a long step cannot tunnel through a barrier):
-      `jam_reward` (default -2, below any distance reward). The walls always stop the agent
-      where it was; the barriers stop it too with `obstacles="block"` (the default), and let
-      it through with `obstacles="pass"` (the paper's remark that the agent "may travel
+      ``jam_reward`` (default -2, below any distance reward). The walls always stop the agent
+      where it was; the barriers stop it too with ``obstacles="block"`` (the default), and let
+      it through with ``obstacles="pass"`` (the paper's remark that the agent "may travel
       through the obstacles ... if no effective guide is provided": crossing costs the jam
       reward, the agent moves);
-    - reaching the goal cell (the end of the move in it): `goal_reward` (default +100), and the
-      episode terminates; with `obstacles="pass"` it wins over the jam of a move that crosses
-      a barrier into the goal (`info` then has `jam` and `is_success` both true);
+    - reaching the goal cell (the end of the move in it): ``goal_reward`` (default +100), and the
+      episode terminates; with ``obstacles="pass"`` it wins over the jam of a move that crosses
+      a barrier into the goal (``info`` then has ``jam`` and ``is_success`` both true);
     - otherwise: minus the Euclidean distance from the agent to the goal cell's centre
       (between 0 and about -1.35).
 
-    ## Starting State
+    .. rubric:: Starting State
 
-    A position uniformly random in the start cell `[0, 0.1] x [0, 0.1]`.
+    A position uniformly random in the start cell ``[0, 0.1] x [0, 0.1]``.
 
-    ## Episode End
+    .. rubric:: Episode End
 
     1. Termination: the agent reaches the goal cell.
-    2. Truncation (added by `gym.make`): 500 steps, Table 1's Max_EPS for training;
-       evaluation uses Runout = 100 steps (`sb3_ad3.envs.make_eval_env`).
+    2. Truncation (added by ``gym.make``): 500 steps, Table 1's Max_EPS for training;
+       evaluation uses Runout = 100 steps (``sb3_ad3.envs.make_eval_env``).
 
-    ## Arguments
+    .. rubric:: Arguments
 
-    ```python
     >>> import gymnasium as gym, sb3_ad3
     >>> env = gym.make("AD3/Maze3-v1", render_mode="rgb_array", obstacles="pass")
-    ```
 
-    - `lines`: number of lines of barriers, 0 to 3 (`AD3/Maze1-v1` ... `AD3/Maze3-v1`;
+    - ``lines``: number of lines of barriers, 0 to 3 (``AD3/Maze1-v1`` ... ``AD3/Maze3-v1``;
       0, an open square, is a sanity check). Default 1.
-    - `step_size`: the longest move per step, in (0, 1]. Default 0.2 (two cells).
-    - `goal_reward`, `jam_reward`: the rewards above (defaults 100 and -2).
-    - `obstacles`: `"block"` (default) or `"pass"`, the two readings of the barriers above.
-    - `render_mode`: `"rgb_array"` or `"human"`.
+    - ``step_size``: the longest move per step, in (0, 1]. Default 0.2 (two cells).
+    - ``goal_reward``, ``jam_reward``: the rewards above (defaults 100 and -2).
+    - ``obstacles``: ``"block"`` (default) or ``"pass"``, the two readings of the barriers above.
+    - ``render_mode``: ``"rgb_array"`` or ``"human"``.
 
-    `info` holds `jam` (the move was blocked, or crossed a barrier) and `is_success` (the goal
-    was reached). `env.unwrapped.batched_model()` is the vectorised model (UAD3, UDDPG); its
-    `sample_states` draws positions uniformly over the cells the agent can be in (the goal
+    ``info`` holds ``jam`` (the move was blocked, or crossed a barrier) and ``is_success`` (the goal
+    was reached). ``env.unwrapped.batched_model()`` is the vectorised model (UAD3, UDDPG); its
+    ``sample_states`` draws positions uniformly over the cells the agent can be in (the goal
     excluded; the barrier cells too when they block).
 
-    ## Version History
+    .. rubric:: Version History
 
     * v1: step size 0.2 (was 0.1) and the goal of the two-line maze at the top right (was top
       left), so that the goal is worth reaching under gamma 0.9 and every line lengthens the
-      way; the `obstacles` argument.
+      way; the ``obstacles`` argument.
     * v0: Initial version.
     """
 

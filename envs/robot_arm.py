@@ -155,88 +155,90 @@ class RobotArmModel(KernelModel):
 
 class RobotArmEnv(ModelEnv):
     """
-    ## Description
+    .. rubric:: Description
 
     The robot arm of "Deep Reinforcement Learning with Adaptive Combined Critics" (Fig. 1b,
-    3), a move-and-grasp task. A planar arm of `sections` equal sections (2 to 7, total
-    length 1) turns about a fixed base at the centre of the square `[-1, 1]^2`. Its end,
+    3), a move-and-grasp task. A planar arm of ``sections`` equal sections (2 to 7, total
+    length 1) turns about a fixed base at the centre of the square ``[-1, 1]^2``. Its end,
     the *finger*, must get into the yellow goal box and stay there while the box moves
-    randomly, for `hold_steps` consecutive steps.
+    randomly, for ``hold_steps`` consecutive steps.
 
-    ## Action Space
+    .. rubric:: Action Space
 
-    The action is a `ndarray` with shape `(sections,)`: the rotation of each section's
-    joint this step, in units of `max_rotation` radians (default 0.1), clipped to `[-1, 1]`.
+    The action is a ``ndarray`` with shape ``(sections,)``: the rotation of each section's
+    joint this step, in units of ``max_rotation`` radians (default 0.1), clipped to ``[-1, 1]``.
 
-    | Num | Action                     | Min | Max |
-    |-----|----------------------------|-----|-----|
-    | i   | rotation of joint `i + 1`  | -1  | 1   |
+    ===  ===========================  ===  ===
+    Num  Action                       Min  Max
+    ===  ===========================  ===  ===
+    i    rotation of joint ``i + 1``  -1   1
+    ===  ===========================  ===  ===
 
-    ## Observation Space
+    .. rubric:: Observation Space
 
-    The observation is a `ndarray` with shape `(4 * sections + 1,)`: four numbers per
+    The observation is a ``ndarray`` with shape ``(4 * sections + 1,)``: four numbers per
     section, the 2-D position of its end joint and that position relative to the goal
     box's centre, then the in-box counter, which makes it Markov (the joint angles, the
     goal and the counter can all be recovered from it):
 
-    | Num         | Observation                                    | Min         | Max        |
-    |-------------|------------------------------------------------|-------------|------------|
-    | 4i          | x of the end of section `i + 1`                | -1          | 1          |
-    | 4i + 1      | y of the end of section `i + 1`                | -1          | 1          |
-    | 4i + 2      | that x minus the goal's x                      | -1.7        | 1.7        |
-    | 4i + 3      | that y minus the goal's y                      | -1.7        | 1.7        |
-    | 4 sections  | in-box counter / `hold_steps`                  | 0           | 1          |
+    ==========  =================================  ====  ===
+    Num         Observation                        Min   Max
+    ==========  =================================  ====  ===
+    4i          x of the end of section ``i + 1``  -1    1
+    4i + 1      y of the end of section ``i + 1``  -1    1
+    4i + 2      that x minus the goal's x          -1.7  1.7
+    4i + 3      that y minus the goal's y          -1.7  1.7
+    4 sections  in-box counter / ``hold_steps``    0     1
+    ==========  =================================  ====  ===
 
     The end of the last section is the finger.
 
-    ## Rewards
+    .. rubric:: Rewards
 
-    1 when the finger is inside the goal box (a square of side `box_size`: 0.2 in v1, 0.1 in v0),
+    1 when the finger is inside the goal box (a square of side ``box_size``: 0.2 in v1, 0.1 in v0),
     otherwise minus the distance from the finger to the box's centre.
 
-    ## Transition
+    .. rubric:: Transition
 
-    Each joint angle turns by its action times `max_rotation` (angles relative to the
-    previous section, wrapped to `[-pi, pi)`). The box's centre then moves by a random
-    step uniform in `[-goal_speed, goal_speed]^2` (default 0.01), drawn from the env's
-    `np_random`, and is clipped to `[-0.7, 0.7]^2`, which the arm can always reach. The
+    Each joint angle turns by its action times ``max_rotation`` (angles relative to the
+    previous section, wrapped to ``[-pi, pi)``). The box's centre then moves by a random
+    step uniform in ``[-goal_speed, goal_speed]^2`` (default 0.01), drawn from the env's
+    ``np_random``, and is clipped to ``[-0.7, 0.7]^2``, which the arm can always reach. The
     counter counts the consecutive steps ending with the finger in the box (0 outside).
 
-    ## Starting State
+    .. rubric:: Starting State
 
-    Joint angles uniform in `[-pi, pi)`, the box's centre uniform in `[-0.7, 0.7]^2`,
+    Joint angles uniform in ``[-pi, pi)``, the box's centre uniform in ``[-0.7, 0.7]^2``,
     counter 0.
 
-    ## Episode End
+    .. rubric:: Episode End
 
-    1. Termination (success): the finger has been in the box for `hold_steps`
+    1. Termination (success): the finger has been in the box for ``hold_steps``
        consecutive steps (default 50).
-    2. Truncation (added by `gym.make`): 200 steps, Table 1's Max_EPS for training;
-       evaluation uses Runout = 100 steps (`sb3_ad3.envs.make_eval_env`).
+    2. Truncation (added by ``gym.make``): 200 steps, Table 1's Max_EPS for training;
+       evaluation uses Runout = 100 steps (``sb3_ad3.envs.make_eval_env``).
 
-    ## Arguments
+    .. rubric:: Arguments
 
-    ```python
     >>> import gymnasium as gym, sb3_ad3
     >>> env = gym.make("AD3/RobotArm7-v1", render_mode="rgb_array", hold_steps=50)
-    ```
 
-    - `sections`: 2 to 7 (`AD3/RobotArm2-v1` ... `AD3/RobotArm7-v1`).
-    - `max_rotation`: radians per step of a full action, in (0, pi]. Default 0.1.
-    - `goal_speed`: the largest random move of the box per step and axis. Default 0.01.
-    - `box_size`: side of the goal box. Default 0.1 (v0's); v1 registers 0.2, the tutorial's.
-    - `hold_steps`: consecutive steps in the box needed to succeed. Default 50.
-    - `render_mode`: `"rgb_array"` or `"human"`.
+    - ``sections``: 2 to 7 (``AD3/RobotArm2-v1`` ... ``AD3/RobotArm7-v1``).
+    - ``max_rotation``: radians per step of a full action, in (0, pi]. Default 0.1.
+    - ``goal_speed``: the largest random move of the box per step and axis. Default 0.01.
+    - ``box_size``: side of the goal box. Default 0.1 (v0's); v1 registers 0.2, the tutorial's.
+    - ``hold_steps``: consecutive steps in the box needed to succeed. Default 50.
+    - ``render_mode``: ``"rgb_array"`` or ``"human"``.
 
-    `info` holds `in_box` and `is_success`. `env.unwrapped.batched_model()` is the
+    ``info`` holds ``in_box`` and ``is_success``. ``env.unwrapped.batched_model()`` is the
     vectorised model (UAD3, UDDPG).
 
-    ## Version History
+    .. rubric:: Version History
 
-    * v1: the goal box of side 0.2 of the reach (`box_size=0.2`), that of the public robot-arm tutorial
+    * v1: the goal box of side 0.2 of the reach (``box_size=0.2``), that of the public robot-arm tutorial
       whose Table 1 column (200 steps per episode, memory 30,000) the paper uses; the paper gives no size.
       Everything else, the reward among it, is v0's.
-    * v0: Initial version (`box_size=0.1`, our choice, unsourced).
+    * v0: Initial version (``box_size=0.1``, our choice, unsourced).
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 30}

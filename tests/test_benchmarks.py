@@ -318,3 +318,12 @@ def test_arm_study_scores_and_verdict_words(tmp_path):
     flipped = scores.copy()
     flipped.loc[flipped["algorithm"] == "uad3", "final_return"] = 15.0 + flipped["seed"]
     assert arm_study.claim_uad3_best(flipped)[0] == "contradicted"
+
+
+def test_the_smoke_test_preset_writes_outside_the_repository(monkeypatch, tmp_path, capsys):
+    monkeypatch.setattr(run, "SCRATCH_OUT", tmp_path / "scratch")
+    assert run.main(["--preset", "tiny", "--list"]) == 0
+    assert run.main(["--preset", "tiny", "--algorithms", "td3", "--seeds", "0", "--updates", "100"]) == 0
+    assert "results in " + str(tmp_path / "scratch") in capsys.readouterr().out
+    assert run.run_path(tmp_path / "scratch", "tiny", "td3", "Pendulum-v1", 0).exists()
+    assert not (run.DEFAULT_OUT / "tiny").exists()

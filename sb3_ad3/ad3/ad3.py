@@ -114,7 +114,7 @@ class AD3(OffPolicyAlgorithm):
     :param weight_learning_rate: learning rate of the weight head (LR_lambda); ``None`` uses
         ``learning_rate``
     :param sign_rule: ``"text"`` (default, eq. 8's definition) or ``"proof"`` (Theorem 2's proof);
-        see :func:`sign_of` and the README's "The sign rule"
+        see :func:`~sb3_ad3.ad3.ad3.sign_of` and "The sign rule" in ``docs/algorithms.md``
     :param precision: ``"fp32"`` (default) or ``"bf16"``: the network passes of the update run in
         bfloat16 (hidden layers only; master weights, optimizers, targets, outputs, losses and
         eq. 8's sign stay fp32; see :mod:`sb3_ad3.common.precision`). Much faster at large
