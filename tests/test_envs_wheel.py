@@ -65,4 +65,6 @@ def test_wheel_installs_envs_as_sb3_ad3_envs_and_registers_them(tmp_path):
         [sys.executable, "-c", CHECK, str(site)], cwd=tmp_path, env=environment, capture_output=True, text=True
     )
     assert result.returncode == 0, result.stderr[-3000:]
-    assert result.stdout.strip().endswith("ok 11")
+    from sb3_ad3.envs import ENV_IDS
+
+    assert result.stdout.strip().endswith(f"ok {len(ENV_IDS)}") and len(ENV_IDS) == 17  # 3 mazes, 2 x 6 arms, 2

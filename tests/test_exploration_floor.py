@@ -19,7 +19,7 @@ def entries(algorithm):
 def test_every_algorithm_has_the_same_floor_on_a_task():
     tables = {algorithm: entries(algorithm) for algorithm in ALGORITHMS}
     tasks = set(tables["ad3"])
-    assert len(tasks) == 13
+    assert len(tasks) == 19  # the 13 tasks, and the arm's six at both v0 and v1
     for task in tasks:
         floors = {algorithm: tables[algorithm][task]["noise_min_std"] for algorithm in ALGORITHMS}
         assert len(set(floors.values())) == 1, f"{task}: {floors}"

@@ -343,6 +343,9 @@ def test_run_size_of_a_resumed_run_counts_what_is_left():
     class VirtualAgents(VirtualAgentsMixin):  # what run_size reads of UAD3, UDDPG, UTD3
         n_samples = 100
 
+        def __init__(self):  # no host algorithm to build
+            pass
+
     virtual = zoo.run_size(VirtualAgents(), 2000, 20, 3, 100, done_timesteps=2500)
     assert (virtual.updates, virtual.evaluations) == (20, 1)  # iterations 26..45: the evaluation at 40
 
