@@ -171,8 +171,8 @@ def markdown_table(rows: list[dict[str, str]], columns: Sequence[str]) -> list[s
 
 
 def sections_figure(scores: pd.DataFrame, out: Path, name: str = "fig3_sections.png") -> str | None:
-    """Fig. 3's shape: final test return against the number of sections, a line per algorithm (means), a dot
-    per seed."""
+    """Fig. 3's shape: final test return against the number of sections, a line per algorithm through its means
+    (squares), a dot per seed."""
     if scores.empty:
         return None
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
@@ -183,7 +183,7 @@ def sections_figure(scores: pd.DataFrame, out: Path, name: str = "fig3_sections.
         means = data.groupby("sections")["final_return"].mean().sort_index()
         ax.plot(data["sections"] + offset, data["final_return"], "o", color=plots.COLORS[algorithm], ms=3.5,
                 alpha=0.6)
-        ax.plot(means.index + offset, means.to_numpy(), "-", color=plots.COLORS[algorithm], lw=1.6,
+        ax.plot(means.index + offset, means.to_numpy(), "-s", color=plots.COLORS[algorithm], lw=1.6, ms=5,
                 label=plots.LABELS[algorithm])
     ax.axhline(0.0, color="k", lw=0.8)
     ax.set_xticks(sorted(set(scores["sections"])))
@@ -210,7 +210,7 @@ def box_study(results: Path, out: Path) -> list[str]:
     scores.to_csv(out / "box_scores.csv", index=False)
     labels = [label for label in BOXES if (scores["box"] == label).any()]
     figure = plots.width_figure(scores, labels, out, name="box_study.png", by="box", xlabel="goal box",
-                                title="RobotArm2: final return against the goal box's side")
+                                title="RobotArm2 by goal box")
     pairs = (("uad3", "ad3"), ("uddpg", "ddpg"), ("uad3", "uddpg"), ("ad3", "td3"), ("ad3", "ddpg"))
     lines = ["## The goal box: RobotArm2 at v0 (side 0.1) and v1 (side 0.2)", "",
              f"[400, 300], {WIDE_UPDATES:,} updates, seeds 0-2, the same protocol; v0 from the wide preset, v1 from "
@@ -240,7 +240,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     scores = arm_scores(results / "arm", ARM_TASKS)
     scores.to_csv(out / "arm_scores.csv", index=False)
-    figure = sections_figure(scores, out)
+    whole = [task for task, data in scores.groupby("task") if complete(data)]
+    figure = sections_figure(scores[scores["task"].isin(whole)], out)  # tasks with every algorithm's runs only
     finished = scores.groupby("task").size().to_dict()
     summary = ["# Fig. 3 at [400, 300] (AD3/RobotArm{n}-v1)", "",
                f"Finished runs per task: {finished}. Budget: {WIDE_UPDATES:,} updates per run (2.5% of Table 1's "
