@@ -14,9 +14,9 @@
   3. at 6 sections, AD3 above zero and above DDPG;
   4. TD3 diverges at 6 and 7 sections: here, the slope of its test return over the second half of the run.
 
-Words: "reproduced" when every interval the claim needs lies on its side of 0, "contradicted" when one lies on
-the other side, "partly" when some parts are reproduced and none contradicted, "not established" otherwise.
-Intervals: 95% percentile intervals of a bootstrap over seeds (rliable's, as in the other studies). Only tasks on
+Words and intervals: :mod:`benchmarks.verdicts` ("reproduced" when every interval the claim needs lies on its side
+of 0, "contradicted" when one lies on the other side, "partly" when some are reproduced and none contradicted, "not
+established" otherwise; 95% bootstrap intervals over seeds). Only tasks on
 which all five algorithms have at least two finished runs are judged; the others are listed as pending.
 """
 
@@ -39,6 +39,8 @@ if __package__ in (None, ""):
 
 from benchmarks import plots
 from benchmarks.presets import ARM_TASKS, PAPER_ALGORITHMS, WIDE_UPDATES
+from benchmarks.verdicts import complete, difference, fmt, markdown_table, mean_interval, side, word
+from benchmarks.verdicts import values as _values
 
 RESULTS = Path(__file__).resolve().parent / "results"
 #: the box study's two ends: label -> (preset folder, task)
@@ -72,43 +74,6 @@ def arm_scores(folder: Path, tasks: Sequence[str], updates: int = WIDE_UPDATES) 
                      "final_return": float(y[-plots.LAST:].mean()), "auc_return": float(y.mean()),
                      "late_slope": float(slope)})
     return pd.DataFrame(rows, columns=columns)
-
-
-def _values(scores: pd.DataFrame, algorithm: str, column: str) -> np.ndarray:
-    return scores[scores["algorithm"] == algorithm].sort_values("seed")[column].to_numpy()
-
-
-def difference(scores: pd.DataFrame, x: str, y: str, column: str = "final_return") -> tuple[float, float, float]:
-    """mean(x) - mean(y) of ``column`` with its 95% bootstrap interval (seeds resampled)."""
-    a, b = _values(scores, x, column), _values(scores, y, column)
-    return plots.pair_intervals(a[:, None], b[:, None], stats=["difference"])["difference"]
-
-
-def mean_interval(values: np.ndarray) -> tuple[float, float, float]:
-    """The mean of ``values`` (one per seed) with its 95% bootstrap interval."""
-    return plots.interval_estimates({"x": np.asarray(values, dtype=float)[:, None]}, func=np.mean)["x"]
-
-
-def side(interval: tuple[float, float, float]) -> int:
-    """+1 when the interval lies above 0, -1 below, 0 when it contains 0."""
-    return 1 if interval[1] > 0 else -1 if interval[2] < 0 else 0
-
-
-def word(sides: Sequence[int]) -> str:
-    if any(s < 0 for s in sides):
-        return "contradicted"
-    if sides and all(s > 0 for s in sides):
-        return "reproduced"
-    return "partly" if any(s > 0 for s in sides) else "not established"
-
-
-def fmt(interval: tuple[float, float, float], digits: int = 1) -> str:
-    return f"{interval[0]:+.{digits}f} [{interval[1]:+.{digits}f}, {interval[2]:+.{digits}f}]"
-
-
-def complete(scores: pd.DataFrame, algorithms: Sequence[str] = PAPER_ALGORITHMS) -> bool:
-    counts = scores.groupby("algorithm")["seed"].nunique()
-    return all(counts.get(a, 0) >= 2 for a in algorithms)
 
 
 def claim_uad3_best(scores: pd.DataFrame) -> tuple[str, str]:
@@ -163,11 +128,6 @@ def verdict_rows(scores: pd.DataFrame) -> list[dict[str, str]]:
             verdict, numbers = judge(data)
             rows.append({"claim": label, "sections": str(k), "verdict": verdict, "numbers": numbers})
     return rows
-
-
-def markdown_table(rows: list[dict[str, str]], columns: Sequence[str]) -> list[str]:
-    return ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns),
-            *("| " + " | ".join(row[c] for c in columns) + " |" for row in rows)]
 
 
 def sections_figure(scores: pd.DataFrame, out: Path, name: str = "fig3_sections.png") -> str | None:

@@ -10,6 +10,8 @@ Every run starts from the Table 1 entry of ``hyperparams/<algo>.yml`` for its ta
   medium verdicts turn on the width (Maze2, Maze3, RobotArm2), 20,000 updates per run.
 - ``arm``: Fig. 3 at the YAMLs' networks: the five paper algorithms on ``AD3/RobotArm{2..7}-v1`` (the goal box of
   the public robot-arm tutorial), the wide preset's protocol and budget; 2, 4 and 6 sections run first.
+- ``control``: Figs. 2(a), 4, 5 and 7(c) at the YAMLs' networks: the five paper algorithms on Pendulum, Acrobot,
+  MountainCar (Fig. 5, first), Maze1 and CartPole, the wide preset's protocol; 20,000 updates, CartPole more.
 - ``width``: the middle of the width study, [256, 256], for TD3, AD3, UAD3 and UDDPG on Maze3 and RobotArm2,
   with the wide preset's budget (its ends: ``medium`` at [64, 64], ``wide`` at [400, 300]).
 - ``paper``: Table 1 as it stands: full Train_num, learning starts when the memory is full, the
@@ -122,6 +124,13 @@ WIDTH_TASKS = ("AD3/Maze3-v1", "AD3/RobotArm2-v0")
 #: first half of the grid already spans the figure's range
 ARM_TASKS = tuple(f"AD3/RobotArm{k}-v1" for k in (2, 4, 6, 3, 5, 7))
 
+#: Figs. 2(a), 4, 5 and 7(c) at the networks we ship: Fig. 5's three tasks first (they never ran in another preset),
+#: Pendulum first of them (Fig. 7(c) too), then Maze1 (Fig. 2(a)) and CartPole (Fig. 4)
+CONTROL_TASKS = ("Pendulum-v1", "AD3/AcrobotContinuous-v0", "MountainCarContinuous-v0", "AD3/Maze1-v1",
+                 "AD3/CartPoleContinuous-v0")
+#: the control preset's budgets: the wide preset's, and more where Table 1's is smaller and the runs are cheap
+CONTROL_UPDATES = {**{task: WIDE_UPDATES for task in CONTROL_TASKS}, "AD3/CartPoleContinuous-v0": 40_000}
+
 #: the protocol of the presets shorter than Table 1's budget: the paper's evaluation every 500 updates with 100
 #: test episodes, 2,000 value states, learning from 1,000 transitions (Table 1 waits for a full memory)
 SHORT_PROTOCOL: dict[str, Any] = {"eval_freq": 500, "eval_episodes": 100, "n_states": 2_000, "learning_starts": 1_000}
@@ -181,6 +190,18 @@ PRESETS: dict[str, Preset] = {
         net_arch=None,
         description="Fig. 3 at the YAMLs' own networks ([400, 300]): RobotArm2-7 at v1 (the tutorial's goal box, side "
         "0.2), 20k updates (2.5% of Train_num), learning from 1,000 transitions, 2,000 value states",
+    ),
+    "control": Preset(
+        name="control",
+        algorithms=PAPER_ALGORITHMS,
+        tasks=CONTROL_TASKS,
+        seeds=(0, 1, 2),
+        updates=CONTROL_UPDATES,
+        **SHORT_PROTOCOL,
+        net_arch=None,
+        description="Figs. 2(a), 4, 5, 7(c) at the YAMLs' own networks ([400, 300]): Pendulum, Acrobot, MountainCar, "
+        "Maze1 (20k updates, 2.5% of Train_num), CartPole (40k, 40%); learning from 1,000 transitions, 2,000 value "
+        "states",
     ),
     "width": Preset(
         name="width",

@@ -76,8 +76,8 @@ SCRATCH_OUT = Path(tempfile.gettempdir()) / "sb3_ad3_benchmarks"
 #: columns of every results file, in order (info_* columns follow for tasks that have them)
 COLUMNS = [
     "algorithm", "task", "seed", "update", "timesteps", "eval_return_mean", "eval_return_std", "eval_episodes",
-    "eval_length_mean", "q_estimate", "q_true", "bias", "q1", "q2", "q_min", "bias_min", "lambda_mean",
-    "value_states", "value_states_source",
+    "eval_length_mean", "eval_terminated", "q_estimate", "q_true", "bias", "q1", "q2", "q_min", "bias_min",
+    "lambda_mean", "value_states", "value_states_source",
     "iid_q_estimate", "iid_q_true", "iid_bias", "iid_bias_min", "iid_states",
     "visited_q_estimate", "visited_q_true", "visited_bias", "visited_bias_min", "visited_states",
     "wall_s", "preset", "sb3_ad3_version", "git_commit",
@@ -313,6 +313,7 @@ def execute(preset_name: str, algorithm: str, task: str, seed: int, out: str, ov
                 "algorithm": algorithm, "task": task, "seed": seed, "update": updates, "timesteps": self.num_timesteps,
                 "eval_return_mean": ret["return_mean"], "eval_return_std": ret["return_std"],
                 "eval_episodes": preset.eval_episodes, "eval_length_mean": ret["length_mean"],
+                "eval_terminated": ret["terminated_fraction"],
                 "q_estimate": value["estimate"], "q_true": value["true_return"], "bias": value["bias"],
                 "q1": value.get("q1", ""), "q2": value.get("q2", ""), "q_min": value["q_min"],
                 "bias_min": value["bias_min"], "lambda_mean": value.get("lambda_mean", ""),

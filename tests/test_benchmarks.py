@@ -3,6 +3,7 @@
 import sys
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 import torch as th
@@ -327,3 +328,59 @@ def test_the_smoke_test_preset_writes_outside_the_repository(monkeypatch, tmp_pa
     assert "results in " + str(tmp_path / "scratch") in capsys.readouterr().out
     assert run.run_path(tmp_path / "scratch", "tiny", "td3", "Pendulum-v1", 0).exists()
     assert not (run.DEFAULT_OUT / "tiny").exists()
+
+
+def _control_run(folder, algorithm, task, seed, updates, **columns):
+    """A hand-made run's CSV: ``columns`` maps a column to its values, one per evaluation."""
+    folder.mkdir(parents=True, exist_ok=True)
+    frame = pd.DataFrame({"algorithm": algorithm, "task": task, "seed": seed, "update": updates, **columns})
+    frame.to_csv(folder / f"{algorithm}__seed{seed}.csv", index=False)
+
+
+def test_control_study_flag_counts_value_convergence_and_words(tmp_path):
+    """MountainCar: AD3 reaches the flag in 2 seeds of 3, the others never; Pendulum: every estimate settles on its
+    truth except TD3's, which keeps drifting; a run short of the budget is left out."""
+    from benchmarks import control_study as cs
+
+    updates = list(range(500, 4001, 500))
+    k = np.arange(len(updates))
+    car, pendulum = tmp_path / "control" / "MountainCarContinuous-v0", tmp_path / "control" / "Pendulum-v1"
+    for algorithm in ("ddpg", "td3", "ad3", "uad3", "uddpg"):
+        for seed in range(3):
+            reached = np.where(k >= 3 + seed, 0.4, 0.0) if algorithm == "ad3" and seed < 2 else np.zeros(len(k))
+            _control_run(car, algorithm, cs.MOUNTAINCAR, seed, updates, eval_return_mean=-20 + 100 * reached,
+                         eval_terminated=reached)
+            truth = -50.0 + 0 * k
+            estimate = truth + (8.0 * k if algorithm == "td3" else 20.0 * 0.3 ** k + 0.1 * seed)
+            value = {f"{p}{c}": v for p in ("iid_", "visited_") for c, v in
+                     (("q_estimate", estimate), ("q_true", truth), ("bias", estimate - truth))}
+            _control_run(pendulum, algorithm, cs.PENDULUM, seed, updates, bias=estimate - truth, q_estimate=estimate,
+                         q_true=truth, bias_min=0.0, eval_return_mean=(-100.0 if algorithm == "ddpg" else -50.0) + k
+                         + seed, **value)
+    _control_run(car, "ddpg", cs.MOUNTAINCAR, 3, updates[:4], eval_return_mean=0.0 * k[:4], eval_terminated=k[:4])
+    scores = cs.control_scores(tmp_path / "control", {cs.MOUNTAINCAR: 4000, cs.PENDULUM: 4000})
+    assert len(scores) == 30  # DDPG's seed 3 stopped at 2,000 updates
+    ad3 = scores[(scores["task"] == cs.MOUNTAINCAR) & (scores["algorithm"] == "ad3")].sort_values("seed")
+    assert ad3["flag_ever"].tolist() == [True, True, False]
+    assert ad3["flag_first_update"].tolist()[:2] == [2000.0, 2500.0]
+    table = "\n".join(cs.flag_table(scores))
+    assert "| AD3 | 2 of 3 | 2,000, 2,500 |" in table and "| DDPG | 0 of 3 | - |" in table
+    assert "No algorithm" not in table
+    none = scores.assign(flag_ever=False)
+    assert "No algorithm's greedy policy ever reached the flag" in "\n".join(cs.flag_table(none))
+    rows = {(r["claim"], r["task"]): r for r in cs.verdict_rows(scores)}
+    # TD3's estimate drifts by 8 per evaluation over a final level near -4: neither settled nor met
+    assert rows[("Pendulum's value estimates converge (settle)", cs.PENDULUM)]["verdict"] == "contradicted"
+    assert rows[("... to their Monte-Carlo truth", cs.PENDULUM)]["verdict"] == "contradicted"
+    on_pendulum = scores[scores["task"] == cs.PENDULUM]
+    others = on_pendulum[on_pendulum["algorithm"] != "td3"]
+    assert (others["iid_error"] < 0.01).all() and (others["visited_drift"] < 0.05).all()
+    # with TD3's estimate settled too, both parts of Fig. 7(c) hold
+    fixed = on_pendulum.copy()
+    for column in ("iid_drift", "visited_drift", "iid_error", "visited_error"):
+        fixed.loc[fixed["algorithm"] == "td3", column] = others[column].to_numpy()[:3]
+    assert cs.settle_claim(fixed)[0] == "reproduced" and cs.match_claim(fixed)[0] == "reproduced"
+    # every algorithm but DDPG at -50 + k on Pendulum: UAD3 and AD3 beat DDPG, not TD3
+    assert rows[("UAD3 and AD3 beat DDPG and TD3", cs.PENDULUM)]["verdict"] == "partly"
+    assert rows[("UAD3 beats UDDPG", cs.PENDULUM)]["verdict"] == "not established"
+    assert rows[("AD3 converges faster than DDPG and TD3", cs.MAZE1)]["verdict"] == "pending"

@@ -209,7 +209,7 @@ def test_evaluate_parallel_ignores_steps_after_an_episode_ends():
     model = TD3("MlpPolicy", _chosen_steps_env(), **SMALL)
     n, seed = 6, 7
     result = evaluate_parallel(model, make_parallel_eval_env(_chosen_steps_env, n), seed=seed, info_keys=("t", "none"))
-    returns, lengths, last_t = [], [], []
+    returns, lengths, last_t, ended = [], [], [], []
     for i in range(n):
         env = _chosen_steps_env()
         obs, _ = env.reset(seed=seed + i)
@@ -221,8 +221,12 @@ def test_evaluate_parallel_ignores_steps_after_an_episode_ends():
         returns.append(total)
         lengths.append(steps)
         last_t.append(info["t"])
+        ended.append(terminated)
     # the case in the name happens: episodes end at different steps, some terminated, some cut at 10 steps
     assert len(set(lengths)) >= 3 and min(lengths) < 10 and lengths.count(10) >= 1
+    assert 0 < sum(ended) < n  # terminated (MountainCar's flag) is told apart from the time limit's cut
+    np.testing.assert_array_equal(result["terminated"], ended)
+    assert result["terminated_fraction"] == pytest.approx(np.mean(ended))
     np.testing.assert_array_equal(result["lengths"], lengths)
     np.testing.assert_allclose(result["returns"], returns, rtol=1e-6)
     assert result["return_mean"] == pytest.approx(np.mean(returns)) and result["length_mean"] == np.mean(lengths)

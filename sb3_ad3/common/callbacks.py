@@ -83,6 +83,8 @@ def evaluate_parallel(
     """One test episode in each env of ``vec_env``, all at once, with one ``predict`` per step.
 
     Returns ``returns`` (undiscounted, one per episode), ``lengths``, ``return_mean``, ``return_std``,
+    ``length_mean``, ``terminated`` (one flag per episode: it ended by the task's own termination, not by the
+    time limit; on continuous MountainCar, the car reached the flag) and its mean ``terminated_fraction``,
     and for every key of ``info_keys`` the mean of that key in the final step's ``info`` (e.g.
     ``distance``, ``average_velocity`` of the cartpole) as ``info_<key>``. Envs that finish early
     keep being stepped (``DummyVecEnv`` resets them) but their later rewards are ignored.
@@ -96,6 +98,7 @@ def evaluate_parallel(
     returns = np.zeros(n, dtype=np.float64)
     lengths = np.zeros(n, dtype=np.int64)
     running = np.ones(n, dtype=bool)
+    terminated = np.zeros(n, dtype=bool)
     finals: dict[str, np.ndarray] = {key: np.full(n, np.nan) for key in info_keys}
     visited: list[np.ndarray] = []
     while running.any():
@@ -107,6 +110,8 @@ def evaluate_parallel(
         returns[running] += rewards[running]
         lengths[running] += 1
         for i in np.flatnonzero(running & dones):
+            # SB3's VecEnvs mark a time-limit end (truncated and not terminated) in the info
+            terminated[i] = not infos[i].get("TimeLimit.truncated", False)
             for key in info_keys:
                 if key in infos[i]:
                     finals[key][i] = float(infos[i][key])
@@ -117,6 +122,8 @@ def evaluate_parallel(
         "return_mean": float(returns.mean()),
         "return_std": float(returns.std()),
         "length_mean": float(lengths.mean()),
+        "terminated": terminated,
+        "terminated_fraction": float(terminated.mean()),
     }
     if record_observations:
         result["observations"] = np.concatenate(visited)

@@ -1,0 +1,293 @@
+"""Figs. 2(a), 4, 5 and 7(c) at the networks we ship ([400, 300]): the ``control`` preset's verdicts.
+
+    python -m benchmarks.control_study        # tables and figures in benchmarks/results/control/figures
+
+The paper's claims, each judged on the runs of one task (final return: mean of the last evaluations; AUC: mean test
+return over all evaluations, the "faster"; late jitter: the medium study's stability measure, mean absolute change
+of the test return between consecutive evaluations over the second half of the run, as a share of the task's
+return range):
+
+- Fig. 2(a): on Maze1, AD3 converges faster (AUC) than DDPG and TD3;
+- Fig. 4: on CartPole, UAD3 and AD3 converge faster (AUC) and more stably (lower late jitter) than DDPG and TD3, and
+  move the cart faster (average velocity) and farther (distance) at the end;
+- Fig. 5: UAD3 and AD3 beat DDPG and TD3 (final return) on Pendulum, Acrobot and MountainCar, and UAD3 beats UDDPG;
+  on MountainCar, how many seeds of each algorithm ever reach the flag in a test episode;
+- Fig. 7(c): Pendulum's value estimates converge: on the shared IID states and on the greedy-visited states, the
+  estimate settles (it drifts by less than :data:`SETTLED` of its final level over the second half of the run) and
+  meets its Monte-Carlo truth (within :data:`MATCHED` of it at the end). Both shares are our choice.
+
+Maze1's and CartPole's claims are judged on the ``medium`` preset's runs ([64, 64], 30,000 updates) too, beside
+the control preset's, so that the table says where the width changes a verdict. Words and intervals:
+:mod:`benchmarks.verdicts`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+
+if __package__ in (None, ""):
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from benchmarks import plots
+from benchmarks.presets import PAPER_ALGORITHMS, PRESETS
+from benchmarks.verdicts import complete, difference, fmt, markdown_table, mean_interval, side, values, word
+
+RESULTS = Path(__file__).resolve().parent / "results"
+MAZE1, CARTPOLE = "AD3/Maze1-v1", "AD3/CartPoleContinuous-v0"
+PENDULUM, ACROBOT, MOUNTAINCAR = "Pendulum-v1", "AD3/AcrobotContinuous-v0", "MountainCarContinuous-v0"
+#: our choice: an estimate has settled when it drifts by less than this share of its final level over the second
+#: half of the run
+SETTLED = 0.10
+#: our choice: an estimate meets its Monte-Carlo truth when it is within this share of it at the end
+MATCHED = 0.10
+#: the state sets of Fig. 7(c): (column prefix, label)
+VALUE_SETS = (("iid_", "IID model states"), ("visited_", "greedy-visited states"))
+
+
+def _final(data: pd.DataFrame, column: str) -> float:
+    if column not in data or data[column].isna().all():
+        return float("nan")
+    return float(data[column].to_numpy(dtype=float)[-plots.LAST:].mean())
+
+
+def _drift(data: pd.DataFrame, column: str) -> float:
+    """The least-squares change of ``column`` over the second half of the run, as a share of its final level."""
+    if column not in data or data[column].isna().all():
+        return float("nan")
+    x, y = data["update"].to_numpy(dtype=float), data[column].to_numpy(dtype=float)
+    late = x >= x.max() / 2
+    if late.sum() < 3:
+        return float("nan")
+    change = np.polyfit(x[late], y[late], 1)[0] * (x.max() - x[late].min())
+    return float(abs(change) / max(abs(_final(data, column)), 1e-12))
+
+
+def control_scores(folder: Path, updates: dict[str, int]) -> pd.DataFrame:
+    """One row per finished run of the tasks in ``updates`` (those that reached their task's budget) under
+    ``folder``: :func:`benchmarks.plots.run_scores`'s columns, and
+
+    - ``flag_ever``, ``flag_first_update``, ``final_terminated``: whether any test episode ended by the task's own
+      termination (MountainCar: reached the flag), the first update at which one did, and the share of the last
+      evaluations' episodes that did (runs without ``eval_terminated``: NaN);
+    - per state set of :data:`VALUE_SETS`, ``<set>drift`` (:func:`_drift` of the estimate) and ``<set>error``
+      (|estimate - true| / |true| at the end)."""
+    if not plots.finished_runs(folder):
+        return pd.DataFrame()
+    frame = plots.load_results([folder])
+    frame = frame[frame["task"].isin(list(updates))]
+    frame = frame[frame["update"] <= frame["task"].map(updates)]
+    whole = frame.groupby(["algorithm", "task", "seed"])["update"].transform("max") == frame["task"].map(updates)
+    frame = frame[whole]
+    if frame.empty:
+        return pd.DataFrame()
+    scores = plots.run_scores(frame)
+    extra = []
+    for (algorithm, task, seed), data in frame.groupby(["algorithm", "task", "seed"]):
+        data = data.sort_values("update")
+        row = {"algorithm": algorithm, "task": task, "seed": seed}
+        if "eval_terminated" in data and data["eval_terminated"].notna().any():
+            reached = data["eval_terminated"].to_numpy(dtype=float) > 0
+            row.update(flag_ever=bool(reached.any()), final_terminated=_final(data, "eval_terminated"),
+                       flag_first_update=float(data["update"].to_numpy()[reached][0]) if reached.any() else np.nan)
+        for prefix, _ in VALUE_SETS:
+            estimate, truth = _final(data, f"{prefix}q_estimate"), _final(data, f"{prefix}q_true")
+            row[f"{prefix}drift"] = _drift(data, f"{prefix}q_estimate")
+            row[f"{prefix}error"] = abs(estimate - truth) / max(abs(truth), 1e-12)
+        extra.append(row)
+    return scores.merge(pd.DataFrame(extra), on=["algorithm", "task", "seed"], how="left")
+
+
+def pairs_claim(xs: Sequence[str], ys: Sequence[str], column: str, label: str, lower_is_better: bool = False
+                ) -> Callable[[pd.DataFrame], tuple[str, str]]:
+    """A claim that every algorithm of ``xs`` is above every one of ``ys`` in ``column`` (below, with
+    ``lower_is_better``)."""
+
+    def judge(scores: pd.DataFrame) -> tuple[str, str]:
+        sides, parts = [], []
+        for x in xs:
+            for y in ys:
+                d = difference(scores, x, y, column)
+                sides.append(-side(d) if lower_is_better else side(d))
+                parts.append(f"{plots.LABELS[x]} - {plots.LABELS[y]} {fmt(d, 3 if abs(d[0]) < 1 else 1)}")
+        levels = ", ".join(f"{plots.LABELS[a]} {values(scores, a, column).mean():.3g}" for a in (*xs, *ys))
+        return word(sides), f"{label}: {levels}; " + "; ".join(parts)
+
+    return judge
+
+
+def settle_claim(scores: pd.DataFrame) -> tuple[str, str]:
+    """Fig. 7(c), first half: every algorithm's estimate drifts by less than SETTLED over the second half."""
+    sides, parts = [], []
+    for prefix, label in VALUE_SETS:
+        cells = []
+        for algorithm in PAPER_ALGORITHMS:
+            drift = mean_interval(values(scores, algorithm, f"{prefix}drift"))
+            sides.append(side((SETTLED - drift[0], SETTLED - drift[2], SETTLED - drift[1])))
+            cells.append(f"{plots.LABELS[algorithm]} {drift[0]:.2f} [{drift[1]:.2f}, {drift[2]:.2f}]")
+        parts.append(f"{label}: " + ", ".join(cells))
+    return word(sides), f"drift over the 2nd half / final estimate (settled below {SETTLED:.2f}): " + "; ".join(parts)
+
+
+def match_claim(scores: pd.DataFrame) -> tuple[str, str]:
+    """Fig. 7(c), second half: every algorithm's final estimate is within MATCHED of its Monte-Carlo truth."""
+    sides, parts = [], []
+    for prefix, label in VALUE_SETS:
+        cells = []
+        for algorithm in PAPER_ALGORITHMS:
+            error = mean_interval(values(scores, algorithm, f"{prefix}error"))
+            sides.append(side((MATCHED - error[0], MATCHED - error[2], MATCHED - error[1])))
+            bias = values(scores, algorithm, f"final_bias_{prefix[:-1]}").mean()
+            cells.append(f"{plots.LABELS[algorithm]} {error[0]:.2f} [{error[1]:.2f}, {error[2]:.2f}] "
+                         f"(bias {bias:+.2f})")
+        parts.append(f"{label}: " + ", ".join(cells))
+    return word(sides), f"abs(estimate - true) / abs(true) at the end (met below {MATCHED:.2f}): " + "; ".join(parts)
+
+
+FAST, BASELINES = ("uad3", "ad3"), ("ddpg", "td3")
+#: the paper's claims: (figure, claim, task, judge)
+CLAIMS: tuple[tuple[str, str, str, Callable[[pd.DataFrame], tuple[str, str]]], ...] = (
+    ("2(a)", "AD3 converges faster than DDPG and TD3", MAZE1, pairs_claim(("ad3",), BASELINES, "auc_return", "AUC")),
+    ("4(a)", "UAD3 and AD3 converge faster than DDPG and TD3", CARTPOLE,
+     pairs_claim(FAST, BASELINES, "auc_return", "AUC")),
+    ("4(a)", "UAD3 and AD3 converge more stably than DDPG and TD3", CARTPOLE,
+     pairs_claim(FAST, BASELINES, "late_jitter", "late jitter (lower is stabler)", lower_is_better=True)),
+    ("4(b)", "UAD3 and AD3 move the cart faster", CARTPOLE,
+     pairs_claim(FAST, BASELINES, "final_info_average_velocity", "final average velocity")),
+    ("4(c)", "UAD3 and AD3 move the cart farther", CARTPOLE,
+     pairs_claim(FAST, BASELINES, "final_info_distance", "final distance")),
+    *((figure, claim, task, judge) for task, figure in ((PENDULUM, "5(a)"), (ACROBOT, "5(b)"), (MOUNTAINCAR, "5(c)"))
+      for claim, judge in (("UAD3 and AD3 beat DDPG and TD3", pairs_claim(FAST, BASELINES, "final_return", "final")),
+                           ("UAD3 beats UDDPG", pairs_claim(("uad3",), ("uddpg",), "final_return", "final")))),
+    ("7(c)", "Pendulum's value estimates converge (settle)", PENDULUM, settle_claim),
+    ("7(c)", "... to their Monte-Carlo truth", PENDULUM, match_claim),
+)
+
+
+def verdict_rows(scores: pd.DataFrame, tasks: Sequence[str] | None = None) -> list[dict[str, str]]:
+    """One row per claim (of ``tasks``, default all): figure, claim, task, verdict and numbers, or "pending"."""
+    rows = []
+    for figure, claim, task, judge in CLAIMS:
+        if tasks is not None and task not in tasks:
+            continue
+        data = scores[scores["task"] == task] if not scores.empty else scores
+        if data.empty or not complete(data):
+            verdict, numbers = "pending", "runs not finished"
+        else:
+            verdict, numbers = judge(data)
+        rows.append({"figure": figure, "claim": claim, "task": task, "verdict": verdict, "numbers": numbers})
+    return rows
+
+
+def flag_table(scores: pd.DataFrame) -> list[str]:
+    """MountainCar: per algorithm, the seeds whose greedy policy ever reached the flag in a test episode."""
+    data = scores[scores["task"] == MOUNTAINCAR] if not scores.empty else scores
+    if data.empty or "flag_ever" not in data:
+        return ["MountainCar: runs not finished."]
+    rows = []
+    for algorithm in [a for a in plots.ORDER if a in set(data["algorithm"])]:
+        runs = data[data["algorithm"] == algorithm]
+        first = runs["flag_first_update"].dropna()
+        rows.append({"algorithm": plots.LABELS[algorithm],
+                     "seeds that ever reach the flag": f"{int(runs['flag_ever'].sum())} of {len(runs)}",
+                     "first update it does (per such seed)": ", ".join(f"{int(u):,}" for u in sorted(first)) or "-",
+                     "share of the last evaluations' episodes at the flag": f"{runs['final_terminated'].mean():.2f}",
+                     "final return": f"{runs['final_return'].mean():.1f}"})
+    lines = markdown_table(rows, list(rows[0]))
+    if not data["flag_ever"].any():
+        lines += ["", "No algorithm's greedy policy ever reached the flag in a test episode, in any seed."]
+    return lines
+
+
+def value_figure(frame: pd.DataFrame, out: Path, name: str = "fig7c_pendulum.png") -> str | None:
+    """Fig. 7(c)'s shape: Pendulum's value estimate (solid) and its Monte-Carlo truth (dashed) against update
+    periods, on the IID states and on the greedy-visited states."""
+    data = frame[frame["task"] == PENDULUM]
+    if data.empty or "iid_q_estimate" not in data:
+        return None
+    fig, axes = plt.subplots(1, len(VALUE_SETS), figsize=(10.4, 3.8), sharey=True)
+    for ax, (prefix, label) in zip(axes, VALUE_SETS, strict=True):
+        for algorithm in plots._algorithms(data):
+            plots._band(ax, data, f"{prefix}q_estimate", algorithm)
+            plots._band(ax, data, f"{prefix}q_true", algorithm, linestyle="--", label="")
+        ax.set_title(f"Pendulum-v1, {label}: estimate (solid), Monte-Carlo (dashed)", fontsize=9)
+        ax.set_xlabel(f"update periods ({plots.PERIOD} updates)")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("value")
+    axes[0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / name, dpi=110)
+    plt.close(fig)
+    return name
+
+
+def flag_figure(frame: pd.DataFrame, out: Path, name: str = "mountaincar_flag.png") -> str | None:
+    """The share of MountainCar's test episodes that reach the flag, against update periods."""
+    data = frame[frame["task"] == MOUNTAINCAR]
+    if data.empty or "eval_terminated" not in data:
+        return None
+    fig, ax = plt.subplots(figsize=(5.6, 3.6))
+    for algorithm in plots._algorithms(data):
+        plots._band(ax, data, "eval_terminated", algorithm)
+    ax.set_ylim(-0.05, 1.05)
+    ax.set_title("MountainCarContinuous-v0: test episodes that reach the flag", fontsize=9)
+    ax.set_xlabel(f"update periods ({plots.PERIOD} updates)")
+    ax.set_ylabel("share of the 100 test episodes")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / name, dpi=110)
+    plt.close(fig)
+    return name
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--results", default=str(RESULTS), help="folder holding the presets' results folders")
+    parser.add_argument("--out", default=None, help="default <results>/control/figures")
+    args = parser.parse_args(argv)
+    results = Path(args.results)
+    out = Path(args.out) if args.out else results / "control" / "figures"
+    out.mkdir(parents=True, exist_ok=True)
+    control, medium = PRESETS["control"], PRESETS["medium"]
+    scores = control_scores(results / "control", control.updates)
+    scores.to_csv(out / "control_scores.csv", index=False)
+    rows = verdict_rows(scores)
+    narrow = control_scores(results / "medium", {t: medium.updates[t] for t in (MAZE1, CARTPOLE)})
+    at_medium = {(r["claim"], r["task"]): r for r in verdict_rows(narrow, (MAZE1, CARTPOLE))}
+    for row in rows:
+        other = at_medium.get((row["claim"], row["task"]))
+        row["at [64, 64] (medium)"] = other["verdict"] if other else "-"
+    finished = scores.groupby("task").size().to_dict() if not scores.empty else {}
+    budgets = ", ".join(f"{task} {n:,}" for task, n in control.updates.items())
+    lines = ["# Figs. 2(a), 4, 5 and 7(c) at [400, 300]", "",
+             f"Finished runs per task: {finished}. Updates per run: {budgets}. The medium column judges the same "
+             f"claim on the medium preset's runs ([64, 64], {medium.updates[MAZE1]:,} updates).", "",
+             *markdown_table(rows, ["figure", "claim", "task", "verdict", "at [64, 64] (medium)", "numbers"]), "",
+             "## MountainCar: the flag", "", *flag_table(scores), ""]
+    if not narrow.empty:
+        lines += ["## The same claims at [64, 64] (medium preset)", "",
+                  *markdown_table(list(at_medium.values()), ["figure", "claim", "task", "verdict", "numbers"]), ""]
+    figures = []
+    if plots.finished_runs(results / "control"):
+        frame = plots.load_results([results / "control"])
+        figures = [*plots.learning_curves(frame, out), value_figure(frame, out), flag_figure(frame, out)]
+    figures = [f for f in figures if f]
+    if figures:
+        lines += ["Figures: " + ", ".join(f"`{f}`" for f in figures) + ".", ""]
+    (out / "verdicts.md").write_text("\n".join(lines))
+    print(f"wrote verdicts.md and {len(figures)} figures in {out} ({len(scores)} control runs)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
