@@ -55,3 +55,18 @@ def test_unbiased_algorithms_refuse_a_positional_buffer_size():
             cls("MlpPolicy", env, 1e-3, 1000)
         model = cls("MlpPolicy", env, 2e-3, n_samples=8, device="cpu")
         assert model.learning_rate == 2e-3 and model.n_samples == model.batch_size == 8
+
+
+def test_a_number_of_agents_in_the_learning_rate_slot_is_pointed_out():
+    """``UAD3("MlpPolicy", env, 100)`` once meant 100 virtual agents; now 100 is the learning rate, and a warning at
+    the user's line says how to pass ``n_samples``. A usual learning rate raises nothing."""
+    import warnings
+
+    env = gym.make("Pendulum-v1")
+    for cls in (UAD3, UTD3, UDDPG):
+        with pytest.warns(UserWarning, match=r"n_samples=100\)") as record:
+            model = cls("MlpPolicy", env, 100, device="cpu")
+        assert model.learning_rate == 100 and record[0].filename == __file__
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            cls("MlpPolicy", env, 0.5, n_samples=8, device="cpu")

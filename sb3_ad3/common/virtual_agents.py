@@ -30,7 +30,7 @@ from stable_baselines3.common.noise import ActionNoise, NormalActionNoise, Vecto
 from stable_baselines3.common.type_aliases import MaybeCallback, ReplayBufferSamples, RolloutReturn, TrainFreq
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
-from sb3_ad3.common.checks import check_hyperparameters, check_saved_by, continuous_actions_only
+from sb3_ad3.common.checks import check_hyperparameters, check_saved_by, continuous_actions_only, warn_user
 from sb3_ad3.common.noise import DecayingNormalActionNoise, record_noise_std, set_noise_num_updates
 from sb3_ad3.envs.batched import BatchedModel, NoBatchedModelError, get_batched_model
 
@@ -118,6 +118,11 @@ class VirtualAgentsMixin:
         host's own keywords (tau, gamma, action_noise, ...); they are checked here, whatever the host."""
         check_n_samples(n_samples)
         check_hyperparameters(learning_rate=learning_rate, **{k: host_kwargs[k] for k in _CHECKED if k in host_kwargs})
+        if isinstance(learning_rate, (int, float)) and learning_rate >= 1:
+            # n_samples used to be the third positional parameter; the slot is TD3's learning_rate now
+            warn_user(f"learning_rate={learning_rate!r} is the third positional parameter, as in TD3; if it was meant "
+                      f"as the number of virtual agents, pass it by keyword: {type(self).__name__}(policy, env, "
+                      f"n_samples={learning_rate!r})")
         with continuous_actions_only(type(self).__name__):
             super().__init__(  # type: ignore[call-arg]
                 policy,
