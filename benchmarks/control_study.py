@@ -16,8 +16,9 @@ return range):
   estimate settles (it drifts by less than :data:`SETTLED` of its final level over the second half of the run) and
   meets its Monte-Carlo truth (within :data:`MATCHED` of it at the end). Both shares are our choice.
 
-Maze1's and CartPole's claims are judged on the ``medium`` preset's runs ([64, 64], 30,000 updates) too, beside
-the control preset's, so that the table says where the width changes a verdict. Words and intervals:
+Maze1's and CartPole's claims are judged on the ``medium`` preset's runs ([64, 64]) too, beside the control
+preset's, at the control preset's budgets (Maze1: the medium runs' first 20,000 of their 30,000 updates; CartPole:
+30,000 in both), so that the table says where the width changes a verdict. Words and intervals:
 :mod:`benchmarks.verdicts`.
 """
 
@@ -118,7 +119,7 @@ def pairs_claim(xs: Sequence[str], ys: Sequence[str], column: str, label: str, l
             for y in ys:
                 d = difference(scores, x, y, column)
                 sides.append(-side(d) if lower_is_better else side(d))
-                parts.append(f"{plots.LABELS[x]} - {plots.LABELS[y]} {fmt(d, 3 if abs(d[0]) < 1 else 1)}")
+                parts.append(f"{plots.LABELS[x]} - {plots.LABELS[y]} {fmt(d, 3 if max(map(abs, d)) < 1 else 1)}")
         levels = ", ".join(f"{plots.LABELS[a]} {values(scores, a, column).mean():.3g}" for a in (*xs, *ys))
         return word(sides), f"{label}: {levels}; " + "; ".join(parts)
 
@@ -262,7 +263,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     scores = control_scores(results / "control", control.updates)
     scores.to_csv(out / "control_scores.csv", index=False)
     rows = verdict_rows(scores)
-    narrow = control_scores(results / "medium", {t: medium.updates[t] for t in (MAZE1, CARTPOLE)})
+    # the medium runs at the control preset's budgets: the same updates, another width
+    same = {task: min(medium.updates[task], control.updates[task]) for task in (MAZE1, CARTPOLE)}
+    narrow = control_scores(results / "medium", same)
     at_medium = {(r["claim"], r["task"]): r for r in verdict_rows(narrow, (MAZE1, CARTPOLE))}
     for row in rows:
         other = at_medium.get((row["claim"], row["task"]))
@@ -271,11 +274,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     budgets = ", ".join(f"{task} {n:,}" for task, n in control.updates.items())
     lines = ["# Figs. 2(a), 4, 5 and 7(c) at [400, 300]", "",
              f"Finished runs per task: {finished}. Updates per run: {budgets}. The medium column judges the same "
-             f"claim on the medium preset's runs ([64, 64], {medium.updates[MAZE1]:,} updates).", "",
+             "claim on the medium preset's runs ([64, 64]) at the same number of updates (Maze1: their first "
+             f"{control.updates[MAZE1]:,}).", "",
              *markdown_table(rows, ["figure", "claim", "task", "verdict", "at [64, 64] (medium)", "numbers"]), "",
              "## MountainCar: the flag", "", *flag_table(scores), ""]
     if not narrow.empty:
-        lines += ["## The same claims at [64, 64] (medium preset)", "",
+        lines += ["## The same claims at [64, 64] (medium preset, the same updates)", "",
                   *markdown_table(list(at_medium.values()), ["figure", "claim", "task", "verdict", "numbers"]), ""]
     figures = []
     if plots.finished_runs(results / "control"):

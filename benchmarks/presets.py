@@ -11,7 +11,7 @@ Every run starts from the Table 1 entry of ``hyperparams/<algo>.yml`` for its ta
 - ``arm``: Fig. 3 at the YAMLs' networks: the five paper algorithms on ``AD3/RobotArm{2..7}-v1`` (the goal box of
   the public robot-arm tutorial), the wide preset's protocol and budget; 2, 4 and 6 sections run first.
 - ``control``: Figs. 2(a), 4, 5 and 7(c) at the YAMLs' networks: the five paper algorithms on Pendulum, Acrobot,
-  MountainCar (Fig. 5, first), Maze1 and CartPole, the wide preset's protocol; 20,000 updates, CartPole more.
+  MountainCar (Fig. 5, first), Maze1 and CartPole, the wide preset's protocol; 20,000 updates, CartPole 30,000.
 - ``width``: the middle of the width study, [256, 256], for TD3, AD3, UAD3 and UDDPG on Maze3 and RobotArm2,
   with the wide preset's budget (its ends: ``medium`` at [64, 64], ``wide`` at [400, 300]).
 - ``paper``: Table 1 as it stands: full Train_num, learning starts when the memory is full, the
@@ -128,8 +128,10 @@ ARM_TASKS = tuple(f"AD3/RobotArm{k}-v1" for k in (2, 4, 6, 3, 5, 7))
 #: Pendulum first of them (Fig. 7(c) too), then Maze1 (Fig. 2(a)) and CartPole (Fig. 4)
 CONTROL_TASKS = ("Pendulum-v1", "AD3/AcrobotContinuous-v0", "MountainCarContinuous-v0", "AD3/Maze1-v1",
                  "AD3/CartPoleContinuous-v0")
-#: the control preset's budgets: the wide preset's, and more where Table 1's is smaller and the runs are cheap
-CONTROL_UPDATES = {**{task: WIDE_UPDATES for task in CONTROL_TASKS}, "AD3/CartPoleContinuous-v0": 40_000}
+#: the control preset's budgets: the wide preset's; CartPole (Table 1's Train_num 100,000, not 800,000) the medium
+#: preset's 30,000, so that its medium verdicts differ from these in the width alone (measured slice: a CartPole
+#: update costs what the other tasks' do, and its test episodes grow to Runout's 1,000 steps as the pole stays up)
+CONTROL_UPDATES = {**{task: WIDE_UPDATES for task in CONTROL_TASKS}, "AD3/CartPoleContinuous-v0": 30_000}
 
 #: the protocol of the presets shorter than Table 1's budget: the paper's evaluation every 500 updates with 100
 #: test episodes, 2,000 value states, learning from 1,000 transitions (Table 1 waits for a full memory)
@@ -200,7 +202,7 @@ PRESETS: dict[str, Preset] = {
         **SHORT_PROTOCOL,
         net_arch=None,
         description="Figs. 2(a), 4, 5, 7(c) at the YAMLs' own networks ([400, 300]): Pendulum, Acrobot, MountainCar, "
-        "Maze1 (20k updates, 2.5% of Train_num), CartPole (40k, 40%); learning from 1,000 transitions, 2,000 value "
+        "Maze1 (20k updates, 2.5% of Train_num), CartPole (30k, 30%); learning from 1,000 transitions, 2,000 value "
         "states",
     ),
     "width": Preset(

@@ -286,6 +286,22 @@ def test_runs_start_task_by_task_longest_first_within_a_task():
     assert set(first[:6]) == {"ad3", "uad3"} and set(first[6:]) == {"ddpg", "td3", "uddpg"}  # longest first
 
 
+
+def test_control_preset_runs_figs_2a_4_5_7c_task_by_task():
+    preset = PRESETS["control"]
+    runs = preset.grid()
+    assert len(runs) == 75 and set(preset.algorithms) == {"ddpg", "td3", "ad3", "uad3", "uddpg"}
+    assert set(preset.tasks) == {"AD3/Maze1-v1", "AD3/CartPoleContinuous-v0", "Pendulum-v1",
+                                 "AD3/AcrobotContinuous-v0", "MountainCarContinuous-v0"}
+    order = run.execution_order(runs, preset.tasks, preset.updates)
+    tasks = [task for _, task, _ in order]
+    assert list(dict.fromkeys(tasks)) == list(preset.tasks) and tasks == sorted(tasks, key=list(preset.tasks).index)
+    assert tasks[0] == "Pendulum-v1"  # Fig. 5 (and 7(c)) first: they never ran in another preset
+    assert preset.updates["AD3/CartPoleContinuous-v0"] == 30_000 == PRESETS["medium"].updates[tasks[-1]]
+    for task in preset.tasks:
+        settings = run_settings(preset, "ad3", task)
+        assert settings["policy_kwargs"]["net_arch"] == [400, 300] and settings["learning_starts"] == 1_000
+
 def test_arm_study_scores_and_verdict_words(tmp_path):
     """Hand-made runs: UAD3 far above the rest, TD3 rising then falling; the words follow the intervals."""
     from benchmarks import arm_study
