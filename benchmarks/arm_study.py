@@ -22,7 +22,6 @@ which all five algorithms have at least two finished runs are judged; the others
 
 from __future__ import annotations
 
-import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -39,10 +38,9 @@ if __package__ in (None, ""):
 
 from benchmarks import plots
 from benchmarks.presets import ARM_TASKS, PAPER_ALGORITHMS, WIDE_UPDATES
-from benchmarks.verdicts import complete, difference, fmt, markdown_table, mean_interval, side, word
+from benchmarks.verdicts import complete, difference, fmt, markdown_table, mean_interval, side, study_folders, word
 from benchmarks.verdicts import values as _values
 
-RESULTS = Path(__file__).resolve().parent / "results"
 #: the box study's two ends: label -> (preset folder, task)
 BOXES = {"v0 (side 0.1)": ("wide", "AD3/RobotArm2-v0"), "v1 (side 0.2)": ("arm", "AD3/RobotArm2-v1")}
 #: updates per 10,000: the unit of the late slope
@@ -191,13 +189,7 @@ def box_study(results: Path, out: Path) -> list[str]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--results", default=str(RESULTS), help="folder holding the presets' results folders")
-    parser.add_argument("--out", default=None, help="default <results>/arm/figures")
-    args = parser.parse_args(argv)
-    results = Path(args.results)
-    out = Path(args.out) if args.out else results / "arm" / "figures"
-    out.mkdir(parents=True, exist_ok=True)
+    results, out = study_folders(__doc__, "arm", argv)
     scores = arm_scores(results / "arm", ARM_TASKS)
     scores.to_csv(out / "arm_scores.csv", index=False)
     whole = [task for task, data in scores.groupby("task") if complete(data)]

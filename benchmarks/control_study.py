@@ -24,7 +24,6 @@ preset's, at the control preset's budgets (Maze1: the medium runs' first 20,000 
 
 from __future__ import annotations
 
-import argparse
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -39,11 +38,10 @@ import pandas as pd
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from benchmarks import plots
+from benchmarks import plots, verdicts
 from benchmarks.presets import PAPER_ALGORITHMS, PRESETS
 from benchmarks.verdicts import complete, difference, fmt, markdown_table, mean_interval, side, values, word
 
-RESULTS = Path(__file__).resolve().parent / "results"
 MAZE1, CARTPOLE = "AD3/Maze1-v1", "AD3/CartPoleContinuous-v0"
 PENDULUM, ACROBOT, MOUNTAINCAR = "Pendulum-v1", "AD3/AcrobotContinuous-v0", "MountainCarContinuous-v0"
 #: our choice: an estimate has settled when it drifts by less than this share of its final level over the second
@@ -126,32 +124,30 @@ def pairs_claim(xs: Sequence[str], ys: Sequence[str], column: str, label: str, l
     return judge
 
 
-def settle_claim(scores: pd.DataFrame) -> tuple[str, str]:
-    """Fig. 7(c), first half: every algorithm's estimate drifts by less than SETTLED over the second half."""
-    sides, parts = [], []
-    for prefix, label in VALUE_SETS:
-        cells = []
-        for algorithm in PAPER_ALGORITHMS:
-            drift = mean_interval(values(scores, algorithm, f"{prefix}drift"))
-            sides.append(side((SETTLED - drift[0], SETTLED - drift[2], SETTLED - drift[1])))
-            cells.append(f"{plots.LABELS[algorithm]} {drift[0]:.2f} [{drift[1]:.2f}, {drift[2]:.2f}]")
-        parts.append(f"{label}: " + ", ".join(cells))
-    return word(sides), f"drift over the 2nd half / final estimate (settled below {SETTLED:.2f}): " + "; ".join(parts)
+def _below_claim(column: str, threshold: float, measure: str, bias: bool = False
+                 ) -> Callable[[pd.DataFrame], tuple[str, str]]:
+    """A claim that every algorithm's ``<set>column`` lies below ``threshold`` on both state sets of
+    :data:`VALUE_SETS` (the mean over seeds, with its interval; with ``bias``, each algorithm's final bias too)."""
+
+    def judge(scores: pd.DataFrame) -> tuple[str, str]:
+        sides, parts = [], []
+        for prefix, label in VALUE_SETS:
+            cells = []
+            for algorithm in PAPER_ALGORITHMS:
+                point, low, high = mean_interval(values(scores, algorithm, f"{prefix}{column}"))
+                sides.append(side((threshold - point, threshold - high, threshold - low)))
+                extra = f" (bias {values(scores, algorithm, f'final_bias_{prefix[:-1]}').mean():+.2f})" if bias else ""
+                cells.append(f"{plots.LABELS[algorithm]} {point:.2f} [{low:.2f}, {high:.2f}]{extra}")
+            parts.append(f"{label}: " + ", ".join(cells))
+        return word(sides), f"{measure} (below {threshold:.2f}): " + "; ".join(parts)
+
+    return judge
 
 
-def match_claim(scores: pd.DataFrame) -> tuple[str, str]:
-    """Fig. 7(c), second half: every algorithm's final estimate is within MATCHED of its Monte-Carlo truth."""
-    sides, parts = [], []
-    for prefix, label in VALUE_SETS:
-        cells = []
-        for algorithm in PAPER_ALGORITHMS:
-            error = mean_interval(values(scores, algorithm, f"{prefix}error"))
-            sides.append(side((MATCHED - error[0], MATCHED - error[2], MATCHED - error[1])))
-            bias = values(scores, algorithm, f"final_bias_{prefix[:-1]}").mean()
-            cells.append(f"{plots.LABELS[algorithm]} {error[0]:.2f} [{error[1]:.2f}, {error[2]:.2f}] "
-                         f"(bias {bias:+.2f})")
-        parts.append(f"{label}: " + ", ".join(cells))
-    return word(sides), f"abs(estimate - true) / abs(true) at the end (met below {MATCHED:.2f}): " + "; ".join(parts)
+#: Fig. 7(c), first half: every algorithm's estimate drifts by less than SETTLED over the second half of the run
+settle_claim = _below_claim("drift", SETTLED, "drift of the estimate over the 2nd half / final estimate")
+#: Fig. 7(c), second half: every algorithm's final estimate is within MATCHED of its Monte-Carlo truth
+match_claim = _below_claim("error", MATCHED, "abs(estimate - true) / abs(true) at the end", bias=True)
 
 
 FAST, BASELINES = ("uad3", "ad3"), ("ddpg", "td3")
@@ -252,13 +248,7 @@ def flag_figure(frame: pd.DataFrame, out: Path, name: str = "mountaincar_flag.pn
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--results", default=str(RESULTS), help="folder holding the presets' results folders")
-    parser.add_argument("--out", default=None, help="default <results>/control/figures")
-    args = parser.parse_args(argv)
-    results = Path(args.results)
-    out = Path(args.out) if args.out else results / "control" / "figures"
-    out.mkdir(parents=True, exist_ok=True)
+    results, out = verdicts.study_folders(__doc__, "control", argv)
     control, medium = PRESETS["control"], PRESETS["medium"]
     scores = control_scores(results / "control", control.updates)
     scores.to_csv(out / "control_scores.csv", index=False)

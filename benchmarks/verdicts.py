@@ -8,7 +8,9 @@ of 0, "contradicted" when one lies on the other side, "partly" when some parts a
 
 from __future__ import annotations
 
+import argparse
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -60,3 +62,19 @@ def complete(scores: pd.DataFrame, algorithms: Sequence[str] = PAPER_ALGORITHMS)
 def markdown_table(rows: list[dict[str, str]], columns: Sequence[str]) -> list[str]:
     return ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns),
             *("| " + " | ".join(row[c] for c in columns) + " |" for row in rows)]
+
+
+RESULTS = Path(__file__).resolve().parent / "results"
+
+
+def study_folders(description: str, preset: str, argv: Sequence[str] | None = None) -> tuple[Path, Path]:
+    """A study's command line (``--results``, ``--out``): the folder holding the presets' results folders, and
+    the study's output folder (default ``<results>/<preset>/figures``, created)."""
+    parser = argparse.ArgumentParser(description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--results", default=str(RESULTS), help="folder holding the presets' results folders")
+    parser.add_argument("--out", default=None, help=f"default <results>/{preset}/figures")
+    args = parser.parse_args(argv)
+    results = Path(args.results)
+    out = Path(args.out) if args.out else results / preset / "figures"
+    out.mkdir(parents=True, exist_ok=True)
+    return results, out

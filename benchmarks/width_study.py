@@ -9,7 +9,6 @@ Its three ends are three presets with identical settings but the networks (see `
 
 from __future__ import annotations
 
-import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -19,20 +18,14 @@ if __package__ in (None, ""):
 
 from benchmarks import plots
 from benchmarks.presets import PRESETS, WIDE_UPDATES, WIDTH_TASKS
+from benchmarks.verdicts import study_folders
 
-RESULTS = Path(__file__).resolve().parent / "results"
 #: width label -> the preset that ran it
 WIDTHS = {"[64, 64]": "medium", "[256, 256]": "width", "[400, 300]": "wide"}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--results", default=str(RESULTS), help="folder holding the presets' results folders")
-    parser.add_argument("--out", default=None, help="default <results>/width/figures")
-    args = parser.parse_args(argv)
-    results = Path(args.results)
-    out = Path(args.out) if args.out else results / "width" / "figures"
-    out.mkdir(parents=True, exist_ok=True)
+    results, out = study_folders(__doc__, "width", argv)
     # the widths whose preset has finished runs (the figures folder lives in the width preset's own folder)
     folders = {label: [results / preset] for label, preset in WIDTHS.items() if plots.finished_runs(results / preset)}
     scores = plots.width_scores(folders, WIDTH_TASKS, PRESETS["width"].algorithms, WIDE_UPDATES)
