@@ -351,3 +351,28 @@ def test_evaluate_parallel_records_the_visited_observations():
     first = vec.reset()
     np.testing.assert_array_equal(result["observations"][:3], first)  # the first step's observations
     assert "observations" not in evaluate_parallel(model, vec, seed=5)
+
+
+class _PushWithTheVelocity:
+    """A hand-made MountainCar controller: full force in the direction the car moves (right when at rest). It
+    reaches the flag from every start within Runout's 500 steps."""
+
+    def get_vec_normalize_env(self):
+        return None
+
+    def predict(self, obs, deterministic=True):
+        return np.where(obs[:, 1:2] >= 0, 1.0, -1.0).astype(np.float32), None
+
+
+class _Still(_PushWithTheVelocity):
+    def predict(self, obs, deterministic=True):
+        return np.zeros((len(obs), 1), np.float32), None
+
+
+def test_evaluate_parallel_counts_mountaincars_at_the_flag():
+    vec_env = make_parallel_eval_env(lambda: make_eval_env("MountainCarContinuous-v0"), 4)
+    reached = evaluate_parallel(_PushWithTheVelocity(), vec_env, seed=3)
+    assert reached["terminated"].all() and reached["terminated_fraction"] == 1.0
+    assert (reached["lengths"] < 500).all() and (reached["returns"] > 0).all()  # +100 at the flag
+    still = evaluate_parallel(_Still(), vec_env, seed=3)
+    assert not still["terminated"].any() and (still["lengths"] == 500).all()  # cut by Runout, not at the flag
