@@ -151,9 +151,7 @@ def sections_figure(scores: pd.DataFrame, out: Path, name: str = "fig3_sections.
                  fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out / name, dpi=110)
-    plt.close(fig)
+    plots.save_figure(fig, out / name)
     return name
 
 

@@ -221,9 +221,7 @@ def value_figure(frame: pd.DataFrame, out: Path, name: str = "fig7c_pendulum.png
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("value")
     axes[0].legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out / name, dpi=110)
-    plt.close(fig)
+    plots.save_figure(fig, out / name)
     return name
 
 
@@ -241,9 +239,7 @@ def flag_figure(frame: pd.DataFrame, out: Path, name: str = "mountaincar_flag.pn
     ax.set_ylabel("share of the 100 test episodes")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out / name, dpi=110)
-    plt.close(fig)
+    plots.save_figure(fig, out / name)
     return name
 
 

@@ -109,6 +109,14 @@ def load_lambda_grids(folders: Sequence[str | Path]) -> pd.DataFrame | None:
     return pd.concat(frames, ignore_index=True) if frames else None
 
 
+def save_figure(fig, path: Path, dpi: int = 110, **kwargs) -> str:
+    """Lay out, write and close a figure; return the file's name."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi, **kwargs)
+    plt.close(fig)
+    return Path(path).name
+
+
 def _band(ax, frame: pd.DataFrame, column: str, algorithm: str, linestyle: str = "-", label: str | None = None,
           color: str | None = None) -> None:
     data = frame[frame["algorithm"] == algorithm].dropna(subset=[column])
@@ -144,9 +152,7 @@ def _task_grid(frame: pd.DataFrame, tasks: list[str], column: str, ylabel: str, 
         ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=8)
     fig.suptitle(title, fontsize=11)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)
     return True
 
 
@@ -170,9 +176,7 @@ def learning_curves(frame: pd.DataFrame, out: Path) -> list[str]:
             ax.set_xlabel(f"update periods ({PERIOD} updates)")
             ax.grid(alpha=0.3)
         axes[0].legend(fontsize=8)
-        fig.tight_layout()
-        fig.savefig(out / "fig4_cartpole.png", dpi=110)
-        plt.close(fig)
+        save_figure(fig, out / "fig4_cartpole.png")
         written.append("fig4_cartpole.png")
     return written
 
@@ -190,9 +194,7 @@ def value_and_bias(frame: pd.DataFrame, out: Path) -> list[str]:
         ax.set_xlabel(f"update periods ({PERIOD} updates)")
         ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out / "fig7_value.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, out / "fig7_value.png")
     written.append("fig7_value.png")
     if _task_grid(frame, tasks, "bias", "estimate - true return", out / "bias.png",
                   "Overestimation: value estimate minus Monte-Carlo return of the same states (mean +/- 1 std)"):
@@ -215,9 +217,7 @@ def value_and_bias(frame: pd.DataFrame, out: Path) -> list[str]:
             ax.grid(alpha=0.3)
         axes[0][0].set_ylabel("estimate - true return")
         axes[0][0].legend(fontsize=7)
-        fig.tight_layout()
-        fig.savefig(out / "bias_ad3_critics.png", dpi=100)
-        plt.close(fig)
+        save_figure(fig, out / "bias_ad3_critics.png", dpi=100)
         written.append("bias_ad3_critics.png")
     return written
 
@@ -344,9 +344,7 @@ def aggregates(scores: pd.DataFrame, out: Path) -> tuple[list[str], list[str]]:
                 ax.set_yticks(y, [LABELS.get(n, n) for n in names])
                 ax.set_xlabel(f"IQM of normalised {name} (95% CI)")
                 ax.grid(alpha=0.3, axis="x")
-            fig.tight_layout()
-            fig.savefig(out / "aggregate_iqm.png", dpi=110)
-            plt.close(fig)
+            save_figure(fig, out / "aggregate_iqm.png")
             written.append("aggregate_iqm.png")
             taus = np.linspace(0.0, 1.0, 41)
             profiles, intervals = performance_profile(finals, taus)
@@ -359,9 +357,7 @@ def aggregates(scores: pd.DataFrame, out: Path) -> tuple[list[str], list[str]]:
 
             ax.legend([Line2D([0], [0], color=COLORS.get(a, "k"), lw=2) for a in profiles],
                       [LABELS.get(a, a) for a in profiles], fontsize=8, loc="lower left")
-            fig.tight_layout()
-            fig.savefig(out / "performance_profile.png", dpi=110)
-            plt.close(fig)
+            save_figure(fig, out / "performance_profile.png")
             written.append("performance_profile.png")
     return lines, written
 
@@ -508,9 +504,7 @@ def bias_sets(scores: pd.DataFrame, out: Path) -> str | None:
         ax.grid(alpha=0.3, axis="y")
     axes[0][0].set_ylabel("estimate - Monte-Carlo return")
     axes[0][0].legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(out / "bias_sets.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, out / "bias_sets.png")
     return "bias_sets.png"
 
 
@@ -602,9 +596,7 @@ def sign_rule(frame: pd.DataFrame, out: Path) -> str | None:
         ax.set_xlabel("update periods")
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out / "sign_rule.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, out / "sign_rule.png")
     return "sign_rule.png"
 
 
@@ -668,9 +660,7 @@ def width_figure(scores: pd.DataFrame, widths: Sequence[str], out: Path, name: s
         ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=8)
     fig.suptitle(f"{title} (a dot per seed, lines through the means)", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(out / name, dpi=110)
-    plt.close(fig)
+    save_figure(fig, out / name)
     return name
 
 
