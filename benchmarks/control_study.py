@@ -11,10 +11,17 @@ return range):
 - Fig. 4: on CartPole, UAD3 and AD3 converge faster (AUC) and more stably (lower late jitter) than DDPG and TD3, and
   move the cart faster (average velocity) and farther (distance) at the end;
 - Fig. 5: UAD3 and AD3 beat DDPG and TD3 (final return) on Pendulum, Acrobot and MountainCar, and UAD3 beats UDDPG;
-  on MountainCar, how many seeds of each algorithm ever reach the flag in a test episode;
+  on MountainCar, how many seeds of each algorithm ever reach the flag in a test episode (given beside its return
+  verdicts: without the flag, MountainCar's returns differ by the action cost alone);
+- Figs. 4 and 5, "UAD3 is even better than UDDPG in higher convergence speed, converged average reward, and
+  stability": on CartPole, Pendulum, Acrobot and MountainCar, UAD3 above UDDPG in final return, AUC and (lower)
+  late jitter, one verdict each;
 - Fig. 7(c): Pendulum's value estimates converge: on the shared IID states and on the greedy-visited states, the
   estimate settles (it drifts by less than :data:`SETTLED` of its final level over the second half of the run) and
-  meets its Monte-Carlo truth (within :data:`MATCHED` of it at the end). Both shares are our choice.
+  meets its Monte-Carlo truth (within :data:`MATCHED` of it at the end). Both shares are our choice, and so is
+  the reading: the paper says only that the curves show Lemma 1's converged value function.
+
+A task with fewer finished seeds of some algorithm than the preset runs gets its verdicts marked provisional.
 
 Maze1's and CartPole's claims are judged on the ``medium`` preset's runs ([64, 64]) too, beside the control
 preset's, at the control preset's budgets (Maze1: the medium runs' first 20,000 of their 30,000 updates; CartPole:
@@ -106,22 +113,48 @@ def control_scores(folder: Path, updates: dict[str, int]) -> pd.DataFrame:
     return scores.merge(pd.DataFrame(extra), on=["algorithm", "task", "seed"], how="left")
 
 
+def _pairs(scores: pd.DataFrame, xs: Sequence[str], ys: Sequence[str], column: str, label: str,
+           lower_is_better: bool) -> tuple[list[int], str]:
+    sides, parts = [], []
+    for x in xs:
+        for y in ys:
+            d = difference(scores, x, y, column)
+            sides.append(-side(d) if lower_is_better else side(d))
+            parts.append(f"{plots.LABELS[x]} - {plots.LABELS[y]} {fmt(d, 3 if max(map(abs, d)) < 1 else 1)}")
+    levels = ", ".join(f"{plots.LABELS[a]} {values(scores, a, column).mean():.3g}" for a in (*xs, *ys))
+    return sides, f"{label}: {levels}; " + "; ".join(parts)
+
+
 def pairs_claim(xs: Sequence[str], ys: Sequence[str], column: str, label: str, lower_is_better: bool = False
                 ) -> Callable[[pd.DataFrame], tuple[str, str]]:
     """A claim that every algorithm of ``xs`` is above every one of ``ys`` in ``column`` (below, with
     ``lower_is_better``)."""
 
     def judge(scores: pd.DataFrame) -> tuple[str, str]:
-        sides, parts = [], []
-        for x in xs:
-            for y in ys:
-                d = difference(scores, x, y, column)
-                sides.append(-side(d) if lower_is_better else side(d))
-                parts.append(f"{plots.LABELS[x]} - {plots.LABELS[y]} {fmt(d, 3 if max(map(abs, d)) < 1 else 1)}")
-        levels = ", ".join(f"{plots.LABELS[a]} {values(scores, a, column).mean():.3g}" for a in (*xs, *ys))
-        return word(sides), f"{label}: {levels}; " + "; ".join(parts)
+        sides, text = _pairs(scores, xs, ys, column, label, lower_is_better)
+        return word(sides), text
 
     return judge
+
+
+def with_flag(judge: Callable[[pd.DataFrame], tuple[str, str]]) -> Callable[[pd.DataFrame], tuple[str, str]]:
+    """MountainCar's return claims, with how many seeds reached the flag: without the flag, returns near 0 differ
+    by the action cost alone (-0.1 a^2 per step), and a verdict on them says nothing about the goal."""
+
+    def judge_with_flag(scores: pd.DataFrame) -> tuple[str, str]:
+        verdict, numbers = judge(scores)
+        if "flag_ever" not in scores or scores["flag_ever"].isna().all():
+            return verdict, numbers + " (the flag not measured)"
+        measured = scores.dropna(subset=["flag_ever"])
+        reached = measured[measured["flag_ever"].astype(bool)]
+        if reached.empty:
+            return verdict, numbers + (" (no seed of any algorithm reached the flag: the returns differ by the "
+                                       "action cost alone)")
+        counts = ", ".join(f"{plots.LABELS[a]} {int(measured[measured['algorithm'] == a]['flag_ever'].sum())}"
+                           for a in plots.ORDER if a in set(measured["algorithm"]))
+        return verdict, numbers + f" (seeds that ever reached the flag: {counts})"
+
+    return judge_with_flag
 
 
 def _below_claim(column: str, threshold: float, measure: str, bias: bool = False
@@ -151,27 +184,40 @@ match_claim = _below_claim("error", MATCHED, "abs(estimate - true) / abs(true) a
 
 
 FAST, BASELINES = ("uad3", "ad3"), ("ddpg", "td3")
+JITTER = "late jitter (lower is stabler)"
 #: the paper's claims: (figure, claim, task, judge)
 CLAIMS: tuple[tuple[str, str, str, Callable[[pd.DataFrame], tuple[str, str]]], ...] = (
     ("2(a)", "AD3 converges faster than DDPG and TD3", MAZE1, pairs_claim(("ad3",), BASELINES, "auc_return", "AUC")),
     ("4(a)", "UAD3 and AD3 converge faster than DDPG and TD3", CARTPOLE,
      pairs_claim(FAST, BASELINES, "auc_return", "AUC")),
     ("4(a)", "UAD3 and AD3 converge more stably than DDPG and TD3", CARTPOLE,
-     pairs_claim(FAST, BASELINES, "late_jitter", "late jitter (lower is stabler)", lower_is_better=True)),
+     pairs_claim(FAST, BASELINES, "late_jitter", JITTER, lower_is_better=True)),
     ("4(b)", "UAD3 and AD3 move the cart faster", CARTPOLE,
      pairs_claim(FAST, BASELINES, "final_info_average_velocity", "final average velocity")),
     ("4(c)", "UAD3 and AD3 move the cart farther", CARTPOLE,
      pairs_claim(FAST, BASELINES, "final_info_distance", "final distance")),
-    *((figure, claim, task, judge) for task, figure in ((PENDULUM, "5(a)"), (ACROBOT, "5(b)"), (MOUNTAINCAR, "5(c)"))
+    ("4(a)", "UAD3 beats UDDPG", CARTPOLE, pairs_claim(("uad3",), ("uddpg",), "final_return", "final")),
+    *((figure, claim, task, with_flag(judge) if task == MOUNTAINCAR else judge)
+      for task, figure in ((PENDULUM, "5(a)"), (ACROBOT, "5(b)"), (MOUNTAINCAR, "5(c)"))
       for claim, judge in (("UAD3 and AD3 beat DDPG and TD3", pairs_claim(FAST, BASELINES, "final_return", "final")),
                            ("UAD3 beats UDDPG", pairs_claim(("uad3",), ("uddpg",), "final_return", "final")))),
+    # "From Figs. 4 and 5, we see that UAD3 is even better than UDDPG in higher convergence speed, converged
+    # average reward, and stability": the speed and stability parts (the reward part is the row above)
+    *((figure, claim, task, with_flag(judge) if task == MOUNTAINCAR else judge)
+      for task, figure in ((CARTPOLE, "4(a)"), (PENDULUM, "5(a)"), (ACROBOT, "5(b)"), (MOUNTAINCAR, "5(c)"))
+      for claim, judge in (("UAD3 converges faster than UDDPG",
+                            pairs_claim(("uad3",), ("uddpg",), "auc_return", "AUC")),
+                           ("UAD3 converges more stably than UDDPG",
+                            pairs_claim(("uad3",), ("uddpg",), "late_jitter", JITTER, lower_is_better=True)))),
     ("7(c)", "Pendulum's value estimates converge (settle)", PENDULUM, settle_claim),
-    ("7(c)", "... to their Monte-Carlo truth", PENDULUM, match_claim),
+    ("7(c)", "... to their Monte-Carlo truth (our reading of Lemma 1's converged value)", PENDULUM,
+     match_claim),
 )
 
 
-def verdict_rows(scores: pd.DataFrame, tasks: Sequence[str] | None = None) -> list[dict[str, str]]:
-    """One row per claim (of ``tasks``, default all): figure, claim, task, verdict and numbers, or "pending"."""
+def verdict_rows(scores: pd.DataFrame, tasks: Sequence[str] | None = None, seeds: int = 3) -> list[dict[str, str]]:
+    """One row per claim (of ``tasks``, default all): figure, claim, task, verdict and numbers, or "pending"; a
+    verdict with fewer than ``seeds`` finished runs of some algorithm is marked provisional."""
     rows = []
     for figure, claim, task, judge in CLAIMS:
         if tasks is not None and task not in tasks:
@@ -181,27 +227,41 @@ def verdict_rows(scores: pd.DataFrame, tasks: Sequence[str] | None = None) -> li
             verdict, numbers = "pending", "runs not finished"
         else:
             verdict, numbers = judge(data)
+            counts = data.groupby("algorithm")["seed"].nunique()
+            if counts.min() < seeds:
+                verdict += " (provisional)"
+                numbers = (f"provisional: {', '.join(f'{plots.LABELS[a]} {n}' for a, n in counts.items())} "
+                           f"seeds; {numbers}")
         rows.append({"figure": figure, "claim": claim, "task": task, "verdict": verdict, "numbers": numbers})
-    return rows
+    return sorted(rows, key=lambda row: row["figure"])  # stable: the claims of a figure in CLAIMS' order
 
 
 def flag_table(scores: pd.DataFrame) -> list[str]:
-    """MountainCar: per algorithm, the seeds whose greedy policy ever reached the flag in a test episode."""
+    """MountainCar: per algorithm, the seeds whose greedy policy ever reached the flag in a test episode (of the
+    runs that measured it: ``eval_terminated``)."""
     data = scores[scores["task"] == MOUNTAINCAR] if not scores.empty else scores
-    if data.empty or "flag_ever" not in data:
+    if data.empty:
         return ["MountainCar: runs not finished."]
+    if "flag_ever" not in data or data["flag_ever"].isna().all():
+        return ["MountainCar: the runs did not record whether a test episode reached the flag (`eval_terminated`)."]
     rows = []
     for algorithm in [a for a in plots.ORDER if a in set(data["algorithm"])]:
         runs = data[data["algorithm"] == algorithm]
-        first = runs["flag_first_update"].dropna()
+        measured = runs.dropna(subset=["flag_ever"])
+        unmeasured = f" ({len(runs) - len(measured)} more not measured)" if len(measured) < len(runs) else ""
+        first, share = measured["flag_first_update"].dropna(), measured["final_terminated"].mean()
         rows.append({"algorithm": plots.LABELS[algorithm],
-                     "seeds that ever reach the flag": f"{int(runs['flag_ever'].sum())} of {len(runs)}",
+                     "seeds that ever reach the flag": f"{int(measured['flag_ever'].astype(bool).sum())} of "
+                                                       f"{len(measured)}{unmeasured}" if len(measured)
+                                                       else f"not measured ({len(runs)} runs)",
                      "first update it does (per such seed)": ", ".join(f"{int(u):,}" for u in sorted(first)) or "-",
-                     "share of the last evaluations' episodes at the flag": f"{runs['final_terminated'].mean():.2f}",
+                     "share of the last evaluations' episodes at the flag": f"{share:.2f}",
                      "final return": f"{runs['final_return'].mean():.1f}"})
     lines = markdown_table(rows, list(rows[0]))
-    if not data["flag_ever"].any():
-        lines += ["", "No algorithm's greedy policy ever reached the flag in a test episode, in any seed."]
+    measured = data.dropna(subset=["flag_ever"])
+    if not measured["flag_ever"].astype(bool).any():
+        every = "" if len(measured) == len(data) else f" (of the {len(measured)} runs that measured it)"
+        lines += ["", f"No algorithm's greedy policy ever reached the flag in a test episode, in any seed{every}."]
     return lines
 
 
@@ -228,7 +288,7 @@ def value_figure(frame: pd.DataFrame, out: Path, name: str = "fig7c_pendulum.png
 def flag_figure(frame: pd.DataFrame, out: Path, name: str = "mountaincar_flag.png") -> str | None:
     """The share of MountainCar's test episodes that reach the flag, against update periods."""
     data = frame[frame["task"] == MOUNTAINCAR]
-    if data.empty or "eval_terminated" not in data:
+    if data.empty or "eval_terminated" not in data or data["eval_terminated"].isna().all():
         return None
     fig, ax = plt.subplots(figsize=(5.6, 3.6))
     for algorithm in plots._algorithms(data):
@@ -248,14 +308,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     control, medium = PRESETS["control"], PRESETS["medium"]
     scores = control_scores(results / "control", control.updates)
     scores.to_csv(out / "control_scores.csv", index=False)
-    rows = verdict_rows(scores)
+    rows = verdict_rows(scores, seeds=len(control.seeds))
     # the medium runs at the control preset's budgets: the same updates, another width
     same = {task: min(medium.updates[task], control.updates[task]) for task in (MAZE1, CARTPOLE)}
     narrow = control_scores(results / "medium", same)
-    at_medium = {(r["claim"], r["task"]): r for r in verdict_rows(narrow, (MAZE1, CARTPOLE))}
+    at_medium = {(r["claim"], r["task"]): r for r in verdict_rows(narrow, (MAZE1, CARTPOLE), len(medium.seeds))}
     for row in rows:
         other = at_medium.get((row["claim"], row["task"]))
         row["at [64, 64] (medium)"] = other["verdict"] if other else "-"
+        if other and narrow.empty:
+            row["at [64, 64] (medium)"] = "no runs"
     finished = scores.groupby("task").size().to_dict() if not scores.empty else {}
     budgets = ", ".join(f"{task} {n:,}" for task, n in control.updates.items())
     lines = ["# Figs. 2(a), 4, 5 and 7(c) at [400, 300]", "",

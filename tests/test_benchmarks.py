@@ -387,7 +387,8 @@ def test_control_study_flag_counts_value_convergence_and_words(tmp_path):
     rows = {(r["claim"], r["task"]): r for r in cs.verdict_rows(scores)}
     # TD3's estimate drifts by 8 per evaluation over a final level near -4: neither settled nor met
     assert rows[("Pendulum's value estimates converge (settle)", cs.PENDULUM)]["verdict"] == "contradicted"
-    assert rows[("... to their Monte-Carlo truth", cs.PENDULUM)]["verdict"] == "contradicted"
+    truth_claim = next(c for c in rows if c[0].startswith("... to their Monte-Carlo truth"))
+    assert rows[truth_claim]["verdict"] == "contradicted"
     on_pendulum = scores[scores["task"] == cs.PENDULUM]
     others = on_pendulum[on_pendulum["algorithm"] != "td3"]
     assert (others["iid_error"] < 0.01).all() and (others["visited_drift"] < 0.05).all()
@@ -400,3 +401,23 @@ def test_control_study_flag_counts_value_convergence_and_words(tmp_path):
     assert rows[("UAD3 and AD3 beat DDPG and TD3", cs.PENDULUM)]["verdict"] == "partly"
     assert rows[("UAD3 beats UDDPG", cs.PENDULUM)]["verdict"] == "not established"
     assert rows[("AD3 converges faster than DDPG and TD3", cs.MAZE1)]["verdict"] == "pending"
+    # the paper's "UAD3 is even better than UDDPG in ... speed ... and stability": equal curves, not established
+    assert rows[("UAD3 converges faster than UDDPG", cs.PENDULUM)]["verdict"] == "not established"
+    assert rows[("UAD3 converges more stably than UDDPG", cs.PENDULUM)]["verdict"] == "not established"
+    # MountainCar's return verdicts say how many seeds reached the flag
+    car_claim = rows[("UAD3 and AD3 beat DDPG and TD3", cs.MOUNTAINCAR)]["numbers"]
+    assert "seeds that ever reached the flag: DDPG 0, TD3 0, AD3 2, UAD3 0, UDDPG 0" in car_claim
+    assert "action cost alone" in cs.verdict_rows(none, (cs.MOUNTAINCAR,))[0]["numbers"]
+    # a flag never measured is not a flag never reached
+    unmeasured = scores.assign(flag_ever=np.nan, final_terminated=np.nan, flag_first_update=np.nan)
+    assert "did not record" in "\n".join(cs.flag_table(unmeasured))
+    half = scores.copy()
+    car_runs = half["task"] == cs.MOUNTAINCAR
+    half.loc[car_runs & (half["algorithm"] == "td3"), "flag_ever"] = np.nan
+    half.loc[car_runs & (half["algorithm"] == "ad3") & (half["seed"] == 2), "flag_ever"] = np.nan
+    assert "| TD3 | not measured (3 runs) |" in "\n".join(cs.flag_table(half))
+    assert "| AD3 | 2 of 2 (1 more not measured) |" in "\n".join(cs.flag_table(half))
+    # a task with a seed missing gets its verdicts marked provisional
+    short = scores[~((scores["algorithm"] == "uddpg") & (scores["seed"] == 2))]
+    row = {(r["claim"], r["task"]): r for r in cs.verdict_rows(short)}[("UAD3 beats UDDPG", cs.PENDULUM)]
+    assert row["verdict"] == "not established (provisional)" and "UDDPG 2" in row["numbers"]
