@@ -4,6 +4,11 @@ A claim is split into parts, each a difference (or a level) with its 95% percent
 seeds (rliable's, as in the other studies). Words: "reproduced" when every part's interval lies on the claim's side
 of 0, "contradicted" when one lies on the other side, "partly" when some parts are reproduced and none contradicted,
 "not established" otherwise.
+
+A word says on which side of 0 the intervals lie, not how large the gap is. With 3 seeds a side, the percentile
+interval of a difference of means lies within [min(x) - max(y), max(x) - min(y)], the extremes of the resampled
+means, and is usually narrower, so seeds that separate cleanly give a decided word however small the gap (the arm's
+RobotArm2-v1 UAD3 - UDDPG: -0.3 [-0.6, -0.0] on returns near 76). Read the numbers beside each word.
 """
 
 from __future__ import annotations
