@@ -11,6 +11,7 @@ return range):
 - Fig. 4: on CartPole, UAD3 and AD3 converge faster (AUC) and more stably (lower late jitter) than DDPG and TD3, and
   move the cart faster (average velocity) and farther (distance) at the end;
 - Fig. 5: UAD3 and AD3 beat DDPG and TD3 (final return) on Pendulum, Acrobot and MountainCar, and UAD3 beats UDDPG;
+  "the advantages" of Fig. 4 carried over, also faster (AUC) than DDPG and TD3;
   on MountainCar, how many seeds of each algorithm ever reach the flag in a test episode (given beside its return
   verdicts: without the flag, MountainCar's returns differ by the action cost alone);
 - Figs. 4 and 5, "UAD3 is even better than UDDPG in higher convergence speed, converged average reward, and
@@ -200,6 +201,8 @@ CLAIMS: tuple[tuple[str, str, str, Callable[[pd.DataFrame], tuple[str, str]]], .
     *((figure, claim, task, with_flag(judge) if task == MOUNTAINCAR else judge)
       for task, figure in ((PENDULUM, "5(a)"), (ACROBOT, "5(b)"), (MOUNTAINCAR, "5(c)"))
       for claim, judge in (("UAD3 and AD3 beat DDPG and TD3", pairs_claim(FAST, BASELINES, "final_return", "final")),
+                           ("UAD3 and AD3 converge faster than DDPG and TD3",
+                            pairs_claim(FAST, BASELINES, "auc_return", "AUC")),
                            ("UAD3 beats UDDPG", pairs_claim(("uad3",), ("uddpg",), "final_return", "final")))),
     # "From Figs. 4 and 5, we see that UAD3 is even better than UDDPG in higher convergence speed, converged
     # average reward, and stability": the speed and stability parts (the reward part is the row above)

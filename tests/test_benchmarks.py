@@ -400,6 +400,7 @@ def test_control_study_flag_counts_value_convergence_and_words(tmp_path):
     # every algorithm but DDPG at -50 + k on Pendulum: UAD3 and AD3 beat DDPG, not TD3
     assert rows[("UAD3 and AD3 beat DDPG and TD3", cs.PENDULUM)]["verdict"] == "partly"
     assert rows[("UAD3 beats UDDPG", cs.PENDULUM)]["verdict"] == "not established"
+    assert rows[("UAD3 and AD3 converge faster than DDPG and TD3", cs.PENDULUM)]["verdict"] == "partly"
     assert rows[("AD3 converges faster than DDPG and TD3", cs.MAZE1)]["verdict"] == "pending"
     # the paper's "UAD3 is even better than UDDPG in ... speed ... and stability": equal curves, not established
     assert rows[("UAD3 converges faster than UDDPG", cs.PENDULUM)]["verdict"] == "not established"
