@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import importlib.util
 import os
+import sys
 import time
 
 import gymnasium as gym
@@ -44,7 +45,10 @@ def default_save_path(env_id: str) -> str:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    # "python -m sb3_ad3" rather than argparse's "__main__.py"; the console script keeps its own name
+    prog = "python -m sb3_ad3" if os.path.basename(sys.argv[0]) == "__main__.py" else None
+    parser = argparse.ArgumentParser(prog=prog, description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--env", default="Pendulum-v1", help="gymnasium id (default: Pendulum-v1)")
     parser.add_argument("--timesteps", type=int, default=12_000, help="training steps (default: 12000)")
     parser.add_argument("--seed", type=int, default=0)

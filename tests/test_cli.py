@@ -45,3 +45,12 @@ def test_discrete_action_space_is_refused_with_a_clear_error(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "--env CartPole-v1 has the action space Discrete(2): AD3 needs a continuous (Box) action space" in err
     assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize(("argv0", "usage"), [("/site-packages/sb3_ad3/__main__.py", "usage: python -m sb3_ad3 "),
+                                              ("/venv/bin/sb3-ad3", "usage: sb3-ad3 ")])
+def test_help_names_the_command_as_typed(monkeypatch, capsys, argv0, usage):
+    monkeypatch.setattr("sys.argv", [argv0, "--help"])
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    assert capsys.readouterr().out.startswith(usage)

@@ -118,8 +118,9 @@ class AD3(OffPolicyAlgorithm):
     :param precision: ``"fp32"`` (default) or ``"bf16"``: the network passes of the update run in
         bfloat16 (hidden layers only; master weights, optimizers, targets, outputs, losses and
         eq. 8's sign stay fp32; see :mod:`sb3_ad3.common.precision`). Much faster at large
-        networks on CPUs with AMX and on recent GPUs; a device without native bf16 warns once and
-        runs fp32. Its effect on learning is measured in ``benchmarks/results/BF16.md``.
+        networks on CPUs with AMX (measured); on GPUs with bf16 it is expected to help too, but the CUDA path
+        has not been run yet. A device without native bf16 warns once and runs fp32. Its effect on
+        learning is measured in ``benchmarks/results/BF16.md``.
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {

@@ -1,7 +1,7 @@
 """RL-Zoo front end: AD3, UAD3, UDDPG and UTD3 as RL-Zoo algorithms, with the paper's Table 1 as YAML.
 
     sb3-ad3-zoo train --algo ad3 --env Pendulum-v1 -n 6000 -params learning_starts:1000 --eval-episodes 10
-                                                                   # a short run: about a minute
+                                                                   # a short run: about 4 minutes
     sb3-ad3-zoo train --algo uad3 --env AD3/Maze1-v1 -n 400000     # 2,000 iterations of 200 agents
     sb3-ad3-zoo train --algo ad3 --env Pendulum-v1                 # Table 1's full budget: many hours
     sb3-ad3-zoo train --algo td3 --env AD3/RobotArm3-v1            # the baseline, also from Table 1
