@@ -114,26 +114,20 @@ def control_scores(folder: Path, updates: dict[str, int]) -> pd.DataFrame:
     return scores.merge(pd.DataFrame(extra), on=["algorithm", "task", "seed"], how="left")
 
 
-def _pairs(scores: pd.DataFrame, xs: Sequence[str], ys: Sequence[str], column: str, label: str,
-           lower_is_better: bool) -> tuple[list[int], str]:
-    sides, parts = [], []
-    for x in xs:
-        for y in ys:
-            d = difference(scores, x, y, column)
-            sides.append(-side(d) if lower_is_better else side(d))
-            parts.append(f"{plots.LABELS[x]} - {plots.LABELS[y]} {fmt(d, 3 if max(map(abs, d)) < 1 else 1)}")
-    levels = ", ".join(f"{plots.LABELS[a]} {values(scores, a, column).mean():.3g}" for a in (*xs, *ys))
-    return sides, f"{label}: {levels}; " + "; ".join(parts)
-
-
 def pairs_claim(xs: Sequence[str], ys: Sequence[str], column: str, label: str, lower_is_better: bool = False
                 ) -> Callable[[pd.DataFrame], tuple[str, str]]:
     """A claim that every algorithm of ``xs`` is above every one of ``ys`` in ``column`` (below, with
     ``lower_is_better``)."""
 
     def judge(scores: pd.DataFrame) -> tuple[str, str]:
-        sides, text = _pairs(scores, xs, ys, column, label, lower_is_better)
-        return word(sides), text
+        sides, parts = [], []
+        for x in xs:
+            for y in ys:
+                d = difference(scores, x, y, column)
+                sides.append(-side(d) if lower_is_better else side(d))
+                parts.append(f"{plots.LABELS[x]} - {plots.LABELS[y]} {fmt(d, 3 if max(map(abs, d)) < 1 else 1)}")
+        levels = ", ".join(f"{plots.LABELS[a]} {values(scores, a, column).mean():.3g}" for a in (*xs, *ys))
+        return word(sides), f"{label}: {levels}; " + "; ".join(parts)
 
     return judge
 
@@ -186,7 +180,7 @@ match_claim = _below_claim("error", MATCHED, "abs(estimate - true) / abs(true) a
 
 FAST, BASELINES = ("uad3", "ad3"), ("ddpg", "td3")
 JITTER = "late jitter (lower is stabler)"
-#: the paper's claims: (figure, claim, task, judge)
+#: the paper's claims: (figure, claim, task, judge); MountainCar's get the flag count (:func:`with_flag`)
 CLAIMS: tuple[tuple[str, str, str, Callable[[pd.DataFrame], tuple[str, str]]], ...] = (
     ("2(a)", "AD3 converges faster than DDPG and TD3", MAZE1, pairs_claim(("ad3",), BASELINES, "auc_return", "AUC")),
     ("4(a)", "UAD3 and AD3 converge faster than DDPG and TD3", CARTPOLE,
@@ -198,15 +192,14 @@ CLAIMS: tuple[tuple[str, str, str, Callable[[pd.DataFrame], tuple[str, str]]], .
     ("4(c)", "UAD3 and AD3 move the cart farther", CARTPOLE,
      pairs_claim(FAST, BASELINES, "final_info_distance", "final distance")),
     ("4(a)", "UAD3 beats UDDPG", CARTPOLE, pairs_claim(("uad3",), ("uddpg",), "final_return", "final")),
-    *((figure, claim, task, with_flag(judge) if task == MOUNTAINCAR else judge)
-      for task, figure in ((PENDULUM, "5(a)"), (ACROBOT, "5(b)"), (MOUNTAINCAR, "5(c)"))
+    *((figure, claim, task, judge) for task, figure in ((PENDULUM, "5(a)"), (ACROBOT, "5(b)"), (MOUNTAINCAR, "5(c)"))
       for claim, judge in (("UAD3 and AD3 beat DDPG and TD3", pairs_claim(FAST, BASELINES, "final_return", "final")),
                            ("UAD3 and AD3 converge faster than DDPG and TD3",
                             pairs_claim(FAST, BASELINES, "auc_return", "AUC")),
                            ("UAD3 beats UDDPG", pairs_claim(("uad3",), ("uddpg",), "final_return", "final")))),
     # "From Figs. 4 and 5, we see that UAD3 is even better than UDDPG in higher convergence speed, converged
     # average reward, and stability": the speed and stability parts (the reward part is the row above)
-    *((figure, claim, task, with_flag(judge) if task == MOUNTAINCAR else judge)
+    *((figure, claim, task, judge)
       for task, figure in ((CARTPOLE, "4(a)"), (PENDULUM, "5(a)"), (ACROBOT, "5(b)"), (MOUNTAINCAR, "5(c)"))
       for claim, judge in (("UAD3 converges faster than UDDPG",
                             pairs_claim(("uad3",), ("uddpg",), "auc_return", "AUC")),
@@ -229,7 +222,7 @@ def verdict_rows(scores: pd.DataFrame, tasks: Sequence[str] | None = None, seeds
         if data.empty or not complete(data):
             verdict, numbers = "pending", "runs not finished"
         else:
-            verdict, numbers = judge(data)
+            verdict, numbers = (with_flag(judge) if task == MOUNTAINCAR else judge)(data)
             counts = data.groupby("algorithm")["seed"].nunique()
             if counts.min() < seeds:
                 verdict += " (provisional)"
@@ -253,10 +246,10 @@ def flag_table(scores: pd.DataFrame) -> list[str]:
         measured = runs.dropna(subset=["flag_ever"])
         unmeasured = f" ({len(runs) - len(measured)} more not measured)" if len(measured) < len(runs) else ""
         first, share = measured["flag_first_update"].dropna(), measured["final_terminated"].mean()
+        reached = (f"{int(measured['flag_ever'].astype(bool).sum())} of {len(measured)}{unmeasured}" if len(measured)
+                   else f"not measured ({len(runs)} runs)")
         rows.append({"algorithm": plots.LABELS[algorithm],
-                     "seeds that ever reach the flag": f"{int(measured['flag_ever'].astype(bool).sum())} of "
-                                                       f"{len(measured)}{unmeasured}" if len(measured)
-                                                       else f"not measured ({len(runs)} runs)",
+                     "seeds that ever reach the flag": reached,
                      "first update it does (per such seed)": ", ".join(f"{int(u):,}" for u in sorted(first)) or "-",
                      "share of the last evaluations' episodes at the flag": f"{share:.2f}",
                      "final return": f"{runs['final_return'].mean():.1f}"})
@@ -318,9 +311,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     at_medium = {(r["claim"], r["task"]): r for r in verdict_rows(narrow, (MAZE1, CARTPOLE), len(medium.seeds))}
     for row in rows:
         other = at_medium.get((row["claim"], row["task"]))
-        row["at [64, 64] (medium)"] = other["verdict"] if other else "-"
-        if other and narrow.empty:
-            row["at [64, 64] (medium)"] = "no runs"
+        row["at [64, 64] (medium)"] = ("no runs" if narrow.empty else other["verdict"]) if other else "-"
     finished = scores.groupby("task").size().to_dict() if not scores.empty else {}
     budgets = ", ".join(f"{task} {n:,}" for task, n in control.updates.items())
     lines = ["# Figs. 2(a), 4, 5 and 7(c) at [400, 300]", "",
