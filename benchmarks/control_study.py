@@ -22,6 +22,8 @@ return range):
   meets its Monte-Carlo truth (within :data:`MATCHED` of it at the end). Both shares are our choice, and so is
   the reading: the paper says only that the curves show Lemma 1's converged value function.
 
+Per finished task, a table of each seed's best evaluation and final return shows the runs that learned and fell back.
+
 A task with fewer finished seeds of some algorithm than the preset runs gets its verdicts marked provisional.
 
 Maze1's and CartPole's claims are judged on the ``medium`` preset's runs ([64, 64]) too, beside the control
@@ -83,6 +85,7 @@ def control_scores(folder: Path, updates: dict[str, int]) -> pd.DataFrame:
     """One row per finished run of the tasks in ``updates`` (those that reached their task's budget) under
     ``folder``: :func:`benchmarks.plots.run_scores`'s columns, and
 
+    - ``best_return``, ``best_update``: the run's best evaluation and the update at which it came first;
     - ``flag_ever``, ``flag_first_update``, ``final_terminated``: whether any test episode ended by the task's own
       termination (MountainCar: reached the flag), the first update at which one did, and the share of the last
       evaluations' episodes that did (runs without ``eval_terminated``: NaN);
@@ -101,7 +104,9 @@ def control_scores(folder: Path, updates: dict[str, int]) -> pd.DataFrame:
     extra = []
     for (algorithm, task, seed), data in frame.groupby(["algorithm", "task", "seed"]):
         data = data.sort_values("update")
-        row = {"algorithm": algorithm, "task": task, "seed": seed}
+        returns = data["eval_return_mean"].to_numpy(dtype=float)
+        row = {"algorithm": algorithm, "task": task, "seed": seed, "best_return": float(returns.max()),
+               "best_update": float(data["update"].to_numpy()[returns.argmax()])}
         if "eval_terminated" in data and data["eval_terminated"].notna().any():
             reached = data["eval_terminated"].to_numpy(dtype=float) > 0
             row.update(flag_ever=bool(reached.any()), final_terminated=_final(data, "eval_terminated"),
@@ -261,6 +266,23 @@ def flag_table(scores: pd.DataFrame) -> list[str]:
     return lines
 
 
+def seed_table(scores: pd.DataFrame, task: str) -> list[str]:
+    """Per algorithm and seed of ``task``: best evaluation / final return, so that a seed that learned and then
+    fell back, which the means hide, shows."""
+    data = scores[scores["task"] == task] if not scores.empty else scores
+    if data.empty:
+        return []
+    digits = 0 if data["final_return"].abs().max() >= 100 else 1
+    seeds = sorted(data["seed"].unique())
+    rows = []
+    for algorithm in [a for a in plots.ORDER if a in set(data["algorithm"])]:
+        runs = data[data["algorithm"] == algorithm].set_index("seed")
+        rows.append({"algorithm": plots.LABELS[algorithm], **{
+            f"seed {seed}": f"{runs.loc[seed, 'best_return']:.{digits}f} / {runs.loc[seed, 'final_return']:.{digits}f}"
+            if seed in runs.index else "-" for seed in seeds}})
+    return markdown_table(rows, list(rows[0]))
+
+
 def value_figure(frame: pd.DataFrame, out: Path, name: str = "fig7c_pendulum.png") -> str | None:
     """Fig. 7(c)'s shape: Pendulum's value estimate (solid) and its Monte-Carlo truth (dashed) against update
     periods, on the IID states and on the greedy-visited states."""
@@ -320,6 +342,13 @@ def main(argv: Sequence[str] | None = None) -> int:
              f"{control.updates[MAZE1]:,}).", "",
              *markdown_table(rows, ["figure", "claim", "task", "verdict", "at [64, 64] (medium)", "numbers"]), "",
              "## MountainCar: the flag", "", *flag_table(scores), ""]
+    finished_tasks = [task for task in control.updates if finished.get(task)]
+    if finished_tasks:
+        lines += ["## Per seed: best evaluation / final return", "",
+                  "The best mean test return of a run's evaluations, and its final return (the mean of the last "
+                  f"{plots.LAST}).", ""]
+        for task in finished_tasks:
+            lines += [f"{task}:", "", *seed_table(scores, task), ""]
     if not narrow.empty:
         lines += ["## The same claims at [64, 64] (medium preset, the same updates)", "",
                   *markdown_table(list(at_medium.values()), ["figure", "claim", "task", "verdict", "numbers"]), ""]

@@ -382,6 +382,11 @@ def test_control_study_flag_counts_value_convergence_and_words(tmp_path):
     table = "\n".join(cs.flag_table(scores))
     assert "| AD3 | 2 of 3 | 2,000, 2,500 |" in table and "| DDPG | 0 of 3 | - |" in table
     assert "No algorithm" not in table
+    # DDPG on Pendulum: -100 + k + seed, best at the last evaluation, final the mean of the last 3
+    seeds = "\n".join(cs.seed_table(scores, cs.PENDULUM))
+    assert "| DDPG | -93.0 / -94.0 | -92.0 / -93.0 | -91.0 / -92.0 |" in seeds
+    assert scores[scores["task"] == cs.PENDULUM]["best_update"].eq(4000).all()
+    assert ad3["best_update"].tolist() == [2000.0, 2500.0, 500.0]  # the first of equal bests
     none = scores.assign(flag_ever=False)
     assert "No algorithm's greedy policy ever reached the flag" in "\n".join(cs.flag_table(none))
     rows = {(r["claim"], r["task"]): r for r in cs.verdict_rows(scores)}
