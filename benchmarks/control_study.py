@@ -22,6 +22,11 @@ return range):
   meets its Monte-Carlo truth (within :data:`MATCHED` of it at the end). Both shares are our choice, and so is
   the reading: the paper says only that the curves show Lemma 1's converged value function.
 
+TD3 keeps its own policy delay of 2 (the YAMLs' TD3 entries) where our AD3, UAD3 and UDDPG update the actor every
+update (Algorithm 1 as written), so "faster than TD3" may be the delay's. With the ``delay`` preset's runs (TD3 at
+policy delay 1, ``td3-delay1``, on Pendulum, Acrobot and Maze1), a section judges the same claims against it, and
+TD3 at delay 1 against TD3 at its own 2.
+
 Per finished task, a table of each seed's best evaluation and final return shows the runs that learned and fell back.
 
 A task with fewer finished seeds of some algorithm than the preset runs gets its verdicts marked provisional.
@@ -49,7 +54,7 @@ if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from benchmarks import plots, verdicts
-from benchmarks.presets import PAPER_ALGORITHMS, PRESETS
+from benchmarks.presets import DELAY_TASKS, PAPER_ALGORITHMS, PRESETS
 from benchmarks.verdicts import complete, difference, fmt, markdown_table, mean_interval, side, values, word
 
 MAZE1, CARTPOLE = "AD3/Maze1-v1", "AD3/CartPoleContinuous-v0"
@@ -237,6 +242,29 @@ def verdict_rows(scores: pd.DataFrame, tasks: Sequence[str] | None = None, seeds
     return sorted(rows, key=lambda row: row["figure"])  # stable: the claims of a figure in CLAIMS' order
 
 
+DELAYED = "td3-delay1"
+
+
+def delay_rows(scores: pd.DataFrame, delayed: pd.DataFrame) -> list[dict[str, str]]:
+    """The "faster than TD3" and "beat TD3" claims of :data:`DELAY_TASKS` against TD3 at policy delay 1
+    (``delayed``: the ``delay`` preset's scores), and TD3 at delay 1 against TD3 at 2 (``scores``: the control
+    preset's), in AUC and final return; "pending" until both presets have the task's runs."""
+    rows = []
+    for task in DELAY_TASKS:
+        subjects = ("ad3",) if task == MAZE1 else FAST  # Fig. 2(a) is AD3's alone
+        data = pd.concat([s[s["task"] == task] for s in (scores, delayed) if not s.empty])
+        ready = not data.empty and complete(data, (*subjects, "td3", DELAYED))
+        for column, label in (("auc_return", "AUC"), ("final_return", "final")):
+            for claim, judge in (
+                    (f"{' and '.join(plots.LABELS[a] for a in subjects)} above TD3 at policy delay 1 ({label})",
+                     pairs_claim(subjects, (DELAYED,), column, label)),
+                    (f"TD3 at policy delay 1 above TD3 at its own 2 ({label})",
+                     pairs_claim((DELAYED,), ("td3",), column, label))):
+                verdict, numbers = judge(data) if ready else ("pending", "runs not finished")
+                rows.append({"task": task, "claim": claim, "verdict": verdict, "numbers": numbers})
+    return rows
+
+
 def flag_table(scores: pd.DataFrame) -> list[str]:
     """MountainCar: per algorithm, the seeds whose greedy policy ever reached the flag in a test episode (of the
     runs that measured it: ``eval_terminated``)."""
@@ -349,6 +377,15 @@ def main(argv: Sequence[str] | None = None) -> int:
                   f"{plots.LAST}).", ""]
         for task in finished_tasks:
             lines += [f"{task}:", "", *seed_table(scores, task), ""]
+    delay = PRESETS["delay"]
+    delayed = control_scores(results / "delay", delay.updates)
+    if not delayed.empty:
+        delayed.to_csv(out / "delay_scores.csv", index=False)
+        lines += ["## TD3 at policy delay 1 (the `delay` preset)", "",
+                  "TD3's own delay of 2 gives its actor half the updates of AD3's and UAD3's (delay 1, Algorithm 1 "
+                  f"as written): the claims where they beat TD3, against TD3 at delay 1 ({len(delayed)} runs, the "
+                  "control preset's settings).", "",
+                  *markdown_table(delay_rows(scores, delayed), ["task", "claim", "verdict", "numbers"]), ""]
     if not narrow.empty:
         lines += ["## The same claims at [64, 64] (medium preset, the same updates)", "",
                   *markdown_table(list(at_medium.values()), ["figure", "claim", "task", "verdict", "numbers"]), ""]

@@ -48,12 +48,12 @@ from benchmarks.presets import PAPER_ALGORITHMS as PAPER
 
 PERIOD = 500  # the paper's update period
 LAST = 3  # evaluations averaged into a run's final score
-ORDER = ["ddpg", "td3", "ad3", "uad3", "uddpg", "utd3", "ad3-proof", "tqc"]
+ORDER = ["ddpg", "td3", "td3-delay1", "ad3", "uad3", "uddpg", "utd3", "ad3-proof", "tqc"]
 COLORS = {"ddpg": "tab:blue", "td3": "tab:orange", "ad3": "tab:red", "uad3": "tab:purple", "uddpg": "tab:green",
-          "utd3": "tab:olive",
+          "utd3": "tab:olive", "td3-delay1": "tab:pink",
           "ad3-proof": "tab:brown", "tqc": "tab:gray"}
 LABELS = {"ddpg": "DDPG", "td3": "TD3", "ad3": "AD3", "uad3": "UAD3", "uddpg": "UDDPG", "utd3": "UTD3",
-          "ad3-proof": "AD3 (proof sign)", "tqc": "TQC (sb3-contrib)"}
+          "td3-delay1": "TD3 (policy delay 1)", "ad3-proof": "AD3 (proof sign)", "tqc": "TQC (sb3-contrib)"}
 FIGURE_TASKS = {
     "fig2_maze": ["AD3/Maze1-v1", "AD3/Maze2-v1", "AD3/Maze3-v1"],
     "fig3_arm": [f"AD3/RobotArm{k}-v0" for k in range(2, 8)],

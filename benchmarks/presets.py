@@ -12,6 +12,9 @@ Every run starts from the Table 1 entry of ``hyperparams/<algo>.yml`` for its ta
   the public robot-arm tutorial), the wide preset's protocol and budget; 2, 4 and 6 sections run first.
 - ``control``: Figs. 2(a), 4, 5 and 7(c) at the YAMLs' networks: the five paper algorithms on Pendulum, Acrobot,
   MountainCar (Fig. 5, first), Maze1 and CartPole, the wide preset's protocol; 20,000 updates, CartPole 30,000.
+- ``delay``: TD3 at policy delay 1 (``td3-delay1``) on the control preset's tasks where AD3 and UAD3 converged
+  faster than TD3 (Pendulum, Acrobot, Maze1), the control preset's settings: whether that speed is the combined
+  critic's or TD3's delay (at 20,000 updates TD3's actor gets 10,000 updates to the others' 20,000).
 - ``width``: the middle of the width study, [256, 256], for TD3, AD3, UAD3 and UDDPG on Maze3 and RobotArm2,
   with the wide preset's budget (its ends: ``medium`` at [64, 64], ``wide`` at [400, 300]).
 - ``paper``: Table 1 as it stands: full Train_num, learning starts when the memory is full, the
@@ -20,8 +23,9 @@ Every run starts from the Table 1 entry of ``hyperparams/<algo>.yml`` for its ta
 
 Algorithm labels: ``ddpg``, ``td3`` (SB3's own, with ``NoiseDecayCallback`` from their YAML), ``ad3``,
 ``uad3``, ``uddpg``, ``utd3`` (TD3 on the virtual agents, not one of the paper's five), ``ad3-proof``
-(AD3 with ``sign_rule="proof"``), ``tqc`` (sb3-contrib, an outside reference: Table 1's shared values from
-``td3.yml``, TQC's own entropy-driven exploration).
+(AD3 with ``sign_rule="proof"``), ``td3-delay1`` (TD3 with the actor and targets updated every update, as our AD3,
+UAD3 and UDDPG do, instead of TD3's own every second), ``tqc`` (sb3-contrib, an outside reference: Table 1's shared
+values from ``td3.yml``, TQC's own entropy-driven exploration).
 """
 
 from __future__ import annotations
@@ -44,6 +48,7 @@ ALGORITHMS: dict[str, tuple[str, str, dict[str, Any]]] = {
     "uddpg": ("uddpg", "sb3_ad3:UDDPG", {}),
     "utd3": ("utd3", "sb3_ad3:UTD3", {}),
     "ad3-proof": ("ad3", "sb3_ad3:AD3", {"sign_rule": "proof"}),
+    "td3-delay1": ("td3", "stable_baselines3:TD3", {"policy_delay": 1}),
     "tqc": ("td3", "sb3_contrib:TQC", {}),
 }
 #: the algorithms the paper compares (the aggregate statistics use these)
@@ -132,6 +137,8 @@ CONTROL_TASKS = ("Pendulum-v1", "AD3/AcrobotContinuous-v0", "MountainCarContinuo
 #: preset's 30,000, so that its medium verdicts differ from these in the width alone (measured slice: a CartPole
 #: update costs what the other tasks' do, and its test episodes grow to Runout's 1,000 steps as the pole stays up)
 CONTROL_UPDATES = {**{task: WIDE_UPDATES for task in CONTROL_TASKS}, "AD3/CartPoleContinuous-v0": 30_000}
+#: the control tasks on which AD3 and UAD3 converged faster than TD3 (its policy delay of 2 the suspect)
+DELAY_TASKS = ("Pendulum-v1", "AD3/AcrobotContinuous-v0", "AD3/Maze1-v1")
 
 #: the protocol of the presets shorter than Table 1's budget: the paper's evaluation every 500 updates with 100
 #: test episodes, 2,000 value states, learning from 1,000 transitions (Table 1 waits for a full memory)
@@ -204,6 +211,17 @@ PRESETS: dict[str, Preset] = {
         description="Figs. 2(a), 4, 5, 7(c) at the YAMLs' own networks ([400, 300]): Pendulum, Acrobot, MountainCar, "
         "Maze1 (20k updates, 2.5% of Train_num), CartPole (30k, 30%); learning from 1,000 transitions, 2,000 value "
         "states",
+    ),
+    "delay": Preset(
+        name="delay",
+        algorithms=("td3-delay1",),
+        tasks=DELAY_TASKS,
+        seeds=(0, 1, 2),
+        updates={task: CONTROL_UPDATES[task] for task in DELAY_TASKS},
+        **SHORT_PROTOCOL,
+        net_arch=None,
+        description="TD3 at policy delay 1 on Pendulum, Acrobot and Maze1, the control preset's settings ([400, 300], "
+        "20k updates): compared with the control runs",
     ),
     "width": Preset(
         name="width",

@@ -302,6 +302,44 @@ def test_control_preset_runs_figs_2a_4_5_7c_task_by_task():
         settings = run_settings(preset, "ad3", task)
         assert settings["policy_kwargs"]["net_arch"] == [400, 300] and settings["learning_starts"] == 1_000
 
+def test_delay_preset_is_td3_at_delay_1_with_the_control_settings():
+    delay, control = PRESETS["delay"], PRESETS["control"]
+    assert delay.grid() == [("td3-delay1", task, seed) for task in delay.tasks for seed in (0, 1, 2)]
+    assert set(delay.tasks) == {"Pendulum-v1", "AD3/AcrobotContinuous-v0", "AD3/Maze1-v1"}
+    for task in delay.tasks:
+        delayed, own = run_settings(delay, "td3-delay1", task), run_settings(control, "td3", task)
+        assert own["policy_delay"] == 2 and delayed.pop("policy_delay") == 1  # the one difference
+        own.pop("policy_delay")
+        assert delayed == own and delay.updates[task] == control.updates[task]
+    model, _ = run.build_model("td3-delay1", "Pendulum-v1", run_settings(delay, "td3-delay1", "Pendulum-v1"), seed=0)
+    assert type(model).__name__ == "TD3" and model.policy_delay == 1
+
+
+def test_control_study_judges_faster_than_td3_against_td3_at_delay_1():
+    """Hand-made scores: on Pendulum TD3 at delay 1 learns as fast as AD3 and UAD3 (so their lead over TD3 is the
+    delay's), on Acrobot as slowly as TD3; Maze1 has no delay runs yet."""
+    from benchmarks import control_study as cs
+
+    def rows(task, levels):
+        return [{"algorithm": a, "task": task, "seed": seed, "auc_return": level + seed, "final_return": level + seed}
+                for a, level in levels.items() for seed in range(3)]
+
+    control = pd.DataFrame(rows(cs.PENDULUM, {"td3": -300, "ad3": -200, "uad3": -200})
+                           + rows(cs.ACROBOT, {"td3": -400, "ad3": -200, "uad3": -150})
+                           + rows(cs.MAZE1, {"td3": 20, "ad3": 40}))
+    delayed = pd.DataFrame(rows(cs.PENDULUM, {"td3-delay1": -200}) + rows(cs.ACROBOT, {"td3-delay1": -400}))
+    verdicts = {(r["task"], r["claim"]): r for r in cs.delay_rows(control, delayed)}
+    assert len(verdicts) == 12
+    auc = "UAD3 and AD3 above TD3 at policy delay 1 (AUC)"
+    assert verdicts[(cs.PENDULUM, auc)]["verdict"] == "not established"
+    assert verdicts[(cs.PENDULUM, "TD3 at policy delay 1 above TD3 at its own 2 (AUC)")]["verdict"] == "reproduced"
+    assert verdicts[(cs.ACROBOT, auc)]["verdict"] == "reproduced"
+    assert "UAD3 - TD3 (policy delay 1) +250.0" in verdicts[(cs.ACROBOT, auc)]["numbers"]
+    assert verdicts[(cs.ACROBOT, "TD3 at policy delay 1 above TD3 at its own 2 (final)")]["verdict"] == \
+        "not established"
+    assert verdicts[(cs.MAZE1, "AD3 above TD3 at policy delay 1 (AUC)")]["verdict"] == "pending"
+
+
 def test_arm_study_scores_and_verdict_words(tmp_path):
     """Hand-made runs: UAD3 far above the rest, TD3 rising then falling; the words follow the intervals."""
     from benchmarks import arm_study
