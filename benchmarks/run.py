@@ -80,7 +80,7 @@ COLUMNS = [
     "lambda_mean", "value_states", "value_states_source",
     "iid_q_estimate", "iid_q_true", "iid_bias", "iid_bias_min", "iid_states",
     "visited_q_estimate", "visited_q_true", "visited_bias", "visited_bias_min", "visited_states",
-    "wall_s", "preset", "sb3_ad3_version", "git_commit",
+    "train_episodes", "train_terminated", "wall_s", "preset", "sb3_ad3_version", "git_commit",
 ]
 
 
@@ -285,6 +285,9 @@ def execute(preset_name: str, algorithm: str, task: str, seed: int, out: str, ov
     columns = COLUMNS + [f"info_{key}" for key in info_keys]
     rows: list[dict[str, Any]] = []
     resumed: list[int] = []
+    #: training episodes finished so far, and how many of them by the task's own termination (MountainCar: the
+    #: flag; not a time limit); the virtual-agent algorithms have none (their columns stay empty)
+    episodes = [0, 0]
 
     def write_partial() -> None:
         write_csv_atomically(partial, rows, columns)
@@ -294,7 +297,8 @@ def execute(preset_name: str, algorithm: str, task: str, seed: int, out: str, ov
 
         def state_dict(self) -> dict[str, Any]:
             return {**super().state_dict(), "rows": [dict(row) for row in rows], "resumed": list(resumed),
-                    "wall_s": time.time() - started, "updates": int(self.model._n_updates)}
+                    "wall_s": time.time() - started, "updates": int(self.model._n_updates),
+                    "episodes": list(episodes)}
 
         def load_state_dict(self, state: dict[str, Any]) -> None:
             nonlocal started
@@ -302,6 +306,17 @@ def execute(preset_name: str, algorithm: str, task: str, seed: int, out: str, ov
             rows[:] = [dict(row) for row in state["rows"]]
             resumed[:] = [*state["resumed"], state["updates"]]  # this run continues from there
             started = time.time() - state["wall_s"]  # wall_s counts the time spent training
+            episodes[:] = state.get("episodes", [0, 0])
+
+        def _on_step(self) -> bool:
+            # SB3's collect_rollouts: after each env step, its dones and infos (a time limit marks truncation)
+            dones = self.locals.get("dones")
+            if dones is not None and algorithm not in UNBIASED:
+                for done, info in zip(dones, self.locals.get("infos") or [{}] * len(dones), strict=True):
+                    if done:
+                        episodes[0] += 1
+                        episodes[1] += not info.get("TimeLimit.truncated", False)
+            return super()._on_step()
 
         def _evaluate(self, updates: int) -> None:
             evaluator.model, bias.model = self.model, self.model
@@ -321,6 +336,7 @@ def execute(preset_name: str, algorithm: str, task: str, seed: int, out: str, ov
                 "value_states_source": "model" if algorithm in UNBIASED else "buffer",
                 **same_states_bias("iid_", iid_observations(batched, preset.n_states, seed + 777, updates), 1, updates),
                 **same_states_bias("visited_", evaluator.last_observations, 2, updates),
+                **({} if algorithm in UNBIASED else {"train_episodes": episodes[0], "train_terminated": episodes[1]}),
                 "wall_s": round(time.time() - started, 2), "preset": preset.name,
                 "sb3_ad3_version": sb3_ad3.__version__, "git_commit": commit,
             }

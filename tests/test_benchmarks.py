@@ -32,8 +32,26 @@ def test_runner_writes_a_tidy_csv(results):
     assert (frame["eval_episodes"] == PRESETS["tiny"].eval_episodes).all()
     assert frame["bias"].tolist() == pytest.approx((frame["q_estimate"] - frame["q_true"]).tolist())
     assert frame[["eval_return_mean", "eval_return_std", "q_estimate", "q_true"]].notna().all().all()
+    # Pendulum's episodes end at its 200-step time limit only: one finished by timestep 200, none terminated
+    assert frame["train_episodes"].tolist() == (frame["timesteps"] // 200).tolist() == [1, 1]
+    assert (frame["train_terminated"] == 0).all()
     assert path.with_suffix(".json").exists()
     assert not path.with_suffix(".partial.csv").exists()
+
+
+def test_runner_counts_the_training_episodes_that_terminate(tmp_path):
+    """CartPole's pole falls within a few dozen steps of the first policies: every training episode terminates
+    (none reaches the 1,000-step time limit in 300 steps); the virtual-agent algorithms have no episodes."""
+    task = "AD3/CartPoleContinuous-v0"
+    overrides = {"tasks": (task,), "updates": {task: 200}}
+    run.execute("tiny", "td3", task, 0, str(tmp_path), overrides=overrides, allow_dirty=True)
+    frame = pd.read_csv(run.run_path(tmp_path, "tiny", "td3", task, 0))
+    assert frame["train_episodes"].iloc[-1] >= 300 // 100  # 300 steps, episodes far shorter than 100
+    assert frame["train_terminated"].tolist() == frame["train_episodes"].tolist()
+    assert frame["train_episodes"].is_monotonic_increasing
+    run.execute("tiny", "uad3", task, 0, str(tmp_path), overrides=overrides, allow_dirty=True)
+    virtual = pd.read_csv(run.run_path(tmp_path, "tiny", "uad3", task, 0))
+    assert virtual[["train_episodes", "train_terminated"]].isna().all().all()
 
 
 def test_runner_skips_done_runs(results, capsys):
