@@ -248,7 +248,9 @@ DELAYED = "td3-delay1"
 def delay_rows(scores: pd.DataFrame, delayed: pd.DataFrame) -> list[dict[str, str]]:
     """The "faster than TD3" and "beat TD3" claims of :data:`DELAY_TASKS` against TD3 at policy delay 1
     (``delayed``: the ``delay`` preset's scores), and TD3 at delay 1 against TD3 at 2 (``scores``: the control
-    preset's), in AUC and final return; "pending" until both presets have the task's runs."""
+    preset's), in AUC and final return; "pending" until both presets have the task's runs, "provisional" while
+    TD3 at delay 1 has fewer seeds than the preset runs."""
+    seeds = len(PRESETS["delay"].seeds)
     rows = []
     for task in DELAY_TASKS:
         subjects = ("ad3",) if task == MAZE1 else FAST  # Fig. 2(a) is AD3's alone
@@ -261,6 +263,9 @@ def delay_rows(scores: pd.DataFrame, delayed: pd.DataFrame) -> list[dict[str, st
                     (f"TD3 at policy delay 1 above TD3 at its own 2 ({label})",
                      pairs_claim((DELAYED,), ("td3",), column, label))):
                 verdict, numbers = judge(data) if ready else ("pending", "runs not finished")
+                done = data[data["algorithm"] == DELAYED]["seed"].nunique() if ready else seeds
+                if done < seeds:
+                    verdict, numbers = f"{verdict} (provisional)", f"TD3 at delay 1: {done} seeds; {numbers}"
                 rows.append({"task": task, "claim": claim, "verdict": verdict, "numbers": numbers})
     return rows
 

@@ -356,6 +356,9 @@ def test_control_study_judges_faster_than_td3_against_td3_at_delay_1():
     assert verdicts[(cs.ACROBOT, "TD3 at policy delay 1 above TD3 at its own 2 (final)")]["verdict"] == \
         "not established"
     assert verdicts[(cs.MAZE1, "AD3 above TD3 at policy delay 1 (AUC)")]["verdict"] == "pending"
+    two = cs.delay_rows(control, delayed[~((delayed["task"] == cs.ACROBOT) & (delayed["seed"] == 2))])
+    acrobot = {r["claim"]: r for r in two if r["task"] == cs.ACROBOT}[auc]
+    assert acrobot["verdict"] == "reproduced (provisional)" and "2 seeds" in acrobot["numbers"]
 
 
 def test_arm_study_scores_and_verdict_words(tmp_path):
