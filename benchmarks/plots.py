@@ -22,7 +22,8 @@ Scores: each run's *final score* is the mean test return of its last 3 evaluatio
 mean over all its evaluations (a measure of learning speed). Both are normalised per task, min-max over every
 evaluation of every run of that task in the results (so 0 = the worst test return seen on the task, 1 = the
 best). Interval estimates: IQM (rliable's ``aggregate_iqm``) with 95% percentile intervals of a stratified
-bootstrap over runs (runs resampled within each task, 2,000 resamples): rliable's ``get_interval_estimates``.
+bootstrap over runs (runs resampled within each task), every resample enumerated where there are at most
+500,000 of them, else 200,000 draws of a fixed seed (:func:`benchmarks.verdicts.resampled`).
 """
 
 from __future__ import annotations
@@ -30,7 +31,6 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -266,20 +266,13 @@ def score_matrix(scores: pd.DataFrame, algorithm: str, tasks: list[str], column:
     return table.to_numpy() if len(table) else None
 
 
-def interval_estimates(matrices: dict[str, np.ndarray], func=None, reps: int = 2000, seed: int = 0
-                       ) -> dict[str, tuple[float, float, float]]:
-    """``func`` (default rliable's IQM) with rliable's 95% percentile interval of a stratified bootstrap
-    (runs resampled within each task): ``(point, low, high)`` per algorithm."""
-    from rliable import library, metrics
+def interval_estimates(matrices: dict[str, np.ndarray], stat: str = "iqm") -> dict[str, tuple[float, float, float]]:
+    """``stat`` (``"iqm"``: rliable's IQM; ``"mean"``) of each algorithm's (runs, tasks) matrix with the 95%
+    percentile interval of a stratified bootstrap (runs resampled within each task), exact where the resamples
+    are few (:func:`benchmarks.verdicts.resampled`): ``(point, low, high)`` per algorithm."""
+    from benchmarks.verdicts import resampled
 
-    func = func or metrics.aggregate_iqm
-    with warnings.catch_warnings():  # arch deprecates the RandomState that rliable passes on
-        warnings.simplefilter("ignore", FutureWarning)
-        np.random.seed(seed)
-        points, intervals = library.get_interval_estimates(
-            matrices, lambda x: np.array([func(x)]), reps=reps, random_state=np.random.RandomState(seed)
-        )
-    return {a: (float(points[a][0]), float(intervals[a][0, 0]), float(intervals[a][1, 0])) for a in matrices}
+    return {a: resampled([m], stat) for a, m in matrices.items()}
 
 
 def performance_profile(matrices: dict[str, np.ndarray], taus: np.ndarray, reps: int = 2000, seed: int = 0
@@ -294,7 +287,7 @@ def performance_profile(matrices: dict[str, np.ndarray], taus: np.ndarray, reps:
 def aggregates(scores: pd.DataFrame, out: Path) -> tuple[list[str], list[str]]:
     """IQM tables (markdown lines) and figures of the paper's algorithms over all tasks, and of every algorithm
     over the tasks they all ran."""
-    from rliable import metrics, plot_utils
+    from rliable import plot_utils
 
     lines: list[str] = []
     written: list[str] = []
@@ -323,7 +316,7 @@ def aggregates(scores: pd.DataFrame, out: Path) -> tuple[list[str], list[str]]:
                 finals[algorithm], aucs[algorithm] = final, auc
         iqm_final = interval_estimates(finals)
         iqm_auc = interval_estimates(aucs)
-        mean_final = interval_estimates(finals, func=metrics.aggregate_mean)
+        mean_final = interval_estimates(finals, stat="mean")
         for algorithm in finals:
             bias = scores[(scores["algorithm"] == algorithm) & scores["task"].isin(tasks)]["final_bias"].mean()
             f, a, m = iqm_final[algorithm], iqm_auc[algorithm], mean_final[algorithm]
@@ -366,26 +359,16 @@ def aggregates(scores: pd.DataFrame, out: Path) -> tuple[list[str], list[str]]:
 PAIRS = (("ad3", "td3"), ("uad3", "uddpg"), ("uad3", "ad3"), ("uad3", "td3"))
 
 
-def pair_intervals(x: np.ndarray, y: np.ndarray, reps: int = 2000, seed: int = 0,
-                   stats: Sequence[str] = ("p_improve", "difference")) -> dict[str, tuple[float, float, float]]:
+def pair_intervals(x: np.ndarray, y: np.ndarray, stats: Sequence[str] = ("p_improve", "difference")
+                   ) -> dict[str, tuple[float, float, float]]:
     """For (runs, tasks) score matrices of X and Y: rliable's probability of improvement P(X > Y) (averaged over
     tasks; ``"p_improve"``) and the difference of mean scores mean(X) - mean(Y) (``"difference"``), those of
     ``stats``, each ``(point, low, high)`` with the 95% percentile interval of a stratified bootstrap (runs of
-    each algorithm resampled within each task)."""
-    from rliable import library, metrics
+    each algorithm resampled within each task), exact where the resamples are few
+    (:func:`benchmarks.verdicts.resampled`)."""
+    from benchmarks.verdicts import resampled
 
-    funcs = {"p_improve": lambda a, b: np.array([metrics.probability_of_improvement(a, b)]),
-             "difference": lambda a, b: np.array([a.mean() - b.mean()])}
-    result = {}
-    for name in stats:
-        func = funcs[name]
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", FutureWarning)
-            np.random.seed(seed)
-            points, intervals = library.get_interval_estimates(
-                {"pair": [x, y]}, func, reps=reps, random_state=np.random.RandomState(seed))
-        result[name] = (float(points["pair"][0]), float(intervals["pair"][0, 0]), float(intervals["pair"][1, 0]))
-    return result
+    return {name: resampled([x, y], name) for name in stats}
 
 
 def pairwise_table(scores: pd.DataFrame, pairs: Sequence[tuple[str, str]] = PAIRS) -> list[str]:

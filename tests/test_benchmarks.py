@@ -124,11 +124,11 @@ def test_pairwise_claims_separate_only_what_differs():
     rng = np.random.default_rng(0)
     low = rng.uniform(0.0, 0.4, size=(5, 2))
     high = rng.uniform(0.6, 1.0, size=(5, 2))
-    apart = plots.pair_intervals(high, low, reps=200)
+    apart = plots.pair_intervals(high, low)
     assert apart["p_improve"] == (1.0, 1.0, 1.0)  # every run of X above every run of Y, in every resample
     assert apart["difference"][1] > 0.2
-    assert plots.pair_intervals(low, high, reps=200)["p_improve"] == (0.0, 0.0, 0.0)
-    same = plots.pair_intervals(low, low[::-1].copy(), reps=200)
+    assert plots.pair_intervals(low, high)["p_improve"] == (0.0, 0.0, 0.0)
+    same = plots.pair_intervals(low, low[::-1].copy())
     assert same["p_improve"][0] == pytest.approx(0.5, abs=0.05)  # ties count one half
     assert same["p_improve"][1] < 0.5 < same["p_improve"][2]
     assert same["difference"][1] < 0 < same["difference"][2]
