@@ -69,9 +69,8 @@ VALUE_SETS = (("iid_", "IID model states"), ("visited_", "greedy-visited states"
 
 
 def _final(data: pd.DataFrame, column: str) -> float:
-    if column not in data or data[column].isna().all():
-        return float("nan")
-    return float(data[column].to_numpy(dtype=float)[-plots.LAST:].mean())
+    """The mean of the last evaluations' ``column`` that measured it (:func:`benchmarks.plots.last_measured`)."""
+    return plots.last_measured(data, column)
 
 
 def _drift(data: pd.DataFrame, column: str) -> float:

@@ -227,6 +227,16 @@ def value_and_bias(frame: pd.DataFrame, out: Path) -> list[str]:
 # ---------------------------------------------------------------------------------------------------------
 
 
+def last_measured(data: pd.DataFrame, column: str, last: int = LAST) -> float:
+    """The mean of the ``last`` latest values of ``column`` that were measured (not NaN; a preset with
+    ``truth_every`` measures the bias at some evaluations only); NaN if none or no such column."""
+    if column not in data:
+        return np.nan
+    measured = data[column].to_numpy(dtype=float)
+    measured = measured[~np.isnan(measured)]
+    return float(measured[-last:].mean()) if len(measured) else np.nan
+
+
 def run_scores(frame: pd.DataFrame) -> pd.DataFrame:
     """One row per run: raw and normalised final and AUC scores, final bias, seed-level stability inputs."""
     bounds = frame.groupby("task")["eval_return_mean"].agg(["min", "max"])
@@ -241,13 +251,14 @@ def run_scores(frame: pd.DataFrame) -> pd.DataFrame:
             "algorithm": algorithm, "task": task, "seed": seed, "updates": int(data["update"].max()),
             "final_return": final, "final_score": (final - low) / span,
             "auc_return": returns.mean(), "auc_score": ((returns - low) / span).mean(),
-            "final_bias": data["bias"].to_numpy()[-LAST:].mean(),
+            # the bias at the last evaluations that measured it (every one, unless the preset has truth_every)
+            "final_bias": last_measured(data, "bias"),
             # the same measure on the state sets shared by every algorithm (NaN for results without them)
-            **{f"final_bias_{name}": data[column].to_numpy()[-LAST:].mean() if column in data else np.nan
+            **{f"final_bias_{name}": last_measured(data, column)
                for name, column in (("iid", "iid_bias"), ("visited", "visited_bias"))},
-            "final_bias_min": data["bias_min"].to_numpy()[-LAST:].mean(),
+            "final_bias_min": last_measured(data, "bias_min"),
             "final_estimate": data["q_estimate"].to_numpy()[-LAST:].mean(),
-            "final_true": data["q_true"].to_numpy()[-LAST:].mean(),
+            "final_true": last_measured(data, "q_true"),
             # stability: mean absolute change of the test return between consecutive evaluations, 2nd half
             "late_jitter": float(np.abs(np.diff(returns[len(returns) // 2 :])).mean() / span)
             if len(returns) > 3 else np.nan,

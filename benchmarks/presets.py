@@ -19,6 +19,9 @@ Every run starts from the Table 1 entry of ``hyperparams/<algo>.yml`` for its ta
   with the wide preset's budget (its ends: ``medium`` at [64, 64], ``wide`` at [400, 300]).
 - ``paper``: Table 1 as it stands: full Train_num, learning starts when the memory is full, the
   YAML's networks, 100 test episodes and 10,000 value states every 500 updates.
+- ``cartpole``: the ``paper`` preset's CartPole slice, Table 1 as given (100,000 updates, a full memory before
+  learning, Max_EPS 500, Runout 1000, the YAMLs' networks), the five paper algorithms, 3 seeds; the one departure
+  (ours) is the Monte-Carlo truth every 2,500 updates instead of at every evaluation.
 - ``tiny``: a smoke test (tests and trying the runner).
 
 Algorithm labels: ``ddpg``, ``td3`` (SB3's own, with ``NoiseDecayCallback`` from their YAML), ``ad3``,
@@ -81,6 +84,9 @@ class Preset:
     eval_freq: int = 500
     eval_episodes: int = 100
     n_states: int = 10_000
+    #: the Monte-Carlo truth of the value estimates only at updates that are multiples of this (None: at every
+    #: evaluation); the estimates themselves are measured at every evaluation
+    truth_every: int | None = None
     #: None keeps the YAML's (Table 1: learning starts when the memory is full)
     learning_starts: int | None = None
     #: None keeps the YAML's networks; else actor and critic hidden layers for every algorithm
@@ -137,6 +143,11 @@ CONTROL_TASKS = ("Pendulum-v1", "AD3/AcrobotContinuous-v0", "MountainCarContinuo
 #: preset's 30,000, so that its medium verdicts differ from these in the width alone (measured slice: a CartPole
 #: update costs what the other tasks' do, and its test episodes grow to Runout's 1,000 steps as the pole stays up)
 CONTROL_UPDATES = {**{task: WIDE_UPDATES for task in CONTROL_TASKS}, "AD3/CartPoleContinuous-v0": 30_000}
+CARTPOLE = "AD3/CartPoleContinuous-v0"
+#: the cartpole preset's Monte-Carlo truth interval (updates): our choice, every 5th evaluation. At 10,000 states
+#: and [400, 300] a truth costs about 3 s per state set once the pole stays up (66 steps of 10,000 rollouts), three
+#: sets per evaluation: at every evaluation it would cost more than the training of TD3
+CARTPOLE_TRUTH_EVERY = 2_500
 #: the control tasks on which AD3 and UAD3 converged faster than TD3 (its policy delay of 2 the suspect)
 DELAY_TASKS = ("Pendulum-v1", "AD3/AcrobotContinuous-v0", "AD3/Maze1-v1")
 
@@ -222,6 +233,24 @@ PRESETS: dict[str, Preset] = {
         net_arch=None,
         description="TD3 at policy delay 1 on Pendulum, Acrobot and Maze1, the control preset's settings ([400, 300], "
         "20k updates): compared with the control runs",
+    ),
+    "cartpole": Preset(
+        name="cartpole",
+        algorithms=PAPER_ALGORITHMS,
+        tasks=(CARTPOLE,),
+        seeds=(0, 1, 2),
+        updates={CARTPOLE: TRAIN_NUM[CARTPOLE]},
+        eval_freq=500,
+        eval_episodes=100,
+        n_states=10_000,
+        truth_every=CARTPOLE_TRUTH_EVERY,
+        learning_starts=None,
+        net_arch=None,
+        description="Figs. 4 and 7(a) at Table 1's budget: CartPole, 100k updates (all of Train_num), learning once "
+        "the 50,000-transition memory is full, Max_EPS 500, Runout 1000, 100 test episodes and value estimates over "
+        "10,000 states every 500 updates, the YAMLs' [400, 300]. One departure, ours: the Monte-Carlo truth of the "
+        "value estimates (not in the paper) every 2,500 updates, not 500. Sized from a measured slice at about "
+        "5.5-6.5 h with --jobs 2",
     ),
     "width": Preset(
         name="width",

@@ -7,7 +7,9 @@
 
 Every ``eval_freq`` updates (500): ``eval_episodes`` (100) deterministic test episodes of at most Table 1's
 Runout steps, run side by side (one batched ``predict`` per step), undiscounted; and the value estimate of
-Fig. 7 with the Monte-Carlo true return from the same states (``sb3_ad3.common.callbacks``).
+Fig. 7 with the Monte-Carlo true return from the same states (``sb3_ad3.common.callbacks``); a preset with
+``truth_every`` computes the true return (the costly part, ours, not the paper's) only at the evaluations whose
+update is a multiple of it, and leaves ``q_true`` and the ``bias`` columns empty at the others.
 
 One tidy CSV per run, ``<out>/<preset>/<task>/<algorithm>__seed<k>.csv`` (one row per evaluation), with a
 JSON beside it holding the run's metadata (settings, versions, git commit, machine, wall time). A run whose
@@ -272,12 +274,14 @@ def execute(preset_name: str, algorithm: str, task: str, seed: int, out: str, ov
                                      n_eval_episodes=preset.eval_episodes, info_keys=info_keys,
                                      seed=1_000_000 * (seed + 1), record_observations=True)
     batched = get_batched_model(model.env)
-    bias = OverestimationCallback(batched, eval_freq=preset.eval_freq, n_states=preset.n_states, seed=seed + 777)
+    bias = OverestimationCallback(batched, eval_freq=preset.eval_freq, n_states=preset.n_states, seed=seed + 777,
+                                  truth_every=preset.truth_every)
 
     def same_states_bias(prefix: str, observations: Any, stream: int, updates: int) -> dict[str, Any]:
         """The bias on a state set shared across algorithms (random dynamics from a generator of its own)."""
         rng = np.random.default_rng([seed + 777, updates, stream])
-        value = measure_overestimation(model, batched, preset.n_states, rng, observations=observations)
+        value = measure_overestimation(model, batched, preset.n_states, rng, observations=observations,
+                                       truth=bias.truth_due(updates))
         return {f"{prefix}q_estimate": value["estimate"], f"{prefix}q_true": value["true_return"],
                 f"{prefix}bias": value["bias"], f"{prefix}bias_min": value["bias_min"],
                 f"{prefix}states": int(value["n_states"])}
@@ -371,6 +375,7 @@ def execute(preset_name: str, algorithm: str, task: str, seed: int, out: str, ov
         "algorithm": algorithm, "task": task, "seed": seed, "preset": preset.name,
         "preset_description": preset.description, "updates": int(model._n_updates),
         "eval_freq": preset.eval_freq, "eval_episodes": preset.eval_episodes, "value_states": preset.n_states,
+        "truth_every": preset.truth_every or preset.eval_freq,
         "checkpoint_every": every, "resumed_from_updates": resumed,
         "settings": {key: repr(value) if not isinstance(value, (int, float, str, list, dict, type(None))) else value
                      for key, value in settings.items()},

@@ -486,3 +486,39 @@ def test_control_study_flag_counts_value_convergence_and_words(tmp_path):
     short = scores[~((scores["algorithm"] == "uddpg") & (scores["seed"] == 2))]
     row = {(r["claim"], r["task"]): r for r in cs.verdict_rows(short)}[("UAD3 beats UDDPG", cs.PENDULUM)]
     assert row["verdict"] == "not established (provisional)" and "UDDPG 2" in row["numbers"]
+
+
+def test_cartpole_preset_is_table1_as_given():
+    """The CartPole slice of Table 1: 100,000 updates, a full 50,000-transition memory before learning, Max_EPS 500
+    (training), 100 test episodes and 10,000 value states every 500 updates, the YAMLs' networks."""
+    preset, task = PRESETS["cartpole"], "AD3/CartPoleContinuous-v0"
+    assert preset.grid() == [(a, task, s) for a in ("ddpg", "td3", "ad3", "uad3", "uddpg") for s in (0, 1, 2)]
+    assert (preset.eval_freq, preset.eval_episodes, preset.n_states) == (500, 100, 10_000)
+    assert preset.truth_every % preset.eval_freq == 0
+    for algorithm in ("ad3", "td3"):
+        settings = run_settings(preset, algorithm, task)
+        assert settings["learning_starts"] == settings["buffer_size"] == 50_000
+        assert settings["n_timesteps"] == 150_000 and settings["env_kwargs"]["max_episode_steps"] == 500
+        assert settings["policy_kwargs"]["net_arch"] == [400, 300]
+    assert run_settings(preset, "uad3", task)["n_timesteps"] == 100_000 * 200
+    assert run.default_checkpoint_every(preset) > 0
+
+
+def test_truth_every_measures_the_truth_at_its_multiples_only(tmp_path):
+    """With ``truth_every`` = 2 evaluations, the estimates come at every evaluation and the Monte-Carlo truth (and
+    the bias) at every other one, on all three state sets; the final bias averages the measured ones."""
+    overrides = {"updates": {"Pendulum-v1": 400}, "truth_every": 200}
+    run.execute("tiny", "td3", "Pendulum-v1", 0, str(tmp_path), overrides=overrides, allow_dirty=True)
+    frame = pd.read_csv(run.run_path(tmp_path, "tiny", "td3", "Pendulum-v1", 0))
+    assert frame["update"].tolist() == [100, 200, 300, 400]
+    measured = frame["update"] % 200 == 0
+    for prefix in ("", "iid_", "visited_"):
+        assert frame[f"{prefix}q_estimate"].notna().all()
+        assert frame.loc[measured, f"{prefix}q_true"].notna().all()
+        assert frame.loc[~measured, [f"{prefix}q_true", f"{prefix}bias"]].isna().all().all()
+    scores = plots.run_scores(frame)
+    assert scores["final_bias"].iloc[0] == pytest.approx(frame.loc[measured, "bias"].mean())
+    with pytest.raises(ValueError, match="multiple of eval_freq"):
+        from sb3_ad3.common.callbacks import OverestimationCallback
+
+        OverestimationCallback(eval_freq=100, truth_every=150)

@@ -288,8 +288,12 @@ def measure_overestimation(
     horizon_tol: float = 1e-3,
     max_horizon: int = 10_000,
     observations: np.ndarray | None = None,
+    truth: bool = True,
 ) -> dict[str, float]:
     """Mean value estimates and mean Monte-Carlo return over the same states, and their differences.
+
+    With ``truth=False`` the Monte-Carlo rollouts are skipped (the costly part): the estimates alone, with
+    ``true_return``, ``bias`` and ``bias_min`` NaN.
 
     The states: ``observations`` if given (up to ``n_states`` of them, drawn uniformly without
     replacement when there are more), else those of :func:`sample_states` with ``source``.
@@ -306,13 +310,17 @@ def measure_overestimation(
         if len(obs) > n_states:
             obs = obs[np.sort(rng.choice(len(obs), size=n_states, replace=False))]
     estimates = q_estimates(model, obs)
-    true = monte_carlo_returns(
-        model, batched, batched.states_from_observations(obs), rng, horizon_tol=horizon_tol, max_horizon=max_horizon
-    )
     result: dict[str, float] = {key: float(value.mean()) for key, value in estimates.items() if key != "lambda"}
     if "lambda" in estimates:
         result["lambda_mean"] = float(estimates["lambda"].mean())
-    result["true_return"] = float(true.mean())
+    if truth:
+        true = monte_carlo_returns(
+            model, batched, batched.states_from_observations(obs), rng, horizon_tol=horizon_tol,
+            max_horizon=max_horizon,
+        )
+        result["true_return"] = float(true.mean())
+    else:
+        result["true_return"] = float("nan")
     result["bias"] = result["estimate"] - result["true_return"]
     result["bias_min"] = result["q_min"] - result["true_return"]
     result["n_states"] = float(len(obs))
@@ -388,6 +396,9 @@ class OverestimationCallback(EveryUpdates):
     :param horizon_tol: rollouts stop when ``gamma**t < horizon_tol`` (or every state terminated)
     :param max_horizon: cap on the rollout length (for ``gamma`` = 1)
     :param seed: seed of the state sampling and of random dynamics
+    :param truth_every: the Monte-Carlo truth at the measurements whose update is a multiple of this (a multiple
+        of ``eval_freq``); the others give the estimates alone, ``true_return`` and ``bias`` NaN. ``None``: at
+        every measurement
     """
 
     def __init__(
@@ -400,8 +411,12 @@ class OverestimationCallback(EveryUpdates):
         max_horizon: int = 10_000,
         seed: int | None = None,
         verbose: int = 0,
+        truth_every: int | None = None,
     ):
         super().__init__(eval_freq, verbose)
+        if truth_every is not None and (truth_every < 1 or truth_every % self.eval_freq):
+            raise ValueError(f"truth_every must be a positive multiple of eval_freq ({eval_freq}), got {truth_every}")
+        self.truth_every = truth_every
         self._target = eval_env_or_model
         self.batched: BatchedModel | None = (
             eval_env_or_model if isinstance(eval_env_or_model, BatchedModel) else None
@@ -428,15 +443,21 @@ class OverestimationCallback(EveryUpdates):
         self.history = copy.deepcopy(state["history"])
         self.rng = copy.deepcopy(state["rng"])
 
-    def measure(self) -> dict[str, float]:
-        """One measurement now (also usable outside ``learn``, after :meth:`init_callback`)."""
+    def measure(self, truth: bool = True) -> dict[str, float]:
+        """One measurement now (also usable outside ``learn``, after :meth:`init_callback`); ``truth=False``:
+        the estimates alone."""
         assert self.batched is not None
         return measure_overestimation(
-            self.model, self.batched, self.n_states, self.rng, self.source, self.horizon_tol, self.max_horizon
+            self.model, self.batched, self.n_states, self.rng, self.source, self.horizon_tol, self.max_horizon,
+            truth=truth,
         )
 
+    def truth_due(self, updates: int) -> bool:
+        """Whether the measurement at ``updates`` includes the Monte-Carlo truth (``truth_every``)."""
+        return self.truth_every is None or updates % self.truth_every == 0
+
     def _evaluate(self, updates: int) -> None:
-        result = self.measure()
+        result = self.measure(truth=self.truth_due(updates))
         for key, value in result.items():
             self.logger.record(f"bias/{key}", value)
         self.history.append({"update": float(updates), "timesteps": float(self.num_timesteps), **result})
