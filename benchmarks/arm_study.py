@@ -12,7 +12,9 @@
   1. UAD3 best at every number of sections;
   2. AD3 faster (area under the learning curve) and higher (final return) than DDPG and TD3 at 2-5 sections;
   3. at 6 sections, AD3 above zero and above DDPG;
-  4. TD3 diverges at 6 and 7 sections: here, the slope of its test return over the second half of the run.
+  4. TD3 diverges at 6 and 7 sections: here, the slope of its test return over the second half of the run. The
+     paper's divergence is that of 800,000 updates: at a shorter budget a rising TD3 does not contradict it, and
+     the word is "not established at this budget" unless the slope is already negative.
 
 Words and intervals: :mod:`benchmarks.verdicts` ("reproduced" when every interval the claim needs lies on its side
 of 0, "contradicted" when one lies on the other side, "partly" when some are reproduced and none contradicted, "not
@@ -37,14 +39,26 @@ if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from benchmarks import plots
-from benchmarks.presets import ARM_TASKS, PAPER_ALGORITHMS, WIDE_UPDATES
-from benchmarks.verdicts import complete, difference, fmt, markdown_table, mean_interval, side, study_folders, word
+from benchmarks.presets import ARM_TASKS, PAPER_ALGORITHMS, TRAIN_NUM, WIDE_UPDATES
+from benchmarks.verdicts import (
+    at_budget,
+    complete,
+    difference,
+    fmt,
+    markdown_table,
+    mean_interval,
+    side,
+    study_folders,
+    word,
+)
 from benchmarks.verdicts import values as _values
 
 #: the box study's two ends: label -> (preset folder, task)
 BOXES = {"v0 (side 0.1)": ("wide", "AD3/RobotArm2-v0"), "v1 (side 0.2)": ("arm", "AD3/RobotArm2-v1")}
 #: updates per 10,000: the unit of the late slope
 SLOPE_UNIT = 10_000
+#: the horizon of Fig. 3's claims: curves "run for 800 thousand iterations" (Table 1's Train_num of the arm)
+HORIZON = TRAIN_NUM["AD3/RobotArm2-v1"]
 
 
 def sections(task: str) -> int:
@@ -74,7 +88,7 @@ def arm_scores(folder: Path, tasks: Sequence[str], updates: int = WIDE_UPDATES) 
     return pd.DataFrame(rows, columns=columns)
 
 
-def claim_uad3_best(scores: pd.DataFrame) -> tuple[str, str]:
+def claim_uad3_best(scores: pd.DataFrame, budget: int = WIDE_UPDATES) -> tuple[str, str]:
     others = [a for a in PAPER_ALGORITHMS if a != "uad3"]
     diffs = {a: difference(scores, "uad3", a) for a in others}
     closest = min(others, key=lambda a: diffs[a][0])
@@ -82,7 +96,7 @@ def claim_uad3_best(scores: pd.DataFrame) -> tuple[str, str]:
     return word([side(d) for d in diffs.values()]), f"closest: {plots.LABELS[closest]}; {detail}"
 
 
-def claim_ad3_faster_and_higher(scores: pd.DataFrame) -> tuple[str, str]:
+def claim_ad3_faster_and_higher(scores: pd.DataFrame, budget: int = WIDE_UPDATES) -> tuple[str, str]:
     parts, sides = [], []
     for baseline in ("ddpg", "td3"):
         higher, faster = difference(scores, "ad3", baseline), difference(scores, "ad3", baseline, "auc_return")
@@ -91,15 +105,16 @@ def claim_ad3_faster_and_higher(scores: pd.DataFrame) -> tuple[str, str]:
     return word(sides), "; ".join(parts)
 
 
-def claim_ad3_above_zero_and_ddpg(scores: pd.DataFrame) -> tuple[str, str]:
+def claim_ad3_above_zero_and_ddpg(scores: pd.DataFrame, budget: int = WIDE_UPDATES) -> tuple[str, str]:
     level, margin = mean_interval(_values(scores, "ad3", "final_return")), difference(scores, "ad3", "ddpg")
     return word([side(level), side(margin)]), f"AD3 final {fmt(level)}; AD3 - DDPG {fmt(margin)}"
 
 
-def claim_td3_diverges(scores: pd.DataFrame) -> tuple[str, str]:
+def claim_td3_diverges(scores: pd.DataFrame, budget: int = WIDE_UPDATES) -> tuple[str, str]:
+    """A divergence is a falling return: the claim's side is a negative late slope. The paper's divergence is that
+    of its 800,000 updates: a shorter run can show a fall, never its absence (:func:`benchmarks.verdicts.at_budget`)."""
     slopes = {a: mean_interval(_values(scores, a, "late_slope")) for a in ("td3", "ad3")}
-    # a divergence is a falling return: the claim's side is a negative slope
-    verdict = word([-side(slopes["td3"])])
+    verdict = at_budget(word([-side(slopes["td3"])]), budget, HORIZON)
     final = mean_interval(_values(scores, "td3", "final_return"))
     return verdict, (f"TD3's late slope {fmt(slopes['td3'], 2)} per {SLOPE_UNIT:,} updates (AD3's "
                      f"{fmt(slopes['ad3'], 2)}); TD3 final {fmt(final)}")
@@ -114,8 +129,9 @@ CLAIMS = (
 )
 
 
-def verdict_rows(scores: pd.DataFrame) -> list[dict[str, str]]:
-    """One row per claim and number of sections it is made for: its verdict and numbers (or "pending")."""
+def verdict_rows(scores: pd.DataFrame, budget: int = WIDE_UPDATES) -> list[dict[str, str]]:
+    """One row per claim and number of sections it is made for: its verdict and numbers (or "pending") from runs
+    of ``budget`` updates."""
     rows = []
     for label, counts, judge in CLAIMS:
         for k in counts:
@@ -123,7 +139,7 @@ def verdict_rows(scores: pd.DataFrame) -> list[dict[str, str]]:
             if data.empty or not complete(data):
                 rows.append({"claim": label, "sections": str(k), "verdict": "pending", "numbers": "runs not finished"})
                 continue
-            verdict, numbers = judge(data)
+            verdict, numbers = judge(data, budget)
             rows.append({"claim": label, "sections": str(k), "verdict": verdict, "numbers": numbers})
     return rows
 

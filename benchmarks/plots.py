@@ -332,8 +332,8 @@ def aggregates(scores: pd.DataFrame, out: Path) -> tuple[list[str], list[str]]:
             bias = scores[(scores["algorithm"] == algorithm) & scores["task"].isin(tasks)]["final_bias"].mean()
             f, a, m = iqm_final[algorithm], iqm_auc[algorithm], mean_final[algorithm]
             lines.append(f"| {LABELS.get(algorithm, algorithm)} | {finals[algorithm].size} | "
-                         f"{f[0]:.3f} [{f[1]:.3f}, {f[2]:.3f}] | {a[0]:.3f} [{a[1]:.3f}, {a[2]:.3f}] | "
-                         f"{m[0]:.3f} [{m[1]:.3f}, {m[2]:.3f}] | {bias:.2f} |")
+                         f"{interval_cell(f, '.3f')} | {interval_cell(a, '.3f')} | "
+                         f"{interval_cell(m, '.3f')} | {bias:.2f} |")
         lines.append("")
         if title.startswith("paper") and finals:
             fig, axes = plt.subplots(1, 2, figsize=(10, 0.6 * len(finals) + 1.6))
@@ -382,6 +382,16 @@ def pair_intervals(x: np.ndarray, y: np.ndarray, stats: Sequence[str] = ("p_impr
     return {name: resampled([x, y], name) for name in stats}
 
 
+def interval_cell(stat: tuple[float, float, float], fmt: str) -> str:
+    """``point [low, high]`` in ``fmt``, with ``(MC +/-e)`` when the ends come from seeded draws (an interval of
+    :func:`benchmarks.verdicts.resampled` over more resamples than it enumerates)."""
+    text = f"{stat[0]:{fmt}} [{stat[1]:{fmt}}, {stat[2]:{fmt}}]"
+    error = getattr(stat, "mc_error", 0.0)
+    if not getattr(stat, "exact", True):
+        text += f" (MC +/-{error:.3f})"
+    return text
+
+
 def pairwise_table(scores: pd.DataFrame, pairs: Sequence[tuple[str, str]] = PAIRS) -> list[str]:
     """Markdown table: for each pair (X, Y) of :data:`PAIRS` both ran, per task and over all their common tasks,
     P(X > Y) on the final and on the AUC scores, the difference of the final scores (normalised; raw final return
@@ -391,8 +401,7 @@ def pairwise_table(scores: pd.DataFrame, pairs: Sequence[tuple[str, str]] = PAIR
              "mean final score X - Y [95% CI] | final return X - Y (raw) [95% CI] | final abs(bias) X - Y [95% CI] |",
              "|---|---|---|---|---|---|---|---|"]
 
-    def cell(stat: tuple[float, float, float], fmt: str) -> str:
-        return f"{stat[0]:{fmt}} [{stat[1]:{fmt}}, {stat[2]:{fmt}}]"
+    cell = interval_cell
 
     for x_name, y_name in pairs:
         if x_name not in present or y_name not in present:
@@ -437,8 +446,7 @@ def bias_sets_table(scores: pd.DataFrame, pairs: Sequence[tuple[str, str]] = BIA
     lines = ["| X vs Y | state set | task | bias X | bias Y | bias X - Y [95% CI] | abs(bias) X - Y [95% CI] | "
              "P(abs(bias) X < Y) [95% CI] |", "|---|---|---|---|---|---|---|---|"]
 
-    def cell(stat: tuple[float, float, float], fmt: str) -> str:
-        return f"{stat[0]:{fmt}} [{stat[1]:{fmt}}, {stat[2]:{fmt}}]"
+    cell = interval_cell
 
     def spread(values: np.ndarray) -> str:
         return f"{values.mean():+.2f} +/- {values.std(ddof=1) if values.size > 1 else 0.0:.2f}"
@@ -682,7 +690,7 @@ def width_table(scores: pd.DataFrame, widths: Sequence[str],
                 b = data[data["algorithm"] == y]["final_return"].to_numpy()
                 if a.size >= 2 and b.size >= 2:
                     d = pair_intervals(a[:, None], b[:, None], stats=["difference"])["difference"]
-                    cells.append(f"{d[0]:+.1f} [{d[1]:+.1f}, {d[2]:+.1f}]")
+                    cells.append(interval_cell(d, "+.1f"))
                 else:
                     cells.append("-")
             lines.append(f"| {task} | {width} | " + " | ".join(cells) + " |")

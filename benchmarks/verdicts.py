@@ -36,10 +36,11 @@ from benchmarks.presets import PAPER_ALGORITHMS
 # algorithm's runs independently), made exact where it can be. With n runs of a task there are n**n equally
 # likely ordered resamples of that task's column; a statistic of several (runs, tasks) matrices has the product of
 # those counts. Up to EXACT_LIMIT of them (3 seeds against 3 on one task: 27 x 27 = 729) every resample is
-# enumerated, so the interval is the bootstrap's own and the same on every call. Above it, DRAWS resamples drawn
-# from a generator of fixed seed, and the interval carries the Monte-Carlo standard error of its ends. The
-# interval is the percentile interval of rliable (arch's ``np.percentile`` of the resampled statistics, linear
-# interpolation), 95%.
+# enumerated, so the interval is the bootstrap's own and the same on every call: its ends are the 2.5% and 97.5%
+# quantiles of the resampling distribution (inverse CDF), the values rliable's percentile interval (arch's
+# ``np.percentile`` of drawn resamples, linear interpolation) tends to as its draws grow. Above EXACT_LIMIT,
+# DRAWS resamples drawn from a generator of fixed seed, rliable's percentile of them, and the interval carries
+# the Monte-Carlo standard error of its ends. 95%.
 # ---------------------------------------------------------------------------------------------------------------
 
 #: the most resamples enumerated one by one; a statistic with more is estimated from DRAWS seeded draws
@@ -176,7 +177,9 @@ def resampled(samples: Sequence[np.ndarray], statistic: str | Statistic, size: f
             indices = [rng.integers(0, runs, size=(stop - start, runs, tasks)) for runs, tasks in shapes]
         values[start:stop] = func([_gather(d, i) for d, i in zip(data, indices, strict=True)])
     tail = 100 * (1 - size) / 2
-    low, high = np.percentile(values, [tail, 100 - tail])
+    # exact: the quantiles of the resampling distribution itself (its inverse CDF over equally likely resamples),
+    # what rliable's percentile of drawn resamples (linear interpolation) converges to as the draws grow
+    low, high = np.percentile(values, [tail, 100 - tail], method="inverted_cdf" if exact else "linear")
     error = 0.0
     if not exact:
         error = max(_quantile_error(values, tail / 100), _quantile_error(values, 1 - tail / 100))
@@ -196,6 +199,15 @@ def _quantile_error(values: np.ndarray, q: float) -> float:
 
 #: the word of a claim about a horizon longer than the runs (it cannot be decided from them)
 NOT_AT_BUDGET = "not established at this budget"
+
+
+def at_budget(verdict: str, budget: int, horizon: int) -> str:
+    """The word of a claim about what happens by ``horizon`` updates (a divergence, say), judged on runs of
+    ``budget`` updates: below the horizon the runs can show it ("reproduced") but not its absence, so any other word
+    becomes :data:`NOT_AT_BUDGET`."""
+    if budget < horizon and verdict != "reproduced":
+        return NOT_AT_BUDGET
+    return verdict
 
 
 def values(scores: pd.DataFrame, algorithm: str, column: str) -> np.ndarray:

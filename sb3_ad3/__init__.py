@@ -1,6 +1,17 @@
 import os
 
-from sb3_ad3 import envs  # noqa: F401  (registers the paper's environments with gymnasium)
+try:
+    from sb3_ad3 import envs  # noqa: F401  (registers the paper's environments with gymnasium)
+except ImportError as error:  # pragma: no cover - only where sb3_ad3/envs (a link to ../envs) is missing
+    _here = os.path.dirname(os.path.abspath(__file__))
+    if not os.path.isdir(os.path.join(_here, "envs")) and os.path.isdir(os.path.join(_here, os.pardir, "envs")):
+        raise ImportError(
+            f"sb3_ad3 is being imported from its source tree ({_here}), whose sb3_ad3/envs link to the top-level "
+            "envs/ folder is missing (a checkout without symbolic links, e.g. git on Windows with "
+            "core.symlinks=false). Install the clone with `pip install -e .` (its install maps envs/ into the "
+            "package), or run Python from another directory to use the installed sb3_ad3."
+        ) from error
+    raise
 from sb3_ad3.ad3 import AD3
 from sb3_ad3.common.callbacks import OverestimationCallback, ParallelEvalCallback
 from sb3_ad3.common.noise import DecayingNormalActionNoise, NoiseDecayCallback

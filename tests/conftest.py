@@ -78,11 +78,13 @@ def sgd_step(module: th.nn.Module, loss: th.Tensor, lr: float, ascend: bool = Fa
 
 
 def q_net(critic, k, inputs):
-    """Critic k (0: Q1 with parameters omega, 1: Q2 with Omega) as a plain MLP of its own slices."""
+    """Critic k (0: Q1 with parameters omega, 1: Q2 with Omega) written out as matrix products of its own layers
+    (SB3's ``qf{k}``: Linear, ReLU, ..., Linear), not through the critic's fused forward."""
+    linears = [module for module in critic.q_networks[k] if isinstance(module, th.nn.Linear)]
     hidden = inputs
-    for i, (weight, bias) in enumerate(zip(critic.weights, critic.biases, strict=True)):
-        hidden = hidden @ weight[k] + bias[k]
-        if i < len(critic.weights) - 1:
+    for i, linear in enumerate(linears):
+        hidden = hidden @ linear.weight.T + linear.bias
+        if i < len(linears) - 1:
             hidden = th.relu(hidden)
     return hidden
 
@@ -124,13 +126,14 @@ def reference_step(
     q1, q2 = q_values(critic, s, a)
     loss_omega = ((y1 - q1) ** 2).mean()
     loss_Omega = ((y2 - q2) ** 2).mean()
-    # Each loss moves only its own critic's slices of the stacked parameters
-    grads_omega = th.autograd.grad(loss_omega, list(critic.parameters()))
-    grads_Omega = th.autograd.grad(loss_Omega, list(critic.parameters()))
+    # Each loss moves only its own critic: omega = qf0's parameters, Omega = qf1's
+    omega, Omega = list(critic.q_networks[0].parameters()), list(critic.q_networks[1].parameters())
+    grads_omega = th.autograd.grad(loss_omega, omega)
+    grads_Omega = th.autograd.grad(loss_Omega, Omega)
     with th.no_grad():
-        for param, g1, g2 in zip(critic.parameters(), grads_omega, grads_Omega, strict=True):
-            assert not (g1[1].any() or g2[0].any())
-            param.sub_(LR * (g1 + g2))
+        for params, grads in ((omega, grads_omega), (Omega, grads_Omega)):
+            for param, grad in zip(params, grads, strict=True):
+                param.sub_(LR * grad)
 
     # Eq. 6: the actor ascends the combined value with the target weight lambda'.
     with th.no_grad():

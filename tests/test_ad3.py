@@ -60,7 +60,8 @@ def test_n_step_returns():
     assert set(np.rint(powers).astype(int)) <= {1, 2, 3} and (np.rint(powers) == 3).mean() > 0.5
     # the critic losses of one update, against targets computed by hand with the networks before it
     with th.no_grad():
-        model.critic_target.biases[-1].sub_(30.0)  # target values of a trained critic's size, not ~0
+        for q_net in model.critic_target.q_networks:
+            q_net[-1].bias.sub_(30.0)  # target values of a trained critic's size, not ~0
         next_q1, next_q2 = model.critic_target(batch.next_observations, model.actor_target(batch.next_observations))
         q1, q2 = model.critic(batch.observations, batch.actions)
         not_done = 1.0 - batch.dones
@@ -451,6 +452,18 @@ def test_corrupt_save_file(tmp_path):
         AD3.load(io.BytesIO(b"not a zip file"))
 
 
+def test_a_net_arch_mismatch_is_named_not_called_corrupt(tmp_path):
+    """A readable file whose networks do not fit the model built to hold them: a size mismatch, not a corrupt
+    file."""
+    model = small_ad3()
+    model.save(tmp_path / "ad3.zip")
+    with pytest.raises(ValueError, match="do not match") as caught:
+        AD3.load(tmp_path / "ad3.zip", custom_objects={"policy_kwargs": dict(net_arch=[5])})
+    assert "corrupt" not in str(caught.value) and "size mismatch" in str(caught.value)
+    buffer = io.BytesIO((tmp_path / "ad3.zip").read_bytes())
+    assert AD3.load(buffer).policy is not None  # a file-like object is read twice, from where it was
+
+
 # ----- the optimizer -----
 
 
@@ -507,13 +520,14 @@ def test_fast_adam_equals_torch_fused_adam_bit_for_bit(tmp_path):
 
 
 def test_ad3_learns_without_torchs_private_fused_adam(monkeypatch):
-    """A torch without ``torch._fused_adam_``: FastAdam is torch.optim.Adam (one warning), and AD3 learns."""
+    """A torch without ``torch._fused_adam_``: the opt-in FastAdam is torch.optim.Adam (one warning), and AD3
+    learns."""
     import sb3_ad3.common.optim as optim_module
 
     monkeypatch.delattr(th, "_fused_adam_")
     monkeypatch.setattr(optim_module, "_warned_no_fused_adam", False)
     with pytest.warns(UserWarning, match="_fused_adam_") as record:
-        model = small_ad3()
+        model = small_ad3(policy_kwargs={**SMALL, "optimizer_class": optim_module.FastAdam})
     assert len(record) == 1 and record[0].filename == __file__  # once, at the user's line
     before = [p.detach().clone() for p in model.policy.parameters()]
     model.learn(120)

@@ -59,13 +59,21 @@ def bf16_model(make_model):
 
 def assert_changes_close(model: AD3, before: dict, expected: dict, names=NETWORKS) -> None:
     """Each parameter's change in the update, against the reference's, within ROUNDINGS * u of the
-    largest change of that tensor."""
+    largest change of that tensor (of that layer of both critics, for the critics)."""
+    import re
+
     for name in names:
-        for (pname, p), q, p0 in zip(
+        triples = [(pname, (p - p0).detach(), (q - p0).detach()) for (pname, p), q, p0 in zip(
             getattr(model, name).named_parameters(), expected[name].parameters(), before[name].parameters(), strict=True
-        ):
-            change, reference_change = (p - p0).detach(), (q - p0).detach()
-            tol = ROUNDINGS * U * float(reference_change.abs().max()) + 1e-7
+        )]
+        # the same layer of the twin critics (qf0.2.bias, qf1.2.bias) is one tensor of the fused pass: its scale is
+        # the largest change over both
+        layer = {pname: re.sub(r"^qf\d+\.", "qf*.", pname) for pname, _, _ in triples}
+        scale: dict[str, float] = {}
+        for pname, _, reference_change in triples:
+            scale[layer[pname]] = max(scale.get(layer[pname], 0.0), float(reference_change.abs().max()))
+        for pname, change, reference_change in triples:
+            tol = ROUNDINGS * U * scale[layer[pname]] + 1e-7
             error = float((change - reference_change).abs().max())
             assert error <= tol, f"{name}.{pname}: change off by {error:.3g} > {tol:.3g}"
 
@@ -252,8 +260,11 @@ def test_fp32_update_never_leaves_fp32():
 
 
 def test_fp32_is_the_code_before_the_option():
-    """The default path computes what the code before ``precision`` existed computed: the checksum of three
-    updates, recorded then (on an Intel CPU with AVX-512), to within a tolerance for another CPU's fp32 kernels.
+    """The default path computes what it computed when the checksum of three updates was recorded, to within a
+    tolerance for another CPU's fp32 kernels. First recorded before ``precision`` existed; recorded again (on an
+    AMD EPYC, AVX2) when the critics became SB3's ``ContinuousCritic`` (their initial weights are drawn in SB3's
+    order since, so every parameter starts elsewhere) and the default optimizer public ``torch.optim.Adam``; the
+    hand-checked update (``test_ad3_update.py``) passed on that code.
 
     Tolerance: other CPUs sum the matrix products in another order (vector width, FMA), which moves each
     parameter by a few fp32 ulps (2**-24 relative); on an AMD EPYC (AVX2) the checksum moved by 5e-9.
@@ -262,7 +273,7 @@ def test_fp32_is_the_code_before_the_option():
     assert golden_fp32_run() == pytest.approx(float.fromhex(GOLDEN_FP32), abs=1e-6, rel=0)
 
 
-GOLDEN_FP32 = "-0x1.b7969377d2600p+3"  # Intel (AVX-512); this AMD EPYC (AVX2) gives -0x1.b796937512600p+3
+GOLDEN_FP32 = "-0x1.6d44829885800p+4"  # AMD EPYC (AVX2), SB3's critic layout and torch.optim.Adam(fused=True)
 
 
 def test_precision_is_validated():

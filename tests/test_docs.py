@@ -60,7 +60,7 @@ def test_the_ad3_page_documents_its_constructor_and_sb3s_methods(html):
 def test_the_api_pages_document_the_policies_envs_and_callbacks(html):
     expected = {
         "policies": ("sb3_ad3.ad3.policies.AD3Policy", "sb3_ad3.ad3.policies.MlpPolicy",
-                     "sb3_ad3.ad3.policies.WeightNetwork", "sb3_ad3.ad3.policies.StackedCritics"),
+                     "sb3_ad3.ad3.policies.WeightNetwork", "sb3_ad3.ad3.policies.FusedContinuousCritic"),
         "envs": ("sb3_ad3.envs.RobotArmEnv", "sb3_ad3.envs.ContinuousMazeEnv", "sb3_ad3.envs.CartPoleContinuousEnv",
                  "sb3_ad3.envs.AcrobotContinuousEnv", "sb3_ad3.envs.RobotArmModel", "sb3_ad3.envs.BatchedModel",
                  "sb3_ad3.envs.KernelModel", "sb3_ad3.envs.get_batched_model", "sb3_ad3.envs.register_batched_model",

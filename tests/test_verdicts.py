@@ -11,12 +11,24 @@ from benchmarks.verdicts import Interval, resample_count, resampled
 
 
 def test_two_runs_against_one_by_hand():
-    """x = (0, 1) has 4 ordered resamples with means 0, 0.5, 0.5, 1; y = (0,) one. The percentile interval is
-    numpy's linear interpolation over those 4 values: [0.0375, 0.9625]."""
+    """x = (0, 1) has 4 ordered resamples with means 0, 0.5, 0.5, 1 (a quarter of the mass each at 0 and 1); y = (0,)
+    one. The 2.5% and 97.5% quantiles of that distribution are 0 and 1, and a drawn bootstrap tends to them."""
     interval = resampled([np.array([0.0, 1.0]), np.array([0.0])], "difference")
     assert interval.exact and interval.resamples == 4
-    assert interval == pytest.approx((0.5, 0.0375, 0.9625))
-    assert np.percentile([0, 0.5, 0.5, 1], [2.5, 97.5]) == pytest.approx(interval[1:])
+    assert interval == pytest.approx((0.5, 0.0, 1.0))
+    drawn = resampled([np.array([0.0, 1.0]), np.array([0.0])], "difference", exact_limit=0, draws=20_000)
+    assert tuple(drawn) == pytest.approx((0.5, 0.0, 1.0))
+
+
+def test_exact_ends_are_what_many_draws_tend_to():
+    """3 seeds against 3: the exact ends are the inverse CDF of the 729 resamples at 2.5% and 97.5%, which 400,000
+    draws reproduce within their Monte-Carlo error (a linear interpolation between adjacent enumerated values would
+    not be what any number of draws gives)."""
+    x, y = np.array([10.0, 12.0, 40.0]), np.array([-5.0, 11.0, 14.0])
+    exact = resampled([x, y], "difference")
+    drawn = resampled([x, y], "difference", exact_limit=0, draws=400_000)
+    assert exact[1] == pytest.approx(drawn[1], abs=3 * drawn.mc_error + 1e-9)
+    assert exact[2] == pytest.approx(drawn[2], abs=3 * drawn.mc_error + 1e-9)
 
 
 def test_three_against_three_enumerates_every_ordered_resample():
@@ -26,7 +38,7 @@ def test_three_against_three_enumerates_every_ordered_resample():
              for i in itertools.product(range(3), repeat=3) for j in itertools.product(range(3), repeat=3)]
     interval = resampled([x, y], "difference")
     assert resample_count([x, y]) == 729 and interval.resamples == 729 and interval.exact
-    assert interval[1:] == pytest.approx(tuple(np.percentile(brute, [2.5, 97.5])))
+    assert interval[1:] == pytest.approx(tuple(np.percentile(brute, [2.5, 97.5], method="inverted_cdf")))
     assert interval[0] == pytest.approx(x.mean() - y.mean())
 
 

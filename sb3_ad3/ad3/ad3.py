@@ -1,3 +1,4 @@
+import pickle
 import zipfile
 from typing import Any, ClassVar, Literal, NamedTuple, TypeVar
 
@@ -8,6 +9,7 @@ from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.policies import BasePolicy, ContinuousCritic
+from stable_baselines3.common.save_util import load_from_zip_file
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, ReplayBufferSamples, Schedule
 from stable_baselines3.common.utils import FloatSchedule, get_parameters_by_name, polyak_update, update_learning_rate
 from stable_baselines3.td3.policies import Actor
@@ -428,21 +430,17 @@ class AD3(OffPolicyAlgorithm):
             self.logger.record("train/q1_mean", q1_mean)
             self.logger.record("train/q2_mean", q2_mean)
         if full_stats:
-            means = th.stack([th.stack(list(s[4:])) for s in full_stats]).mean(0).tolist()
-            actor_loss, weight_loss, weight_mean, weight_std, sign_positive = means
+            rows = th.stack([th.stack(list(s[4:])) for s in full_stats]).tolist()
+            actor_loss, weight_loss = (float(np.mean([row[k] for row in rows])) for k in (0, 1))
             self.logger.record("train/actor_loss", actor_loss)
             self.logger.record("train/weight_loss", weight_loss)
             # Averaged over all updates since the last dump (not just the last train() call), so that
-            # with train_freq=1 the sign's frequency is a frequency, not the last update's 0 or 1.
-            n = len(full_stats)
-            logger = self.logger
-            averaged = (("weight_mean", weight_mean), ("weight_std", weight_std), ("sign_positive_frac", sign_positive))
-            for name, value in averaged:
-                key = f"train/{name}"  # SB3's record_mean, weighted by the n updates of this call
-                old, count = logger.name_to_value[key], logger.name_to_count[key]
-                logger.name_to_value[key] = (old * count + value * n) / (count + n)
-                logger.name_to_count[key] = count + n
-                logger.name_to_excluded[key] = logger.to_tuple(None)
+            # with train_freq=1 the sign's frequency is a frequency, not the last update's 0 or 1: SB3's
+            # record_mean, once per update.
+            for _, _, weight_mean, weight_std, sign_positive in rows:
+                self.logger.record_mean("train/weight_mean", weight_mean)
+                self.logger.record_mean("train/weight_std", weight_std)
+                self.logger.record_mean("train/sign_positive_frac", sign_positive)
         record_noise_std(self.logger, self.action_noise, self.action_space)
 
     def _store_transition(
@@ -489,14 +487,20 @@ class AD3(OffPolicyAlgorithm):
         ``stable_baselines3.common.save_util.load_from_zip_file(path)[0]["algorithm_name"]`` says which
         class saved a file.
         """
+        _check_readable(cls.__name__, path, kwargs.get("custom_objects"))
         try:
             return super().load(path, *args, **kwargs)
         except ValueError:
             raise
-        except (AssertionError, KeyError, EOFError, zipfile.BadZipFile, RuntimeError) as error:
+        except RuntimeError as error:  # a readable archive whose networks do not fit the model it describes
             raise ValueError(
-                f"Could not load a {cls.__name__} model from {path!r}: the file is corrupt or not a "
-                f"Stable-Baselines3 zip archive ({type(error).__name__}: {error})"
+                f"Could not load a {cls.__name__} model from {path!r}: the file's parameters do not match the "
+                f"networks built from its settings (or from the policy_kwargs/custom_objects given to load): {error}"
+            ) from error
+        except (AssertionError, KeyError) as error:
+            raise ValueError(
+                f"Could not load a {cls.__name__} model from {path!r}: the archive is readable, but its contents are "
+                f"not those of a {cls.__name__} model ({type(error).__name__}: {error})"
             ) from error
 
     def _excluded_save_params(self) -> list[str]:
@@ -520,6 +524,25 @@ class AD3(OffPolicyAlgorithm):
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
         state_dicts = ["policy", "actor.optimizer", "critic.optimizer", "weight.optimizer"]
         return state_dicts, []
+
+
+def _check_readable(name: str, path: Any, custom_objects: dict[str, Any] | None = None) -> None:
+    """Read the archive as SB3's ``load`` will (``load_from_zip_file``): a file that cannot be read is corrupt, or
+    not a Stable-Baselines3 zip archive, and gets a ``ValueError`` that says so. A file-like ``path`` is put back
+    where it was."""
+    position = path.tell() if hasattr(path, "seek") and hasattr(path, "tell") else None
+    try:
+        load_from_zip_file(path, device="cpu", custom_objects=custom_objects, print_system_info=False)
+    except (zipfile.BadZipFile, EOFError, OSError, KeyError, RuntimeError, pickle.UnpicklingError) as error:
+        if isinstance(error, FileNotFoundError):
+            raise
+        raise ValueError(
+            f"Could not load a {name} model from {path!r}: the file is corrupt or not a Stable-Baselines3 zip archive "
+            f"({type(error).__name__}: {error})"
+        ) from error
+    finally:
+        if position is not None:
+            path.seek(position)
 
 
 def _check_finite(new_obs: np.ndarray | dict[str, np.ndarray], reward: np.ndarray) -> None:

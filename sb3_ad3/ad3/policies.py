@@ -1,13 +1,10 @@
 """Networks of AD3: the TD3 actor and twin critics, plus the weight head lambda(s) of eqs. 5-9."""
 
-import itertools
-import math
 from typing import Any, Literal
 
 import torch as th
 from gymnasium import spaces
-from stable_baselines3.common.policies import BaseModel, BasePolicy
-from stable_baselines3.common.preprocessing import get_action_dim
+from stable_baselines3.common.policies import BasePolicy, ContinuousCritic
 from stable_baselines3.common.torch_layers import (
     BaseFeaturesExtractor,
     CombinedExtractor,
@@ -19,7 +16,7 @@ from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from stable_baselines3.td3.policies import Actor, TD3Policy
 from torch import nn
 
-from sb3_ad3.common.optim import FastAdam
+from sb3_ad3.common.optim import default_optimizer_kwargs
 from sb3_ad3.common.precision import LowPrecisionModule, mlp_forward
 
 WeightSquash = Literal["clip", "sigmoid"]
@@ -164,67 +161,77 @@ class WeightNetwork(LowPrecisionModule, BasePolicy):
         return self(observation)
 
 
-class StackedCritics(LowPrecisionModule, BaseModel):
+class FusedContinuousCritic(LowPrecisionModule, ContinuousCritic):
     """
-    ``n_critics`` independent Q-networks Q_k(s, a), each an MLP with ``net_arch`` hidden layers,
-    whose weights are stored stacked, layer by layer, in tensors of shape (n_critics, in, out):
-    every layer of all the critics is one batched matmul (``baddbmm``) instead of one matmul
-    per critic. The critics share no parameter (each slice is its own network, initialised like
-    ``nn.Linear``), so the math is that of SB3's ``ContinuousCritic``; the speed is not: on a
-    CPU this halves the number of kernel calls of every critic pass, which is most of the
-    cost of an AD3 update (5 twin-critic forwards per iteration).
+    SB3's ``ContinuousCritic``, unchanged in what it holds: ``n_critics`` independent Q-networks
+    ``q_networks`` (``qf0``, ``qf1``, ...), SB3's state-dict keys (``qf0.0.weight``, ...), its
+    constructor and ``q1_forward``; a TD3 critic's ``state_dict`` loads into it and back. What
+    differs is the forward pass: when the critics are plain MLPs of the same shape (``nn.Linear``
+    layers and parameterless activations, SB3's ``create_mlp``), each layer of all the critics runs
+    as one batched matmul (``baddbmm``) over their weights stacked for the pass, instead of one
+    matmul per critic. The math is the same as SB3's (each critic its own weights); on a CPU this
+    halves the kernel calls of a twin-critic pass, most of the cost of an AD3 update (5 twin-critic
+    passes per iteration). Other critics (e.g. with normalisation layers) run SB3's own forward.
 
-    Same constructor and ``forward`` as SB3's ``ContinuousCritic``. Inside an update with
-    ``precision="bf16"``, every layer but the last runs in bf16 (see ``sb3_ad3.common.precision``).
+    Inside an update with ``precision="bf16"``, every layer but the last runs in bf16 (see
+    ``sb3_ad3.common.precision``).
     """
 
-    features_extractor: BaseFeaturesExtractor
+    def __init__(self, *args: Any, **kwargs: Any):
+        super().__init__(*args, **kwargs)
+        self._fused_layers = self._plain_layers()
 
-    def __init__(
-        self,
-        observation_space: spaces.Space,
-        action_space: spaces.Box,
-        net_arch: list[int],
-        features_extractor: BaseFeaturesExtractor,
-        features_dim: int,
-        activation_fn: type[nn.Module] = nn.ReLU,
-        normalize_images: bool = True,
-        n_critics: int = 2,
-        share_features_extractor: bool = True,
-    ):
-        super().__init__(
-            observation_space, action_space, features_extractor=features_extractor, normalize_images=normalize_images
-        )
-        self.share_features_extractor = share_features_extractor
-        self.n_critics = n_critics
-        self.activation = activation_fn()
-        sizes = [features_dim + get_action_dim(self.action_space), *net_arch, 1]
-        self.weights = nn.ParameterList()
-        self.biases = nn.ParameterList()
-        for fan_in, fan_out in itertools.pairwise(sizes):
-            # nn.Linear's default initialisation, drawn independently for every critic
-            bound = 1.0 / math.sqrt(fan_in)
-            self.weights.append(nn.Parameter(th.empty(n_critics, fan_in, fan_out).uniform_(-bound, bound)))
-            self.biases.append(nn.Parameter(th.empty(n_critics, 1, fan_out).uniform_(-bound, bound)))
+    def _plain_layers(self) -> list[tuple[list[nn.Linear], nn.Module | None]] | None:
+        """Per depth, the critics' ``nn.Linear`` layers and the activation after them (``None`` after the
+        last), when every critic is the same plain MLP; else ``None`` (SB3's forward)."""
+        structures = []
+        for q_net in self.q_networks:
+            modules = list(q_net)
+            layers: list[tuple[nn.Linear, nn.Module | None]] = []
+            k = 0
+            while k < len(modules):
+                linear = modules[k]
+                if not isinstance(linear, nn.Linear) or linear.bias is None:
+                    return None
+                activation = modules[k + 1] if k + 1 < len(modules) else None
+                if activation is not None and (isinstance(activation, nn.Linear) or any(True for _ in activation.parameters())):
+                    return None
+                layers.append((linear, activation))
+                k += 2
+            if layers[-1][1] is not None:
+                return None
+            structures.append(layers)
+        shapes = {tuple((linear.in_features, linear.out_features, type(act)) for linear, act in layers)
+                  for layers in structures}
+        if len(shapes) != 1:
+            return None
+        return [([layers[depth][0] for layers in structures], structures[0][depth][1])
+                for depth in range(len(structures[0]))]
 
     def q_values(self, qvalue_input: th.Tensor) -> th.Tensor:
         """All critics on the same (features, action) rows: shape (n_critics, batch, 1)."""
-        hidden = qvalue_input.unsqueeze(0).expand(self.n_critics, *qvalue_input.shape)
-        last = len(self.weights) - 1
+        if self._fused_layers is None:
+            return th.stack([q_net(qvalue_input) for q_net in self.q_networks])
+        n = len(self.q_networks)
+        hidden = qvalue_input.unsqueeze(0).expand(n, *qvalue_input.shape)
         casts = self.low_precision
+        last = len(self._fused_layers) - 1
         if casts is not None:
             hidden = hidden.to(casts.dtype)
-        for i, (weight, bias) in enumerate(zip(self.weights, self.biases, strict=True)):
-            if casts is None:
-                hidden = th.baddbmm(bias, hidden, weight)
-            elif i < last:
-                hidden = th.baddbmm(casts(bias), hidden, casts(weight))
-            else:  # the output layer in fp32: Q values are not rounded to bf16's 8 bits
-                hidden = th.baddbmm(bias, hidden.float(), weight)
-            if i < last:
+        for depth, (linears, activation) in enumerate(self._fused_layers):
+            if casts is not None and depth < last:
+                weights = [casts(linear.weight) for linear in linears]
+                biases = [casts(linear.bias) for linear in linears]
+            else:  # fp32; the output layer always (Q values are not rounded to bf16's 8 bits)
+                weights = [linear.weight for linear in linears]
+                biases = [linear.bias for linear in linears]
+                hidden = hidden.float()
+            # nn.Linear keeps (out, in): the stacked (n, out, in) transposed is the (n, in, out) of baddbmm
+            hidden = th.baddbmm(th.stack(biases).unsqueeze(1), hidden, th.stack(weights).transpose(1, 2))
+            if activation is not None:
                 # in place in bf16 (ReLU's backward reads its output, baddbmm's does not read it)
-                inplace = casts is not None and isinstance(self.activation, nn.ReLU)
-                hidden = hidden.relu_() if inplace else self.activation(hidden)
+                inplace = casts is not None and isinstance(activation, nn.ReLU)
+                hidden = hidden.relu_() if inplace else activation(hidden)
         return hidden
 
     def forward(self, obs: th.Tensor, actions: th.Tensor) -> tuple[th.Tensor, ...]:
@@ -233,17 +240,13 @@ class StackedCritics(LowPrecisionModule, BaseModel):
             features = self.extract_features(obs, self.features_extractor)
         return tuple(self.q_values(th.cat([features, actions], dim=1)).unbind(0))
 
-    def q1_forward(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
-        """The first critic only (SB3's ``ContinuousCritic`` API)."""
-        return self(obs, actions)[0]
-
 
 class AD3Policy(TD3Policy):
     """
     Policy of AD3: actor mu(s) and its target (SB3's ``Actor``), two independent critics Q1, Q2
-    and their targets (``StackedCritics``: SB3's ``ContinuousCritic`` math with both critics'
-    layers batched into one matmul each), and the weight head lambda(s) with its target
-    (``WeightNetwork``).
+    and their targets (``FusedContinuousCritic``: SB3's ``ContinuousCritic``, both critics'
+    layers batched into one matmul each in its forward), and the weight head lambda(s) with its
+    target (``WeightNetwork``).
 
     :param observation_space: Observation space
     :param action_space: Action space
@@ -253,8 +256,9 @@ class AD3Policy(TD3Policy):
     :param features_extractor_class: Features extractor to use
     :param features_extractor_kwargs: Keyword arguments to pass to the features extractor
     :param normalize_images: Whether to divide images by 255
-    :param optimizer_class: Optimizer of every network: :class:`sb3_ad3.common.optim.FastAdam` by
-        default (``torch.optim.Adam(fused=True)``, bit for bit, with less overhead per step)
+    :param optimizer_class: Optimizer of every network: ``torch.optim.Adam`` by default (SB3's), with
+        ``fused=True`` where this torch offers it and ``optimizer_kwargs`` gives neither ``fused`` nor
+        ``foreach``; :class:`sb3_ad3.common.optim.FastAdam` is an opt-in
     :param optimizer_kwargs: Extra optimizer arguments
     :param n_critics: Number of critics, 2 for AD3
     :param share_features_extractor: Whether actor and critics share the features extractor
@@ -264,8 +268,8 @@ class AD3Policy(TD3Policy):
     :param weight_init: initial lambda
     """
 
-    critic: StackedCritics  # type: ignore[assignment]
-    critic_target: StackedCritics  # type: ignore[assignment]
+    critic: FusedContinuousCritic
+    critic_target: FusedContinuousCritic
     weight: WeightNetwork
     weight_target: WeightNetwork
 
@@ -279,7 +283,7 @@ class AD3Policy(TD3Policy):
         features_extractor_class: type[BaseFeaturesExtractor] = FlattenExtractor,
         features_extractor_kwargs: dict[str, Any] | None = None,
         normalize_images: bool = True,
-        optimizer_class: type[th.optim.Optimizer] = FastAdam,
+        optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
         optimizer_kwargs: dict[str, Any] | None = None,
         n_critics: int = 2,
         share_features_extractor: bool = False,
@@ -304,7 +308,7 @@ class AD3Policy(TD3Policy):
             features_extractor_kwargs=features_extractor_kwargs,
             normalize_images=normalize_images,
             optimizer_class=optimizer_class,
-            optimizer_kwargs=optimizer_kwargs,
+            optimizer_kwargs=default_optimizer_kwargs(optimizer_class, optimizer_kwargs),
             n_critics=n_critics,
             share_features_extractor=share_features_extractor,
         )
@@ -325,9 +329,9 @@ class AD3Policy(TD3Policy):
         actor_kwargs = self._update_features_extractor(self.actor_kwargs, features_extractor)
         return AD3Actor(**actor_kwargs).to(self.device)
 
-    def make_critic(self, features_extractor: BaseFeaturesExtractor | None = None) -> StackedCritics:  # type: ignore[override]
+    def make_critic(self, features_extractor: BaseFeaturesExtractor | None = None) -> FusedContinuousCritic:
         critic_kwargs = self._update_features_extractor(self.critic_kwargs, features_extractor)
-        return StackedCritics(**critic_kwargs).to(self.device)
+        return FusedContinuousCritic(**critic_kwargs).to(self.device)
 
     def make_weight(self) -> WeightNetwork:
         kwargs = self._update_features_extractor(self.net_args.copy(), None)

@@ -109,11 +109,23 @@ def _set_global_rng_states(states: Mapping[str, Any]) -> None:
         th.cuda.set_rng_state_all(states["cuda"])
 
 
+def _generator_state(generator: np.random.Generator) -> dict[str, Any]:
+    return copy.deepcopy(generator.bit_generator.state)
+
+
+def _restore_generator(generator: np.random.Generator, state: Any) -> None:
+    """Put ``state`` (a bit generator's ``state`` dict, or a whole ``Generator`` as older checkpoints hold) back
+    into ``generator`` in place."""
+    if isinstance(state, np.random.Generator):
+        state = state.bit_generator.state
+    generator.bit_generator.state = copy.deepcopy(state)
+
+
 def _model_rng_states(model: BaseAlgorithm) -> dict[str, Any]:
-    # ``_np_random``, not ``np_random``: reading the property would create a generator
-    states = {
-        "action_space": copy.deepcopy(getattr(model.action_space, "_np_random", None)),
-        "observation_space": copy.deepcopy(getattr(model.observation_space, "_np_random", None)),
+    # gymnasium's public ``np_random`` of each space (made, unseeded, on first use) and its position
+    states: dict[str, Any] = {
+        "action_space": _generator_state(model.action_space.np_random),
+        "observation_space": _generator_state(model.observation_space.np_random),
     }
     if hasattr(model, "_virtual_rng"):  # UAD3, UDDPG: the virtual agents' states, noise and dynamics
         states["virtual_agents"] = copy.deepcopy(model._virtual_rng)
@@ -122,8 +134,9 @@ def _model_rng_states(model: BaseAlgorithm) -> dict[str, Any]:
 
 def _set_model_rng_states(model: BaseAlgorithm, states: Mapping[str, Any]) -> None:
     # ``load`` reseeds the spaces with the model's seed (``_setup_model``); put their positions back
-    model.action_space._np_random = copy.deepcopy(states["action_space"])  # type: ignore[attr-defined]
-    model.observation_space._np_random = copy.deepcopy(states["observation_space"])  # type: ignore[attr-defined]
+    for name in ("action_space", "observation_space"):
+        if states[name] is not None:
+            _restore_generator(getattr(model, name).np_random, states[name])
     if "virtual_agents" in states:
         model._virtual_rng = copy.deepcopy(states["virtual_agents"])  # type: ignore[attr-defined]
 
@@ -146,7 +159,7 @@ def vec_env_random_state(vec_env: Any) -> dict[str, Any] | None:
     if envs is None:
         return None
     return copy.deepcopy({
-        "generators": [getattr(env.unwrapped, "_np_random", None) for env in envs],
+        "generators": [env.unwrapped.np_random for env in envs],  # gymnasium's public generator of each env
         "seeds": getattr(inner, "_seeds", None),
         "options": getattr(inner, "_options", None),
     })
@@ -161,7 +174,8 @@ def set_vec_env_random_state(vec_env: Any, state: dict[str, Any] | None) -> None
         raise ValueError(f"the saved VecEnv had {len(state['generators'])} envs, this one {len(inner.envs)}")
     state = copy.deepcopy(state)
     for env, generator in zip(inner.envs, state["generators"], strict=True):
-        env.unwrapped._np_random = generator
+        if generator is not None:
+            env.unwrapped.np_random = generator  # gymnasium's public setter
     for key in ("seeds", "options"):
         if state[key] is not None:
             setattr(inner, f"_{key}", state[key])

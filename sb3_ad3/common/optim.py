@@ -1,13 +1,17 @@
-"""Adam with less per-call overhead: the same fused kernel as ``torch.optim.Adam(fused=True)``, and the
-soft update of eq. 10 in one call.
+"""The optimizers of the networks and the soft update of eq. 10.
 
-Both use private torch ops (``torch._fused_adam_``, ``torch._foreach_lerp_``), which a torch release may drop
-or change: each checks for its op where it is used and falls back to public torch (``torch.optim.Adam``,
-``Tensor.lerp_``), :class:`FastAdam` with one warning.
+The default is public torch only: ``torch.optim.Adam`` with ``fused=True`` where this torch's Adam offers it
+(:func:`default_optimizer_kwargs`), and the soft update as ``Tensor.lerp_`` per tensor (:func:`polyak_lerp_`).
+
+:class:`FastAdam` is an opt-in (``policy_kwargs=dict(optimizer_class=FastAdam)``): the same fused kernel called
+directly, skipping ``Optimizer.step``'s bookkeeping. It uses private torch ops (``torch._fused_adam_``,
+``torch._foreach_add_``), which a torch release may drop or change: it checks for them and falls back to
+``torch.optim.Adam`` with one warning.
 """
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
@@ -23,13 +27,24 @@ def has_fused_adam() -> bool:
     return callable(getattr(th, "_fused_adam_", None))
 
 
+def adam_offers_fused() -> bool:
+    """Whether this torch's ``torch.optim.Adam`` takes the public ``fused`` argument (torch >= 2.0; CPU
+    parameters from torch 2.4)."""
+    return "fused" in inspect.signature(th.optim.Adam.__init__).parameters
+
+
+def default_optimizer_kwargs(optimizer_class: type[th.optim.Optimizer], kwargs: dict[str, Any] | None) -> dict[str, Any]:
+    """``kwargs`` with ``fused=True`` added for ``torch.optim.Adam`` when this torch offers it and neither
+    ``fused`` nor ``foreach`` was given (the other optimizers' arguments untouched)."""
+    kwargs = dict(kwargs or {})
+    if optimizer_class is th.optim.Adam and adam_offers_fused() and not {"fused", "foreach"} & set(kwargs):
+        kwargs["fused"] = True
+    return kwargs
+
+
 def polyak_lerp_(targets: Sequence[th.Tensor], onlines: Sequence[th.Tensor], tau: float) -> None:
-    """``target <- (1 - tau) target + tau online`` for every pair (eq. 10), in one call where torch has
-    ``_foreach_lerp_``, else tensor by tensor with the public ``Tensor.lerp_`` (the same arithmetic)."""
-    foreach = getattr(th, "_foreach_lerp_", None)
-    if callable(foreach):
-        foreach(targets, onlines, tau)
-        return
+    """``target <- (1 - tau) target + tau online`` for every pair (eq. 10), tensor by tensor with the public
+    ``Tensor.lerp_`` (SB3's ``polyak_update`` does the same arithmetic in two calls per tensor)."""
     for target, online in zip(targets, onlines, strict=True):
         target.lerp_(online, tau)
 
