@@ -318,3 +318,13 @@ def run_settings(preset: Preset, algorithm: str, task: str) -> dict[str, Any]:
         hp["n_timesteps"] = int(hp["learning_starts"]) + updates
     hp["updates"] = updates
     return hp
+
+
+def transitions_per_run(preset: Preset, algorithm: str, task: str) -> tuple[str, int]:
+    """What a run learns from: ``("env", n)``, the env transitions one agent collects into its replay buffer
+    (learning start included; each update samples a batch from them), or ``("model", n)``, the virtual
+    transitions of UAD3/UDDPG/UTD3 (``n_samples`` fresh IID states per update, one model step from each)."""
+    settings = run_settings(preset, algorithm, task)
+    if algorithm in UNBIASED:
+        return "model", int(settings["n_timesteps"])
+    return "env", int(settings["n_timesteps"])

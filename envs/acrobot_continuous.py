@@ -203,6 +203,7 @@ class AcrobotContinuousEnv(ModelEnv):
         bound = LINK_LENGTH_1 + LINK_LENGTH_2 + 0.2
         scale = size / (bound * 2)
         offset = size / 2
+        assert self._state is not None  # render draws only after reset
         theta1, theta2 = self._state[0], self._state[1]
         p1 = (-LINK_LENGTH_1 * math.cos(theta1) * scale, LINK_LENGTH_1 * math.sin(theta1) * scale)
         joints = [(0.0, 0.0), (p1[1], p1[0])]

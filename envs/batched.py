@@ -25,7 +25,7 @@ import inspect
 import math
 import re
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import Any, TypeVar, cast
 
 import gymnasium as gym
 import numpy as np
@@ -255,10 +255,12 @@ class KernelModel(BatchedModel):
 # ----------------------------------------------------------------------------------------
 # Finding an environment's model
 # ----------------------------------------------------------------------------------------
-_REGISTRY: dict[type, Callable[[gym.Env], BatchedModel]] = {}
+_REGISTRY: dict[type, Callable[[Any], BatchedModel]] = {}
+
+EnvT = TypeVar("EnvT", bound=gym.Env)
 
 
-def register_batched_model(env_class: type, factory: Callable[[gym.Env], BatchedModel]) -> None:
+def register_batched_model(env_class: type[EnvT], factory: Callable[[EnvT], BatchedModel]) -> None:
     """Make :func:`get_batched_model` build ``factory(unwrapped_env)`` for ``env_class`` (and subclasses).
 
     Use it for environments you cannot give a ``batched_model()`` method; the factory must
@@ -280,7 +282,8 @@ def _model_of(unwrapped: gym.Env) -> BatchedModel:
         factory = _REGISTRY.get(cls)
         if factory is not None:
             return factory(unwrapped)
-    name = unwrapped.spec.id if getattr(unwrapped, "spec", None) is not None else type(unwrapped).__name__
+    spec = getattr(unwrapped, "spec", None)
+    name = spec.id if spec is not None else type(unwrapped).__name__
     raise NoBatchedModelError(
         f"environment {name} ({type(unwrapped).__module__}.{type(unwrapped).__qualname__}) has no batched model: "
         "its unwrapped env defines no batched_model() method and no model is registered for its class "
@@ -343,13 +346,13 @@ def _frozen_normalize_reward(wrapper: gym.wrappers.NormalizeReward) -> Callable[
     return scale
 
 
-def _action_transform(wrapper: gym.Wrapper) -> Callable[[np.ndarray], np.ndarray]:
+def _action_transform(wrapper: gym.wrappers.TransformAction) -> Callable[[np.ndarray], np.ndarray]:
     if type(wrapper) in (gym.wrappers.RescaleAction, gym.wrappers.ClipAction):
         return wrapper.func  # affine map / clip with per-dimension bounds: the same on a batch as on each row
     return lambda actions: np.stack([np.asarray(wrapper.action(row)) for row in actions])
 
 
-def _reward_transform(wrapper: gym.Wrapper) -> Callable[[np.ndarray], np.ndarray]:
+def _reward_transform(wrapper: gym.wrappers.TransformReward) -> Callable[[np.ndarray], np.ndarray]:
     return lambda rewards: np.array([wrapper.reward(reward) for reward in rewards], dtype=np.float64)
 
 
@@ -432,7 +435,7 @@ def _compose(env: gym.Env) -> tuple[gym.Env, list[Callable], list[Callable], lis
         elif isinstance(env, gym.wrappers.TransformReward) and cls.step is gym.RewardWrapper.step:
             reward_transforms.insert(0, _reward_transform(env))
             names.append(cls.__name__)
-        elif cls is gym.wrappers.NormalizeReward:
+        elif type(env) is gym.wrappers.NormalizeReward:
             if env.update_running_mean:
                 raise _refuse(
                     env,
@@ -536,4 +539,5 @@ def get_batched_model(env: Any) -> BatchedModel:
     model = _model_of(unwrapped)
     if not names:
         return model
-    return WrappedBatchedModel(model, top.action_space, action_transforms, reward_transforms, names)
+    action_space = cast(gym.spaces.Box, top.action_space)  # the models are of continuous-action tasks
+    return WrappedBatchedModel(model, action_space, action_transforms, reward_transforms, names)

@@ -243,6 +243,7 @@ class CartPoleContinuousEnv(ModelEnv):
         scale = width / world_width
         pole_width, pole_len = 10.0, scale * 2 * LENGTH
         cart_width, cart_height = 50.0, 30.0
+        assert self._state is not None  # render draws only after reset
         x, _, theta, _, x0, _ = self._state
         cart_y = 100
         cart_x = x * scale + width / 2.0

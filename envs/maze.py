@@ -37,7 +37,7 @@ STEP_SIZE = 0.2  # the longest move per step (v1; v0 had 0.1: see the version hi
 
 def barrier_cells(lines: int) -> list[tuple[int, int]]:
     """The grey obstacle cells ``(column, row)`` of the maze with ``lines`` lines of barriers."""
-    cells = []
+    cells: list[tuple[int, int]] = []
     for k, row in enumerate(BARRIER_ROWS[lines]):
         columns = range(GRID - GAP) if k % 2 == 0 else range(GAP, GRID)
         cells.extend((column, row) for column in columns)
@@ -297,6 +297,8 @@ class ContinuousMazeEnv(ModelEnv):
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 15}
 
+    model: ContinuousMazeModel
+
     def __init__(
         self,
         render_mode: str | None = None,
@@ -336,6 +338,7 @@ class ContinuousMazeEnv(ModelEnv):
         for column, row in barrier_cells(self.lines):
             pygame.draw.rect(surf, (90, 90, 90), pygame.Rect(column * cell, row * cell, cell, cell), 1)
         pygame.draw.rect(surf, (30, 30, 30), pygame.Rect(0, 0, size, size), 6)  # the walls
+        assert self._state is not None  # render draws only after reset
         x, y = self._state
         radius = max(3, int(0.25 * CELL * px))
         gfxdraw.aacircle(surf, int(x * px), int(y * px), radius, (200, 40, 40))

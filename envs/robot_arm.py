@@ -243,6 +243,8 @@ class RobotArmEnv(ModelEnv):
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 30}
 
+    model: RobotArmModel
+
     def __init__(
         self,
         render_mode: str | None = None,
@@ -272,6 +274,7 @@ class RobotArmEnv(ModelEnv):
             return (round((x + 1.1) * scale), round((y + 1.1) * scale))
 
         n = self.sections
+        assert self._state is not None  # render draws only after reset
         q, (gx, gy) = self._state[:n], self._state[n : n + 2]
         # the workspace, the arm's reach and the goal box's region
         pygame.draw.rect(surf, (60, 60, 60), pygame.Rect(*to_px(-1.0, -1.0), round(2 * scale), round(2 * scale)), 2)

@@ -146,8 +146,10 @@ def test_pairwise_table_and_per_task_counts():
     lines = plots.pairwise_table(scores)
     body = [line for line in lines[2:] if line.startswith("| AD3 vs TD3")]
     assert [line.split(" | ")[1] for line in body] == ["A", "B", "all tasks above"]
-    assert all(line.split(" | ")[3] == "1.00 [1.00, 1.00]" for line in body)  # final scores: X always above
-    assert all(line.split(" | ")[4] == "0.50 [0.50, 0.50]" for line in body)  # AUC scores: all tied
+    # final scores: X always above; AUC scores: all tied (the two-task row from seeded draws: 27**4 resamples)
+    assert all(line.split(" | ")[3].startswith("1.00 [1.00, 1.00]") for line in body)
+    assert all(line.split(" | ")[4].startswith("0.50 [0.50, 0.50]") for line in body)
+    assert "MC +/-" in body[2] and "MC" not in body[0]
     assert body[0].split(" | ")[-1].startswith("-3.00 [")  # |bias| 2 - 5 on A: X is 3 closer to the truth
     assert body[0].split(" | ")[-2].startswith("+12.00 [")  # raw final-return difference on A: 6 - (-6)
     assert len(lines) == 5  # no row for pairs whose algorithms did not run
@@ -522,3 +524,12 @@ def test_truth_every_measures_the_truth_at_its_multiples_only(tmp_path):
         from sb3_ad3.common.callbacks import OverestimationCallback
 
         OverestimationCallback(eval_freq=100, truth_every=150)
+
+
+def test_transitions_per_run_count_what_each_kind_is_given():
+    from benchmarks.presets import transitions_per_run
+
+    control = PRESETS["control"]
+    assert transitions_per_run(control, "td3", "Pendulum-v1") == ("env", 21_000)  # 1,000 before learning
+    assert transitions_per_run(control, "uad3", "Pendulum-v1") == ("model", 200 * 20_000)
+    assert transitions_per_run(PRESETS["cartpole"], "ad3", "AD3/CartPoleContinuous-v0") == ("env", 150_000)

@@ -474,7 +474,7 @@ class AD3(OffPolicyAlgorithm):
         )
 
     @classmethod
-    def load(cls, path: Any, *args: Any, **kwargs: Any) -> Any:  # type: ignore[override]
+    def load(cls, path: Any, *args: Any, **kwargs: Any) -> Any:
         """Load a saved model (see SB3's ``BaseAlgorithm.load``); a corrupt or foreign file gets a
         ``ValueError`` that names it, and so does a file saved by another algorithm class (UAD3's
         with ``AD3.load``, AD3's with ``UAD3.load``, ...): the file's data names its class

@@ -1,6 +1,7 @@
 """Networks of AD3: the TD3 actor and twin critics, plus the weight head lambda(s) of eqs. 5-9."""
 
-from typing import Any, Literal
+from collections.abc import Sequence
+from typing import Any, Literal, cast
 
 import torch as th
 from gymnasium import spaces
@@ -186,7 +187,7 @@ class FusedContinuousCritic(LowPrecisionModule, ContinuousCritic):
         last), when every critic is the same plain MLP; else ``None`` (SB3's forward)."""
         structures = []
         for q_net in self.q_networks:
-            modules = list(q_net)
+            modules = list(cast(nn.Sequential, q_net))  # SB3 builds each Q-network as an nn.Sequential
             layers: list[tuple[nn.Linear, nn.Module | None]] = []
             k = 0
             while k < len(modules):
@@ -194,7 +195,9 @@ class FusedContinuousCritic(LowPrecisionModule, ContinuousCritic):
                 if not isinstance(linear, nn.Linear) or linear.bias is None:
                     return None
                 activation = modules[k + 1] if k + 1 < len(modules) else None
-                if activation is not None and (isinstance(activation, nn.Linear) or any(True for _ in activation.parameters())):
+                if activation is not None and (
+                    isinstance(activation, nn.Linear) or any(True for _ in activation.parameters())
+                ):
                     return None
                 layers.append((linear, activation))
                 k += 2
@@ -287,7 +290,7 @@ class AD3Policy(TD3Policy):
         optimizer_kwargs: dict[str, Any] | None = None,
         n_critics: int = 2,
         share_features_extractor: bool = False,
-        weight_net_arch: list[int] | None = (64, 64),
+        weight_net_arch: Sequence[int] | None = (64, 64),
         weight_type: WeightType = "state",
         weight_squash: WeightSquash = "clip",
         weight_init: float = 0.5,
@@ -318,9 +321,10 @@ class AD3Policy(TD3Policy):
         self.weight = self.make_weight()
         self.weight_target = self.make_weight()
         self.weight_target.load_state_dict(self.weight.state_dict())
-        self.weight.optimizer = self.optimizer_class(
+        # AD3 sets LR_lambda from its own schedule
+        self.weight.optimizer = self.optimizer_class(  # type: ignore[call-arg]  # torch's Optimizer base takes no lr
             self.weight.parameters(),
-            lr=lr_schedule(1),  # type: ignore[call-arg]  (AD3 sets LR_lambda from its own schedule)
+            lr=lr_schedule(1),
             **self.optimizer_kwargs,
         )
         self.weight_target.set_training_mode(False)
@@ -365,7 +369,8 @@ class CnnPolicy(AD3Policy):
     """AD3 policy for image observations (NatureCNN features). Parameters as ``AD3Policy``."""
 
     def __init__(self, *args: Any, features_extractor_class: type[BaseFeaturesExtractor] = NatureCNN, **kwargs: Any):
-        super().__init__(*args, features_extractor_class=features_extractor_class, **kwargs)
+        kwargs["features_extractor_class"] = features_extractor_class
+        super().__init__(*args, **kwargs)
 
 
 class MultiInputPolicy(AD3Policy):
@@ -374,4 +379,5 @@ class MultiInputPolicy(AD3Policy):
     def __init__(
         self, *args: Any, features_extractor_class: type[BaseFeaturesExtractor] = CombinedExtractor, **kwargs: Any
     ):
-        super().__init__(*args, features_extractor_class=features_extractor_class, **kwargs)
+        kwargs["features_extractor_class"] = features_extractor_class
+        super().__init__(*args, **kwargs)

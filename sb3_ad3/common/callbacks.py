@@ -33,7 +33,7 @@ import copy
 import inspect
 import math
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -146,14 +146,14 @@ def _policy_actions(model: BaseAlgorithm, obs: np.ndarray) -> th.Tensor:
     """Deterministic actions of the current policy, in the policy's scaled space [-1, 1] (a tensor)."""
     obs_tensor = th.as_tensor(_normalize(model, obs), device=model.device)
     with th.no_grad():
-        return model.policy._predict(obs_tensor, deterministic=True)  # type: ignore[operator]
+        return model.policy._predict(obs_tensor, deterministic=True)
 
 
 def _env_actions(model: BaseAlgorithm, scaled: th.Tensor) -> np.ndarray:
     """What ``predict`` hands the env: unscaled to the action space's units and clipped to it."""
-    space = model.action_space
-    actions = model.policy.unscale_action(scaled.cpu().numpy())  # type: ignore[attr-defined]
-    return np.clip(actions, space.low, space.high)  # type: ignore[union-attr]
+    space = cast(gym.spaces.Box, model.action_space)  # the continuous-action algorithms this module measures
+    actions = model.policy.unscale_action(scaled.cpu().numpy())
+    return np.clip(actions, space.low, space.high)
 
 
 def q_estimates(model: BaseAlgorithm, obs: np.ndarray, batch_size: int = 10_000) -> dict[str, np.ndarray]:
@@ -169,7 +169,7 @@ def q_estimates(model: BaseAlgorithm, obs: np.ndarray, batch_size: int = 10_000)
         part = obs[start : start + batch_size]
         obs_tensor = th.as_tensor(_normalize(model, part), device=model.device)
         with th.no_grad():
-            actions = model.policy._predict(obs_tensor, deterministic=True)  # type: ignore[operator]
+            actions = model.policy._predict(obs_tensor, deterministic=True)
             values = model.critic(obs_tensor, actions)  # type: ignore[attr-defined]
             if isinstance(values, th.Tensor) and values.dim() == 3:  # TQC: (batch, critics, quantiles)
                 per_critic = values.mean(dim=2)
@@ -216,7 +216,7 @@ def monte_carlo_returns(
 ) -> np.ndarray:
     """Discounted return of the current deterministic policy from each of ``states`` (one rollout each,
     all in one batch through ``batched.step``), ``gamma`` the model's unless given."""
-    gamma = float(model.gamma if gamma is None else gamma)
+    gamma = float(model.gamma if gamma is None else gamma)  # type: ignore[attr-defined]  # in SB3's subclasses only
     horizon = discount_horizon(gamma, horizon_tol, max_horizon)
     takes_rng = "rng" in inspect.signature(batched.step).parameters
     step_kwargs = {"rng": rng} if takes_rng else {}

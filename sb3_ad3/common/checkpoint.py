@@ -48,7 +48,7 @@ import zipfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import cloudpickle
 import numpy as np
@@ -110,7 +110,7 @@ def _set_global_rng_states(states: Mapping[str, Any]) -> None:
 
 
 def _generator_state(generator: np.random.Generator) -> dict[str, Any]:
-    return copy.deepcopy(generator.bit_generator.state)
+    return cast(dict[str, Any], copy.deepcopy(generator.bit_generator.state))  # numpy types it as a Mapping
 
 
 def _restore_generator(generator: np.random.Generator, state: Any) -> None:
@@ -227,7 +227,7 @@ class _EnvPickler(cloudpickle.Pickler):
 
     def reducer_override(self, obj: Any) -> Any:
         if isinstance(obj, ResultsWriter):
-            return _reopen_results_writer, (obj.file_handler.name, tuple(obj.logger.fieldnames[3:]))
+            return _reopen_results_writer, (obj.file_handler.name, tuple(obj.logger.fieldnames)[3:])
         return super().reducer_override(obj)
 
 
@@ -411,7 +411,7 @@ def _load_one(path: Path, env: Any, device: str | th.device, custom_objects: dic
         )
     cls = load_class(state["algorithm"])
     # Without env: ``load`` would reseed it (``set_random_seed``); it is attached below as it was saved
-    model = cls.load(io.BytesIO(members["model.zip"]), env=None, device=device, custom_objects=custom_objects)  # type: ignore[attr-defined]
+    model = cls.load(io.BytesIO(members["model.zip"]), env=None, device=device, custom_objects=custom_objects)
     model.set_env(env, force_reset=not env_restored)
     if "replay_buffer.pkl" in members:
         model.replay_buffer = pickle.loads(members["replay_buffer.pkl"])
@@ -532,7 +532,7 @@ class TrainingCheckpointCallback(BaseCallback):
         self.resume_from = None
         if int(getattr(self.model, "_n_updates", 0)) != checkpoint.n_updates:
             raise CheckpointError(
-                f"{checkpoint.path} is at update {checkpoint.n_updates}, the model at {self.model._n_updates}"  # type: ignore[attr-defined]
+                f"{checkpoint.path} is at update {checkpoint.n_updates}, the model at {self.model._n_updates}"
             )
         total = int(self.model._total_timesteps)
         if total != checkpoint.total_timesteps:

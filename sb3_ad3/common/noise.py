@@ -145,9 +145,9 @@ class NoiseDecayCallback(BaseCallback):
     off-policy algorithm (for example SB3's TD3 and DDPG as the paper's baselines)."""
 
     def _init_callback(self) -> None:
-        bind_noise(self.model.action_noise, self.model.action_space)  # type: ignore[attr-defined]
+        bind_noise(self.model.action_noise, self.model.action_space)
 
     def _on_step(self) -> bool:
-        set_noise_num_updates(self.model.action_noise, self.model._n_updates)  # type: ignore[attr-defined]
-        record_noise_std(self.logger, self.model.action_noise, self.model.action_space)  # type: ignore[attr-defined]
+        set_noise_num_updates(self.model.action_noise, self.model._n_updates)
+        record_noise_std(self.logger, self.model.action_noise, self.model.action_space)
         return True

@@ -33,7 +33,9 @@ def adam_offers_fused() -> bool:
     return "fused" in inspect.signature(th.optim.Adam.__init__).parameters
 
 
-def default_optimizer_kwargs(optimizer_class: type[th.optim.Optimizer], kwargs: dict[str, Any] | None) -> dict[str, Any]:
+def default_optimizer_kwargs(
+    optimizer_class: type[th.optim.Optimizer], kwargs: dict[str, Any] | None
+) -> dict[str, Any]:
     """``kwargs`` with ``fused=True`` added for ``torch.optim.Adam`` when this torch offers it and neither
     ``fused`` nor ``foreach`` was given (the other optimizers' arguments untouched)."""
     kwargs = dict(kwargs or {})

@@ -22,8 +22,8 @@ Two mechanisms:
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Iterator
-from typing import Any, Literal
+from collections.abc import Iterator, Sequence
+from typing import Any, Literal, cast
 
 import torch as th
 from torch import nn
@@ -121,7 +121,8 @@ def mlp_forward(layers: nn.Sequential, inputs: th.Tensor, casts: LowPrecisionCas
     hidden = inputs
     for i, module in enumerate(modules):
         if i == last:
-            hidden = F.linear(hidden.float(), module.weight, module.bias)
+            output_layer = cast(nn.Linear, module)  # ``last`` indexes an nn.Linear
+            hidden = F.linear(hidden.float(), output_layer.weight, output_layer.bias)
         elif isinstance(module, nn.Linear) and i < last:
             bias = None if module.bias is None else casts(module.bias)
             hidden = F.linear(hidden.to(casts.dtype), casts(module.weight), bias)
@@ -139,7 +140,7 @@ class LowPrecisionModule:
 
 
 @contextlib.contextmanager
-def low_precision(modules: list[nn.Module], dtype: th.dtype | None) -> Iterator[LowPrecisionCasts | None]:
+def low_precision(modules: Sequence[nn.Module], dtype: th.dtype | None) -> Iterator[LowPrecisionCasts | None]:
     """Within the block, the ``modules`` (``LowPrecisionModule``s) pass through bf16 with one
     shared, fresh set of casts (``None`` and nothing changes when ``dtype`` is ``None``)."""
     if dtype is None:
@@ -147,12 +148,12 @@ def low_precision(modules: list[nn.Module], dtype: th.dtype | None) -> Iterator[
         return
     casts = LowPrecisionCasts(dtype)
     for module in modules:
-        module.low_precision = casts  # type: ignore[attr-defined]
+        cast(LowPrecisionModule, module).low_precision = casts
     try:
         yield casts
     finally:
         for module in modules:
-            module.low_precision = None  # type: ignore[attr-defined]
+            cast(LowPrecisionModule, module).low_precision = None
 
 
 class AutocastTrainMixin:
@@ -167,7 +168,7 @@ class AutocastTrainMixin:
     def __init__(self, *args: Any, precision: Precision = "fp32", **kwargs: Any) -> None:
         check_precision(precision)
         self.precision = precision
-        super().__init__(*args, **kwargs)  # type: ignore[call-arg]
+        super().__init__(*args, **kwargs)
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         device = th.device(self.device)  # type: ignore[attr-defined]

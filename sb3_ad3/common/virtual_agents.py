@@ -19,12 +19,12 @@ are called once per iteration, and ``train/n_updates`` counts iterations.
 from __future__ import annotations
 
 import inspect
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import torch as th
 from gymnasium import spaces
-from stable_baselines3.common.buffers import BaseBuffer
+from stable_baselines3.common.buffers import BaseBuffer, ReplayBuffer
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList, ProgressBarCallback
 from stable_baselines3.common.noise import ActionNoise, NormalActionNoise, VectorizedActionNoise
 from stable_baselines3.common.type_aliases import MaybeCallback, ReplayBufferSamples, RolloutReturn, TrainFreq
@@ -59,7 +59,7 @@ class VirtualAgentBatch(BaseBuffer):
         self.pos = self.buffer_size
         self.full = True
 
-    def sample(self, batch_size: int, env: VecNormalize | None = None) -> ReplayBufferSamples:  # type: ignore[override]
+    def sample(self, batch_size: int, env: VecNormalize | None = None) -> ReplayBufferSamples:
         if self.batch is None or self.consumed:
             raise RuntimeError(
                 "the virtual-agent batch of this iteration was already used: the unbiased algorithms do exactly "
@@ -136,7 +136,7 @@ class VirtualAgentsMixin:
             )
         self._setup_virtual_agents(n_samples)
         if _init_setup_model:
-            self._setup_model()  # type: ignore[attr-defined]
+            self._setup_model()
 
     def _setup_virtual_agents(self, n_samples: int) -> None:
         check_n_samples(n_samples)
@@ -186,7 +186,7 @@ class VirtualAgentsMixin:
         callback = super()._init_callback(callback, progress_bar=False)  # type: ignore[misc]
         if progress_bar:
             callback = CallbackList([callback, _VirtualAgentsProgressBar()])
-            callback.init_callback(self)  # type: ignore[arg-type]
+            callback.init_callback(self)
         return callback
 
     def set_env(self, env: Any, force_reset: bool = True) -> None:
@@ -230,7 +230,7 @@ class VirtualAgentsMixin:
         rewards = rewards.astype(np.float32)
         self._last_virtual_reward = float(rewards.mean())
         if vec_normalize is not None:
-            next_obs = vec_normalize.normalize_obs(next_obs)
+            next_obs = cast(np.ndarray, vec_normalize.normalize_obs(next_obs))  # Box observations (checked)
         return ReplayBufferSamples(
             observations=obs_tensor,
             actions=th.as_tensor(scaled_actions, device=device),
@@ -244,7 +244,7 @@ class VirtualAgentsMixin:
         env: VecEnv,
         callback: BaseCallback,
         train_freq: TrainFreq,
-        replay_buffer: VirtualAgentBatch,  # type: ignore[override]
+        replay_buffer: ReplayBuffer,
         action_noise: ActionNoise | None = None,
         learning_starts: int = 0,
         log_interval: int | None = None,
@@ -252,7 +252,8 @@ class VirtualAgentsMixin:
         """One iteration's data instead of env steps; the host's ``learn`` then calls ``train`` once."""
         self.policy.set_training_mode(False)  # type: ignore[attr-defined]
         callback.on_rollout_start()
-        replay_buffer.set(self.sample_transitions())
+        # the host was built with replay_buffer_class=VirtualAgentBatch: that is what it hands in
+        cast(VirtualAgentBatch, replay_buffer).set(self.sample_transitions())
         self.num_timesteps += self.n_samples  # type: ignore[attr-defined]
         callback.update_locals(locals())
         if not callback.on_step():

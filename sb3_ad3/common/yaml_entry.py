@@ -21,7 +21,7 @@ import ast
 import copy
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -116,7 +116,8 @@ def _literal(node: ast.expr, text: str, key: str) -> Any:
     if isinstance(node, ast.Dict):
         if any(k is None for k in node.keys):
             raise refuse("'**' unpacking")
-        return {_literal(k, text, key): _literal(v, text, key) for k, v in zip(node.keys, node.values, strict=True)}
+        keys = cast(list[ast.expr], node.keys)  # no None ('**'): refused above
+        return {_literal(k, text, key): _literal(v, text, key) for k, v in zip(keys, node.values, strict=True)}
     if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "dict":
         if node.args or any(keyword.arg is None for keyword in node.keywords):
             raise refuse("dict() with positional arguments or '**'")
