@@ -77,11 +77,28 @@ def greedy_episodes(model: Any, n_episodes: int, seed: int) -> tuple[list[dict[s
         stays = np.diff(np.flatnonzero(np.diff(np.r_[0, flags.astype(int), 0])))[::2] if flags.any() else [0]
         closest = float(min(distances))
         success = bool(terminated)
-        kind = ("held" if success else "reached and left" if flags.any()
-                else "hovered" if closest <= 2 * batched.box_size else "away")
-        episodes.append({"return": total, "length": len(flags), "success": success, "entries": entries,
-                         "exits": exits, "longest_stay": int(max(stays)), "closest": closest,
-                         "final_distance": distances[-1], "kind": kind})
+        kind = (
+            "held"
+            if success
+            else "reached and left"
+            if flags.any()
+            else "hovered"
+            if closest <= 2 * batched.box_size
+            else "away"
+        )
+        episodes.append(
+            {
+                "return": total,
+                "length": len(flags),
+                "success": success,
+                "entries": entries,
+                "exits": exits,
+                "longest_stay": int(max(stays)),
+                "closest": closest,
+                "final_distance": distances[-1],
+                "kind": kind,
+            }
+        )
     return episodes, np.array(visited, dtype=np.float32)
 
 
@@ -101,15 +118,23 @@ def error_by_distance(model: Any, batched: Any, obs: np.ndarray, rng: np.random.
         low = high
     for name, mask in edges:
         error = estimate[mask] - true[mask]
-        bins[name] = {"states": int(mask.sum()), "error_mean": float(error.mean()) if mask.any() else None,
-                      "estimate_mean": float(estimate[mask].mean()) if mask.any() else None,
-                      "true_mean": float(true[mask].mean()) if mask.any() else None}
-    return {"states": len(obs), "in_box_fraction": float(inside.mean()), "bias": float((estimate - true).mean()),
-            "bins": bins}
+        bins[name] = {
+            "states": int(mask.sum()),
+            "error_mean": float(error.mean()) if mask.any() else None,
+            "estimate_mean": float(estimate[mask].mean()) if mask.any() else None,
+            "true_mean": float(true[mask].mean()) if mask.any() else None,
+        }
+    return {
+        "states": len(obs),
+        "in_box_fraction": float(inside.mean()),
+        "bias": float((estimate - true).mean()),
+        "bins": bins,
+    }
 
 
-def diagnose(algorithm: str, seed: int, out: str, updates: int | None = None, n_states: int = 20_000,
-             n_episodes: int = 100) -> dict[str, Any]:
+def diagnose(
+    algorithm: str, seed: int, out: str, updates: int | None = None, n_states: int = 20_000, n_episodes: int = 100
+) -> dict[str, Any]:
     """Train one agent as the wide preset does, then diagnose it; writes ``<algorithm>__seed<k>.json``."""
     import dataclasses
     import time
@@ -138,13 +163,21 @@ def diagnose(algorithm: str, seed: int, out: str, updates: int | None = None, n_
     if len(visited) > n_states:
         visited = visited[np.sort(rng.choice(len(visited), n_states, replace=False))]
     result: dict[str, Any] = {
-        "algorithm": algorithm, "task": TASK, "seed": seed, "updates": int(model._n_updates), "wall_s": round(wall, 1),
-        "git_commit": git_commit(), "net_arch": settings["policy_kwargs"].get("net_arch"),
+        "algorithm": algorithm,
+        "task": TASK,
+        "seed": seed,
+        "updates": int(model._n_updates),
+        "wall_s": round(wall, 1),
+        "git_commit": git_commit(),
+        "net_arch": settings["policy_kwargs"].get("net_arch"),
         "episodes": episodes,
-        "greedy": {key: float(np.mean([e[key] for e in episodes]))
-                   for key in ("return", "success", "entries", "exits", "longest_stay", "closest", "final_distance")},
-        "kinds": {kind: sum(e["kind"] == kind for e in episodes) for kind in
-                  ("held", "reached and left", "hovered", "away")},
+        "greedy": {
+            key: float(np.mean([e[key] for e in episodes]))
+            for key in ("return", "success", "entries", "exits", "longest_stay", "closest", "final_distance")
+        },
+        "kinds": {
+            kind: sum(e["kind"] == kind for e in episodes) for kind in ("held", "reached and left", "hovered", "away")
+        },
         "critic_iid": error_by_distance(model, batched, iid, rng),
         "critic_visited": error_by_distance(model, batched, visited, rng),
     }
@@ -164,20 +197,30 @@ def diagnose(algorithm: str, seed: int, out: str, updates: int | None = None, n_
 
 def summary(results: Sequence[dict[str, Any]]) -> list[str]:
     """Markdown tables of the diagnoses."""
-    lines = ["| agent | greedy return | held / reached and left / hovered / away (of 100) | mean exits | "
-             "closest | final distance | in-box fraction: IID, replay, visited |", "|---|---|---|---|---|---|---|"]
+    lines = [
+        "| agent | greedy return | held / reached and left / hovered / away (of 100) | mean exits | "
+        "closest | final distance | in-box fraction: IID, replay, visited |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for r in results:
         kinds = " / ".join(str(r["kinds"][k]) for k in ("held", "reached and left", "hovered", "away"))
         replay = f"{r['replay_in_box_fraction']:.4f}" if "replay_in_box_fraction" in r else "-"
         g = r["greedy"]
-        lines.append(f"| {r['algorithm']} seed {r['seed']} | {g['return']:.1f} | {kinds} | {g['exits']:.2f} | "
-                     f"{g['closest']:.3f} | {g['final_distance']:.3f} | {r['critic_iid']['in_box_fraction']:.4f}, "
-                     f"{replay}, {r['critic_visited']['in_box_fraction']:.4f} |")
+        lines.append(
+            f"| {r['algorithm']} seed {r['seed']} | {g['return']:.1f} | {kinds} | {g['exits']:.2f} | "
+            f"{g['closest']:.3f} | {g['final_distance']:.3f} | {r['critic_iid']['in_box_fraction']:.4f}, "
+            f"{replay}, {r['critic_visited']['in_box_fraction']:.4f} |"
+        )
     names = list(results[0]["critic_iid"]["bins"]) if results else []
     for key, title in (("critic_iid", "IID model states"), ("critic_visited", "greedy-visited states")):
-        lines += ["", f"Critic error Q(s, mu(s)) - Monte-Carlo return on {title}, by the finger's distance to the "
-                  "box (states in the bin):", "", "| agent | " + " | ".join(names) + " |",
-                  "|---|" + "---|" * len(names)]
+        lines += [
+            "",
+            f"Critic error Q(s, mu(s)) - Monte-Carlo return on {title}, by the finger's distance to the "
+            "box (states in the bin):",
+            "",
+            "| agent | " + " | ".join(names) + " |",
+            "|---|" + "---|" * len(names),
+        ]
         for r in results:
             cells = []
             for name in names:
@@ -200,8 +243,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         import multiprocessing
 
         with ProcessPoolExecutor(args.jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
-            results = list(pool.map(diagnose, [a for a, _ in jobs], [s for _, s in jobs], [args.out] * len(jobs),
-                                    [args.updates] * len(jobs)))
+            results = list(
+                pool.map(
+                    diagnose,
+                    [a for a, _ in jobs],
+                    [s for _, s in jobs],
+                    [args.out] * len(jobs),
+                    [args.updates] * len(jobs),
+                )
+            )
     else:
         results = [diagnose(a, s, args.out, args.updates) for a, s in jobs]
     lines = ["# RobotArm2: where the greedy policy goes wrong", "", *summary(results), ""]

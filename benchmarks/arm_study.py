@@ -82,9 +82,17 @@ def arm_scores(folder: Path, tasks: Sequence[str], updates: int = WIDE_UPDATES) 
         x, y = data["update"].to_numpy(dtype=float), data["eval_return_mean"].to_numpy()
         late = x >= updates / 2
         slope = np.polyfit(x[late], y[late], 1)[0] * SLOPE_UNIT if late.sum() >= 3 else np.nan
-        rows.append({"algorithm": algorithm, "task": task, "sections": sections(task), "seed": int(seed),
-                     "final_return": float(y[-plots.LAST:].mean()), "auc_return": float(y.mean()),
-                     "late_slope": float(slope)})
+        rows.append(
+            {
+                "algorithm": algorithm,
+                "task": task,
+                "sections": sections(task),
+                "seed": int(seed),
+                "final_return": float(y[-plots.LAST :].mean()),
+                "auc_return": float(y.mean()),
+                "late_slope": float(slope),
+            }
+        )
     return pd.DataFrame(rows, columns=columns)
 
 
@@ -116,8 +124,10 @@ def claim_td3_diverges(scores: pd.DataFrame, budget: int = WIDE_UPDATES) -> tupl
     slopes = {a: mean_interval(_values(scores, a, "late_slope")) for a in ("td3", "ad3")}
     verdict = at_budget(word([-side(slopes["td3"])]), budget, HORIZON)
     final = mean_interval(_values(scores, "td3", "final_return"))
-    return verdict, (f"TD3's late slope {fmt(slopes['td3'], 2)} per {SLOPE_UNIT:,} updates (AD3's "
-                     f"{fmt(slopes['ad3'], 2)}); TD3 final {fmt(final)}")
+    return verdict, (
+        f"TD3's late slope {fmt(slopes['td3'], 2)} per {SLOPE_UNIT:,} updates (AD3's "
+        f"{fmt(slopes['ad3'], 2)}); TD3 final {fmt(final)}"
+    )
 
 
 #: the paper's Fig. 3 claims: (label, the numbers of sections it is made for, the function judging it)
@@ -155,16 +165,23 @@ def sections_figure(scores: pd.DataFrame, out: Path, name: str = "fig3_sections.
         data = scores[scores["algorithm"] == algorithm]
         offset = (j - (len(algorithms) - 1) / 2) * 0.07
         means = data.groupby("sections")["final_return"].mean().sort_index()
-        ax.plot(data["sections"] + offset, data["final_return"], "o", color=plots.COLORS[algorithm], ms=3.5,
-                alpha=0.6)
-        ax.plot(means.index + offset, means.to_numpy(), "-s", color=plots.COLORS[algorithm], lw=1.6, ms=5,
-                label=plots.LABELS[algorithm])
+        ax.plot(data["sections"] + offset, data["final_return"], "o", color=plots.COLORS[algorithm], ms=3.5, alpha=0.6)
+        ax.plot(
+            means.index + offset,
+            means.to_numpy(),
+            "-s",
+            color=plots.COLORS[algorithm],
+            lw=1.6,
+            ms=5,
+            label=plots.LABELS[algorithm],
+        )
     ax.axhline(0.0, color="k", lw=0.8)
     ax.set_xticks(sorted(set(scores["sections"])))
     ax.set_xlabel("sections of the arm (AD3/RobotArm{n}-v1)")
     ax.set_ylabel(f"final test return (mean of the last {plots.LAST} evaluations)")
-    ax.set_title(f"Fig. 3 at [400, 300], {WIDE_UPDATES:,} updates (a dot per seed, lines through the means)",
-                 fontsize=9)
+    ax.set_title(
+        f"Fig. 3 at [400, 300], {WIDE_UPDATES:,} updates (a dot per seed, lines through the means)", fontsize=9
+    )
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     plots.save_figure(fig, out / name)
@@ -181,15 +198,22 @@ def box_study(results: Path, out: Path) -> list[str]:
     scores = pd.concat(parts, ignore_index=True)
     scores.to_csv(out / "box_scores.csv", index=False)
     labels = [label for label in BOXES if (scores["box"] == label).any()]
-    figure = plots.width_figure(scores, labels, out, name="box_study.png", by="box", xlabel="goal box",
-                                title="RobotArm2 by goal box")
+    figure = plots.width_figure(
+        scores, labels, out, name="box_study.png", by="box", xlabel="goal box", title="RobotArm2 by goal box"
+    )
     pairs = (("uad3", "ad3"), ("uddpg", "ddpg"), ("uad3", "uddpg"), ("ad3", "td3"), ("ad3", "ddpg"))
-    lines = ["## The goal box: RobotArm2 at v0 (side 0.1) and v1 (side 0.2)", "",
-             f"[400, 300], {WIDE_UPDATES:,} updates, seeds 0-2, the same protocol; v0 from the wide preset, v1 from "
-             "the arm preset. Final return (mean of the last evaluations) per algorithm, and differences with "
-             "their 95% bootstrap intervals." + (f" Figure: `{figure}`." if figure else ""), "",
-             *plots.width_table(scores, labels, pairs=pairs, by="box"), "",
-             "Fig. 3's RobotArm2 claims at each box:", ""]
+    lines = [
+        "## The goal box: RobotArm2 at v0 (side 0.1) and v1 (side 0.2)",
+        "",
+        f"[400, 300], {WIDE_UPDATES:,} updates, seeds 0-2, the same protocol; v0 from the wide preset, v1 from "
+        "the arm preset. Final return (mean of the last evaluations) per algorithm, and differences with "
+        "their 95% bootstrap intervals." + (f" Figure: `{figure}`." if figure else ""),
+        "",
+        *plots.width_table(scores, labels, pairs=pairs, by="box"),
+        "",
+        "Fig. 3's RobotArm2 claims at each box:",
+        "",
+    ]
     rows = []
     for label in labels:
         data = scores[scores["box"] == label]
@@ -209,11 +233,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     whole = [task for task, data in scores.groupby("task") if complete(data)]
     figure = sections_figure(scores[scores["task"].isin(whole)], out)  # tasks with every algorithm's runs only
     finished = scores.groupby("task").size().to_dict()
-    summary = ["# Fig. 3 at [400, 300] (AD3/RobotArm{n}-v1)", "",
-               f"Finished runs per task: {finished}. Budget: {WIDE_UPDATES:,} updates per run (2.5% of Table 1's "
-               "Train_num), so the claims about convergence are judged at that budget only.", "",
-               *markdown_table(verdict_rows(scores), ["claim", "sections", "verdict", "numbers"]), "",
-               f"Figure: `{figure}`." if figure else "", ""]
+    summary = [
+        "# Fig. 3 at [400, 300] (AD3/RobotArm{n}-v1)",
+        "",
+        f"Finished runs per task: {finished}. Budget: {WIDE_UPDATES:,} updates per run (2.5% of Table 1's "
+        "Train_num), so the claims about convergence are judged at that budget only.",
+        "",
+        *markdown_table(verdict_rows(scores), ["claim", "sections", "verdict", "numbers"]),
+        "",
+        f"Figure: `{figure}`." if figure else "",
+        "",
+    ]
     (out / "fig3_verdicts.md").write_text("\n".join(summary))
     (out / "box_study.md").write_text("\n".join(["# Box study", "", *box_study(results, out)]))
     print(f"wrote fig3_verdicts.md, box_study.md and their figures in {out} ({len(scores)} arm runs)")

@@ -66,10 +66,18 @@ def run_one(task: str, precision: str, seed: int, args: argparse.Namespace) -> P
     if path.exists():
         return path
     path.parent.mkdir(parents=True, exist_ok=True)
-    preset = Preset(name="bf16-parity", algorithms=("ad3",), tasks=(task,), seeds=(seed,),
-                    updates={task: args.updates}, eval_freq=args.eval_freq, eval_episodes=args.eval_episodes,
-                    n_states=args.n_states, learning_starts=args.learning_starts,
-                    net_arch=tuple(args.net_arch) if args.net_arch else None)
+    preset = Preset(
+        name="bf16-parity",
+        algorithms=("ad3",),
+        tasks=(task,),
+        seeds=(seed,),
+        updates={task: args.updates},
+        eval_freq=args.eval_freq,
+        eval_episodes=args.eval_episodes,
+        n_states=args.n_states,
+        learning_starts=args.learning_starts,
+        net_arch=tuple(args.net_arch) if args.net_arch else None,
+    )
     settings = run_settings(preset, "ad3", task)
     settings["precision"] = precision
     model, callbacks = build_model("ad3", task, settings, seed)
@@ -99,30 +107,57 @@ def run_one(task: str, precision: str, seed: int, args: argparse.Namespace) -> P
             value = measure_overestimation(self.model, batched, args.n_states, rng)
             obs, _ = sample_states(self.model, batched, args.n_states, rng)
             weight = q_estimates(self.model, obs)["lambda"]
-            rows.append({
-                "task": task, "precision": precision, "seed": seed, "update": updates,
-                "eval_return_mean": ret["return_mean"], "q_estimate": value["estimate"],
-                "q_true": value["true_return"], "bias": value["bias"], "lambda_mean": float(weight.mean()),
-                "lambda_std": float(weight.std()),
-                "sign_positive_frac": float(th.stack(signs).float().mean()) if signs else float("nan"),
-                "wall_s": round(time.time() - started, 1),
-                "updates_per_s": round(updates / train_s[0], 2) if train_s[0] > 0 else float("nan"),
-                "git_commit": commit,
-            })
-            print(f"  {task} {precision} seed {seed} update {updates}: return {ret['return_mean']:.1f}, "
-                  f"bias {value['bias']:.2f}, lambda {weight.mean():.3f}", flush=True)
+            rows.append(
+                {
+                    "task": task,
+                    "precision": precision,
+                    "seed": seed,
+                    "update": updates,
+                    "eval_return_mean": ret["return_mean"],
+                    "q_estimate": value["estimate"],
+                    "q_true": value["true_return"],
+                    "bias": value["bias"],
+                    "lambda_mean": float(weight.mean()),
+                    "lambda_std": float(weight.std()),
+                    "sign_positive_frac": float(th.stack(signs).float().mean()) if signs else float("nan"),
+                    "wall_s": round(time.time() - started, 1),
+                    "updates_per_s": round(updates / train_s[0], 2) if train_s[0] > 0 else float("nan"),
+                    "git_commit": commit,
+                }
+            )
+            print(
+                f"  {task} {precision} seed {seed} update {updates}: return {ret['return_mean']:.1f}, "
+                f"bias {value['bias']:.2f}, lambda {weight.mean():.3f}",
+                flush=True,
+            )
             last[0] = time.time()
 
-    model.learn(total_timesteps=int(settings["n_timesteps"]), callback=CallbackList([*callbacks,
-                                                                                       Recorder(args.eval_freq)]))
+    model.learn(
+        total_timesteps=int(settings["n_timesteps"]), callback=CallbackList([*callbacks, Recorder(args.eval_freq)])
+    )
     write_csv_atomically(path, rows, COLUMNS)
     with open(path.with_suffix(".json"), "w") as file:
-        json.dump({"task": task, "precision": precision, "seed": seed, "updates": int(model._n_updates),
-                   "settings": {k: v if isinstance(v, (int, float, str, list, dict, type(None))) else repr(v)
-                                for k, v in settings.items()},
-                   "eval_freq": args.eval_freq, "eval_episodes": args.eval_episodes, "n_states": args.n_states,
-                   "wall_s": round(time.time() - started, 1), "git_commit": commit, "machine": machine()},
-                  file, indent=1, default=str)
+        json.dump(
+            {
+                "task": task,
+                "precision": precision,
+                "seed": seed,
+                "updates": int(model._n_updates),
+                "settings": {
+                    k: v if isinstance(v, (int, float, str, list, dict, type(None))) else repr(v)
+                    for k, v in settings.items()
+                },
+                "eval_freq": args.eval_freq,
+                "eval_episodes": args.eval_episodes,
+                "n_states": args.n_states,
+                "wall_s": round(time.time() - started, 1),
+                "git_commit": commit,
+                "machine": machine(),
+            },
+            file,
+            indent=1,
+            default=str,
+        )
     return path
 
 
@@ -134,9 +169,15 @@ def sign_check(args: argparse.Namespace) -> list[str]:
     import sb3_ad3.ad3.ad3 as ad3_module
 
     th.set_num_threads(1)
-    preset = Preset(name="bf16-parity", algorithms=("ad3",), tasks=("Pendulum-v1",), seeds=(0,),
-                    updates={"Pendulum-v1": args.updates}, learning_starts=args.learning_starts,
-                    net_arch=tuple(args.net_arch) if args.net_arch else None)
+    preset = Preset(
+        name="bf16-parity",
+        algorithms=("ad3",),
+        tasks=("Pendulum-v1",),
+        seeds=(0,),
+        updates={"Pendulum-v1": args.updates},
+        learning_starts=args.learning_starts,
+        net_arch=tuple(args.net_arch) if args.net_arch else None,
+    )
     settings = run_settings(preset, "ad3", "Pendulum-v1")
     model, callbacks = build_model("ad3", "Pendulum-v1", settings, 0)
     model.learn(total_timesteps=int(settings["n_timesteps"]), callback=callbacks)
@@ -170,15 +211,19 @@ def sign_check(args: argparse.Namespace) -> list[str]:
     finally:
         ad3_module.sign_of = original  # type: ignore[assignment]
     reference = np.array(xs["fp32"])
-    lines = [f"eq. 8 sign, three ways, on 200 updates of AD3 {args.net_arch} after {args.updates} fp32 updates on "
-             f"Pendulum-v1 (mean |Q| {np.mean(q_abs):.3g}; median |x| in fp32 {np.median(np.abs(reference)):.3g})"]
+    lines = [
+        f"eq. 8 sign, three ways, on 200 updates of AD3 {args.net_arch} after {args.updates} fp32 updates on "
+        f"Pendulum-v1 (mean |Q| {np.mean(q_abs):.3g}; median |x| in fp32 {np.median(np.abs(reference)):.3g})"
+    ]
     for way in ("bf16", "autocast"):
         values = np.array(xs[way])
         agree = np.mean(np.sign(values) == np.sign(reference))
         error = np.abs(values - reference)
-        lines.append(f"{way:>8}: same sign as fp32 in {100 * agree:.1f}% of updates; |x - x_fp32| median "
-                     f"{np.median(error):.3g}, 90th percentile {np.percentile(error, 90):.3g}; x exactly 0 in "
-                     f"{100 * np.mean(values == 0):.1f}%")
+        lines.append(
+            f"{way:>8}: same sign as fp32 in {100 * agree:.1f}% of updates; |x - x_fp32| median "
+            f"{np.median(error):.3g}, 90th percentile {np.percentile(error, 90):.3g}; x exactly 0 in "
+            f"{100 * np.mean(values == 0):.1f}%"
+        )
     Path(args.out).mkdir(parents=True, exist_ok=True)
     (Path(args.out) / "sign_check.txt").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
@@ -195,7 +240,7 @@ def bootstrap_difference(
     a: np.ndarray, b: np.ndarray, rng: np.random.Generator, n: int = 10_000
 ) -> tuple[float, float]:
     """95% interval of mean(a) - mean(b), each group resampled over its own seeds."""
-    diff = (rng.choice(a, size=(n, len(a))).mean(axis=1) - rng.choice(b, size=(n, len(b))).mean(axis=1))
+    diff = rng.choice(a, size=(n, len(a))).mean(axis=1) - rng.choice(b, size=(n, len(b))).mean(axis=1)
     return float(np.percentile(diff, 2.5)), float(np.percentile(diff, 97.5))
 
 
@@ -236,8 +281,10 @@ def summarize(out: Path, last_evals: int = 1) -> list[dict[str, Any]]:
             writer.writerows(summary)
         lines = ["| task | metric | fp32 (n) | bf16 (n) | bf16 - fp32 |", "|---|---|---|---|---|"]
         for row in summary:
+
             def cell(name: str, r: dict[str, Any] = row) -> str:
                 return f"{r[name + '_mean']:.3g} [{r[name + '_low']:.3g}, {r[name + '_high']:.3g}] ({r[name + '_n']})"
+
             diff = f"{row['diff']:+.3g} [{row['diff_low']:+.3g}, {row['diff_high']:+.3g}]" if "diff" in row else ""
             lines.append(f"| {row['task']} | {row['metric']} | {cell('fp32')} | {cell('bf16')} | {diff} |")
         (out / "summary.md").write_text("\n".join(lines) + "\n")
@@ -252,8 +299,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--precisions", default="fp32,bf16")
     parser.add_argument("--updates", type=int, default=6_000)
     parser.add_argument("--learning-starts", type=int, default=1_000)
-    parser.add_argument("--net-arch", type=lambda s: [int(x) for x in s.split(",")], default=[400, 300],
-                        help="hidden layers of every network but lambda's (default 400,300, the YAML's)")
+    parser.add_argument(
+        "--net-arch",
+        type=lambda s: [int(x) for x in s.split(",")],
+        default=[400, 300],
+        help="hidden layers of every network but lambda's (default 400,300, the YAML's)",
+    )
     parser.add_argument("--eval-freq", type=int, default=1_000)
     parser.add_argument("--eval-episodes", type=int, default=20)
     parser.add_argument("--n-states", type=int, default=1_000)

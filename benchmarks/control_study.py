@@ -109,12 +109,20 @@ def control_scores(folder: Path, updates: dict[str, int]) -> pd.DataFrame:
     for (algorithm, task, seed), data in frame.groupby(["algorithm", "task", "seed"]):
         data = data.sort_values("update")
         returns = data["eval_return_mean"].to_numpy(dtype=float)
-        row = {"algorithm": algorithm, "task": task, "seed": seed, "best_return": float(returns.max()),
-               "best_update": float(data["update"].to_numpy()[returns.argmax()])}
+        row = {
+            "algorithm": algorithm,
+            "task": task,
+            "seed": seed,
+            "best_return": float(returns.max()),
+            "best_update": float(data["update"].to_numpy()[returns.argmax()]),
+        }
         if "eval_terminated" in data and data["eval_terminated"].notna().any():
             reached = data["eval_terminated"].to_numpy(dtype=float) > 0
-            row.update(flag_ever=bool(reached.any()), final_terminated=_final(data, "eval_terminated"),
-                       flag_first_update=float(data["update"].to_numpy()[reached][0]) if reached.any() else np.nan)
+            row.update(
+                flag_ever=bool(reached.any()),
+                final_terminated=_final(data, "eval_terminated"),
+                flag_first_update=float(data["update"].to_numpy()[reached][0]) if reached.any() else np.nan,
+            )
         for prefix, _ in VALUE_SETS:
             estimate, truth = _final(data, f"{prefix}q_estimate"), _final(data, f"{prefix}q_true")
             row[f"{prefix}drift"] = _drift(data, f"{prefix}q_estimate")
@@ -123,8 +131,9 @@ def control_scores(folder: Path, updates: dict[str, int]) -> pd.DataFrame:
     return scores.merge(pd.DataFrame(extra), on=["algorithm", "task", "seed"], how="left")
 
 
-def pairs_claim(xs: Sequence[str], ys: Sequence[str], column: str, label: str, lower_is_better: bool = False
-                ) -> Callable[[pd.DataFrame], tuple[str, str]]:
+def pairs_claim(
+    xs: Sequence[str], ys: Sequence[str], column: str, label: str, lower_is_better: bool = False
+) -> Callable[[pd.DataFrame], tuple[str, str]]:
     """A claim that every algorithm of ``xs`` is above every one of ``ys`` in ``column`` (below, with
     ``lower_is_better``)."""
 
@@ -152,17 +161,22 @@ def with_flag(judge: Callable[[pd.DataFrame], tuple[str, str]]) -> Callable[[pd.
         measured = scores.dropna(subset=["flag_ever"])
         reached = measured[measured["flag_ever"].astype(bool)]
         if reached.empty:
-            return verdict, numbers + (" (no seed of any algorithm reached the flag: the returns differ by the "
-                                       "action cost alone)")
-        counts = ", ".join(f"{plots.LABELS[a]} {int(measured[measured['algorithm'] == a]['flag_ever'].sum())}"
-                           for a in plots.ORDER if a in set(measured["algorithm"]))
+            return verdict, numbers + (
+                " (no seed of any algorithm reached the flag: the returns differ by the action cost alone)"
+            )
+        counts = ", ".join(
+            f"{plots.LABELS[a]} {int(measured[measured['algorithm'] == a]['flag_ever'].sum())}"
+            for a in plots.ORDER
+            if a in set(measured["algorithm"])
+        )
         return verdict, numbers + f" (seeds that ever reached the flag: {counts})"
 
     return judge_with_flag
 
 
-def _below_claim(column: str, threshold: float, measure: str, bias: bool = False
-                 ) -> Callable[[pd.DataFrame], tuple[str, str]]:
+def _below_claim(
+    column: str, threshold: float, measure: str, bias: bool = False
+) -> Callable[[pd.DataFrame], tuple[str, str]]:
     """A claim that every algorithm's ``<set>column`` lies below ``threshold`` on both state sets of
     :data:`VALUE_SETS` (the mean over seeds, with its interval; with ``bias``, each algorithm's final bias too)."""
 
@@ -192,31 +206,55 @@ JITTER = "late jitter (lower is stabler)"
 #: the paper's claims: (figure, claim, task, judge); MountainCar's get the flag count (:func:`with_flag`)
 CLAIMS: tuple[tuple[str, str, str, Callable[[pd.DataFrame], tuple[str, str]]], ...] = (
     ("2(a)", "AD3 converges faster than DDPG and TD3", MAZE1, pairs_claim(("ad3",), BASELINES, "auc_return", "AUC")),
-    ("4(a)", "UAD3 and AD3 converge faster than DDPG and TD3", CARTPOLE,
-     pairs_claim(FAST, BASELINES, "auc_return", "AUC")),
-    ("4(a)", "UAD3 and AD3 converge more stably than DDPG and TD3", CARTPOLE,
-     pairs_claim(FAST, BASELINES, "late_jitter", JITTER, lower_is_better=True)),
-    ("4(b)", "UAD3 and AD3 move the cart faster", CARTPOLE,
-     pairs_claim(FAST, BASELINES, "final_info_average_velocity", "final average velocity")),
-    ("4(c)", "UAD3 and AD3 move the cart farther", CARTPOLE,
-     pairs_claim(FAST, BASELINES, "final_info_distance", "final distance")),
+    (
+        "4(a)",
+        "UAD3 and AD3 converge faster than DDPG and TD3",
+        CARTPOLE,
+        pairs_claim(FAST, BASELINES, "auc_return", "AUC"),
+    ),
+    (
+        "4(a)",
+        "UAD3 and AD3 converge more stably than DDPG and TD3",
+        CARTPOLE,
+        pairs_claim(FAST, BASELINES, "late_jitter", JITTER, lower_is_better=True),
+    ),
+    (
+        "4(b)",
+        "UAD3 and AD3 move the cart faster",
+        CARTPOLE,
+        pairs_claim(FAST, BASELINES, "final_info_average_velocity", "final average velocity"),
+    ),
+    (
+        "4(c)",
+        "UAD3 and AD3 move the cart farther",
+        CARTPOLE,
+        pairs_claim(FAST, BASELINES, "final_info_distance", "final distance"),
+    ),
     ("4(a)", "UAD3 beats UDDPG", CARTPOLE, pairs_claim(("uad3",), ("uddpg",), "final_return", "final")),
-    *((figure, claim, task, judge) for task, figure in ((PENDULUM, "5(a)"), (ACROBOT, "5(b)"), (MOUNTAINCAR, "5(c)"))
-      for claim, judge in (("UAD3 and AD3 beat DDPG and TD3", pairs_claim(FAST, BASELINES, "final_return", "final")),
-                           ("UAD3 and AD3 converge faster than DDPG and TD3",
-                            pairs_claim(FAST, BASELINES, "auc_return", "AUC")),
-                           ("UAD3 beats UDDPG", pairs_claim(("uad3",), ("uddpg",), "final_return", "final")))),
+    *(
+        (figure, claim, task, judge)
+        for task, figure in ((PENDULUM, "5(a)"), (ACROBOT, "5(b)"), (MOUNTAINCAR, "5(c)"))
+        for claim, judge in (
+            ("UAD3 and AD3 beat DDPG and TD3", pairs_claim(FAST, BASELINES, "final_return", "final")),
+            ("UAD3 and AD3 converge faster than DDPG and TD3", pairs_claim(FAST, BASELINES, "auc_return", "AUC")),
+            ("UAD3 beats UDDPG", pairs_claim(("uad3",), ("uddpg",), "final_return", "final")),
+        )
+    ),
     # "From Figs. 4 and 5, we see that UAD3 is even better than UDDPG in higher convergence speed, converged
     # average reward, and stability": the speed and stability parts (the reward part is the row above)
-    *((figure, claim, task, judge)
-      for task, figure in ((CARTPOLE, "4(a)"), (PENDULUM, "5(a)"), (ACROBOT, "5(b)"), (MOUNTAINCAR, "5(c)"))
-      for claim, judge in (("UAD3 converges faster than UDDPG",
-                            pairs_claim(("uad3",), ("uddpg",), "auc_return", "AUC")),
-                           ("UAD3 converges more stably than UDDPG",
-                            pairs_claim(("uad3",), ("uddpg",), "late_jitter", JITTER, lower_is_better=True)))),
+    *(
+        (figure, claim, task, judge)
+        for task, figure in ((CARTPOLE, "4(a)"), (PENDULUM, "5(a)"), (ACROBOT, "5(b)"), (MOUNTAINCAR, "5(c)"))
+        for claim, judge in (
+            ("UAD3 converges faster than UDDPG", pairs_claim(("uad3",), ("uddpg",), "auc_return", "AUC")),
+            (
+                "UAD3 converges more stably than UDDPG",
+                pairs_claim(("uad3",), ("uddpg",), "late_jitter", JITTER, lower_is_better=True),
+            ),
+        )
+    ),
     ("7(c)", "Pendulum's value estimates converge (settle)", PENDULUM, settle_claim),
-    ("7(c)", "... to their Monte-Carlo truth (our reading of Lemma 1's converged value)", PENDULUM,
-     match_claim),
+    ("7(c)", "... to their Monte-Carlo truth (our reading of Lemma 1's converged value)", PENDULUM, match_claim),
 )
 
 
@@ -235,8 +273,9 @@ def verdict_rows(scores: pd.DataFrame, tasks: Sequence[str] | None = None, seeds
             counts = data.groupby("algorithm")["seed"].nunique()
             if counts.min() < seeds:
                 verdict += " (provisional)"
-                numbers = (f"provisional: {', '.join(f'{plots.LABELS[a]} {n}' for a, n in counts.items())} "
-                           f"seeds; {numbers}")
+                numbers = (
+                    f"provisional: {', '.join(f'{plots.LABELS[a]} {n}' for a, n in counts.items())} seeds; {numbers}"
+                )
         rows.append({"figure": figure, "claim": claim, "task": task, "verdict": verdict, "numbers": numbers})
     return sorted(rows, key=lambda row: row["figure"])  # stable: the claims of a figure in CLAIMS' order
 
@@ -257,10 +296,15 @@ def delay_rows(scores: pd.DataFrame, delayed: pd.DataFrame) -> list[dict[str, st
         ready = not data.empty and complete(data, (*subjects, "td3", DELAYED))
         for column, label in (("auc_return", "AUC"), ("final_return", "final")):
             for claim, judge in (
-                    (f"{' and '.join(plots.LABELS[a] for a in subjects)} above TD3 at policy delay 1 ({label})",
-                     pairs_claim(subjects, (DELAYED,), column, label)),
-                    (f"TD3 at policy delay 1 above TD3 at its own 2 ({label})",
-                     pairs_claim((DELAYED,), ("td3",), column, label))):
+                (
+                    f"{' and '.join(plots.LABELS[a] for a in subjects)} above TD3 at policy delay 1 ({label})",
+                    pairs_claim(subjects, (DELAYED,), column, label),
+                ),
+                (
+                    f"TD3 at policy delay 1 above TD3 at its own 2 ({label})",
+                    pairs_claim((DELAYED,), ("td3",), column, label),
+                ),
+            ):
                 verdict, numbers = judge(data) if ready else ("pending", "runs not finished")
                 done = data[data["algorithm"] == DELAYED]["seed"].nunique() if ready else seeds
                 if done < seeds:
@@ -283,13 +327,20 @@ def flag_table(scores: pd.DataFrame) -> list[str]:
         measured = runs.dropna(subset=["flag_ever"])
         unmeasured = f" ({len(runs) - len(measured)} more not measured)" if len(measured) < len(runs) else ""
         first, share = measured["flag_first_update"].dropna(), measured["final_terminated"].mean()
-        reached = (f"{int(measured['flag_ever'].astype(bool).sum())} of {len(measured)}{unmeasured}" if len(measured)
-                   else f"not measured ({len(runs)} runs)")
-        rows.append({"algorithm": plots.LABELS[algorithm],
-                     "seeds that ever reach the flag": reached,
-                     "first update it does (per such seed)": ", ".join(f"{int(u):,}" for u in sorted(first)) or "-",
-                     "share of the last evaluations' episodes at the flag": f"{share:.2f}",
-                     "final return": f"{runs['final_return'].mean():.1f}"})
+        reached = (
+            f"{int(measured['flag_ever'].astype(bool).sum())} of {len(measured)}{unmeasured}"
+            if len(measured)
+            else f"not measured ({len(runs)} runs)"
+        )
+        rows.append(
+            {
+                "algorithm": plots.LABELS[algorithm],
+                "seeds that ever reach the flag": reached,
+                "first update it does (per such seed)": ", ".join(f"{int(u):,}" for u in sorted(first)) or "-",
+                "share of the last evaluations' episodes at the flag": f"{share:.2f}",
+                "final return": f"{runs['final_return'].mean():.1f}",
+            }
+        )
     lines = markdown_table(rows, list(rows[0]))
     measured = data.dropna(subset=["flag_ever"])
     if not measured["flag_ever"].astype(bool).any():
@@ -309,9 +360,13 @@ def seed_table(scores: pd.DataFrame, task: str) -> list[str]:
     rows = []
     for algorithm in [a for a in plots.ORDER if a in set(data["algorithm"])]:
         runs = data[data["algorithm"] == algorithm].set_index("seed")
-        rows.append({"algorithm": plots.LABELS[algorithm], **{
-            f"seed {seed}": f"{runs.loc[seed, 'best_return']:.{digits}f} / {runs.loc[seed, 'final_return']:.{digits}f}"
-            if seed in runs.index else "-" for seed in seeds}})
+
+        def cell(seed: int, runs: pd.DataFrame = runs) -> str:
+            if seed not in runs.index:
+                return "-"
+            return f"{runs.loc[seed, 'best_return']:.{digits}f} / {runs.loc[seed, 'final_return']:.{digits}f}"
+
+        rows.append({"algorithm": plots.LABELS[algorithm], **{f"seed {seed}": cell(seed) for seed in seeds}})
     return markdown_table(rows, list(rows[0]))
 
 
@@ -368,31 +423,52 @@ def main(argv: Sequence[str] | None = None) -> int:
         row["at [64, 64] (medium)"] = ("no runs" if narrow.empty else other["verdict"]) if other else "-"
     finished = scores.groupby("task").size().to_dict() if not scores.empty else {}
     budgets = ", ".join(f"{task} {n:,}" for task, n in control.updates.items())
-    lines = ["# Figs. 2(a), 4, 5 and 7(c) at [400, 300]", "",
-             f"Finished runs per task: {finished}. Updates per run: {budgets}. The medium column judges the same "
-             "claim on the medium preset's runs ([64, 64]) at the same number of updates (Maze1: their first "
-             f"{control.updates[MAZE1]:,}).", "",
-             *markdown_table(rows, ["figure", "claim", "task", "verdict", "at [64, 64] (medium)", "numbers"]), "",
-             "## MountainCar: the flag", "", *flag_table(scores), ""]
+    lines = [
+        "# Figs. 2(a), 4, 5 and 7(c) at [400, 300]",
+        "",
+        f"Finished runs per task: {finished}. Updates per run: {budgets}. The medium column judges the same "
+        "claim on the medium preset's runs ([64, 64]) at the same number of updates (Maze1: their first "
+        f"{control.updates[MAZE1]:,}).",
+        "",
+        *markdown_table(rows, ["figure", "claim", "task", "verdict", "at [64, 64] (medium)", "numbers"]),
+        "",
+        "## MountainCar: the flag",
+        "",
+        *flag_table(scores),
+        "",
+    ]
     finished_tasks = [task for task in control.updates if finished.get(task)]
     if finished_tasks:
-        lines += ["## Per seed: best evaluation / final return", "",
-                  "The best mean test return of a run's evaluations, and its final return (the mean of the last "
-                  f"{plots.LAST}).", ""]
+        lines += [
+            "## Per seed: best evaluation / final return",
+            "",
+            "The best mean test return of a run's evaluations, and its final return (the mean of the last "
+            f"{plots.LAST}).",
+            "",
+        ]
         for task in finished_tasks:
             lines += [f"{task}:", "", *seed_table(scores, task), ""]
     delay = PRESETS["delay"]
     delayed = control_scores(results / "delay", delay.updates)
     if not delayed.empty:
         delayed.to_csv(out / "delay_scores.csv", index=False)
-        lines += ["## TD3 at policy delay 1 (the `delay` preset)", "",
-                  "TD3's own delay of 2 gives its actor half the updates of AD3's and UAD3's (delay 1, Algorithm 1 "
-                  f"as written): the claims where they beat TD3, against TD3 at delay 1 ({len(delayed)} runs, the "
-                  "control preset's settings).", "",
-                  *markdown_table(delay_rows(scores, delayed), ["task", "claim", "verdict", "numbers"]), ""]
+        lines += [
+            "## TD3 at policy delay 1 (the `delay` preset)",
+            "",
+            "TD3's own delay of 2 gives its actor half the updates of AD3's and UAD3's (delay 1, Algorithm 1 "
+            f"as written): the claims where they beat TD3, against TD3 at delay 1 ({len(delayed)} runs, the "
+            "control preset's settings).",
+            "",
+            *markdown_table(delay_rows(scores, delayed), ["task", "claim", "verdict", "numbers"]),
+            "",
+        ]
     if not narrow.empty:
-        lines += ["## The same claims at [64, 64] (medium preset, the same updates)", "",
-                  *markdown_table(list(at_medium.values()), ["figure", "claim", "task", "verdict", "numbers"]), ""]
+        lines += [
+            "## The same claims at [64, 64] (medium preset, the same updates)",
+            "",
+            *markdown_table(list(at_medium.values()), ["figure", "claim", "task", "verdict", "numbers"]),
+            "",
+        ]
     figures = []
     if plots.finished_runs(results / "control"):
         frame = plots.load_results([results / "control"])

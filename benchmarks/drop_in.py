@@ -40,8 +40,9 @@ ALGORITHMS = {"td3": "stable_baselines3:TD3", "ad3": "sb3_ad3:AD3"}
 NOISE_STD = 0.1  # of the half range of each action dimension
 
 
-def run_one(algorithm: str, task: str, seed: int, steps: int, eval_every: int, episodes: int, out: str
-            ) -> dict[str, Any]:
+def run_one(
+    algorithm: str, task: str, seed: int, steps: int, eval_every: int, episodes: int, out: str
+) -> dict[str, Any]:
     """Train one run with evaluations; write its CSV and JSON."""
     import gymnasium as gym
     import numpy as np
@@ -67,11 +68,21 @@ def run_one(algorithm: str, task: str, seed: int, steps: int, eval_every: int, e
         def _on_step(self) -> bool:
             if self.num_timesteps % eval_every == 0:
                 eval_env.reset(seed=10_000 * (seed + 1) + len(rows))
-                returns, lengths = evaluate_policy(self.model, eval_env, n_eval_episodes=episodes,
-                                                   deterministic=True, return_episode_rewards=True)
-                rows.append({"algorithm": algorithm, "task": task, "seed": seed, "timesteps": self.num_timesteps,
-                             "eval_return_mean": float(np.mean(returns)), "eval_return_std": float(np.std(returns)),
-                             "eval_length_mean": float(np.mean(lengths)), "wall_s": round(time.time() - started, 1)})
+                returns, lengths = evaluate_policy(
+                    self.model, eval_env, n_eval_episodes=episodes, deterministic=True, return_episode_rewards=True
+                )
+                rows.append(
+                    {
+                        "algorithm": algorithm,
+                        "task": task,
+                        "seed": seed,
+                        "timesteps": self.num_timesteps,
+                        "eval_return_mean": float(np.mean(returns)),
+                        "eval_return_std": float(np.std(returns)),
+                        "eval_length_mean": float(np.mean(lengths)),
+                        "wall_s": round(time.time() - started, 1),
+                    }
+                )
             return True
 
     model.learn(total_timesteps=steps, callback=Evaluate())
@@ -81,20 +92,49 @@ def run_one(algorithm: str, task: str, seed: int, steps: int, eval_every: int, e
         writer = csv.DictWriter(file, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
-    hyperparameters = {key: repr(getattr(model, key)) for key in
-                       ("gamma", "tau", "batch_size", "learning_rate", "buffer_size", "learning_starts",
-                        "train_freq", "gradient_steps", "policy_delay", "target_policy_noise", "target_noise_clip")
-                       if hasattr(model, key)}
-    hyperparameters["net_arch"] = repr(model.policy.net_args.get("net_arch") if hasattr(model.policy, "net_args")
-                                       else None)
-    metadata = {"algorithm": algorithm, "task": task, "seed": seed, "steps": steps, "eval_every": eval_every,
-                "episodes": episodes, "noise_std": NOISE_STD, "hyperparameters": hyperparameters,
-                "git_commit": git_commit(), "machine": machine(), "wall_s": round(time.time() - started, 1)}
+    hyperparameters = {
+        key: repr(getattr(model, key))
+        for key in (
+            "gamma",
+            "tau",
+            "batch_size",
+            "learning_rate",
+            "buffer_size",
+            "learning_starts",
+            "train_freq",
+            "gradient_steps",
+            "policy_delay",
+            "target_policy_noise",
+            "target_noise_clip",
+        )
+        if hasattr(model, key)
+    }
+    hyperparameters["net_arch"] = repr(
+        model.policy.net_args.get("net_arch") if hasattr(model.policy, "net_args") else None
+    )
+    metadata = {
+        "algorithm": algorithm,
+        "task": task,
+        "seed": seed,
+        "steps": steps,
+        "eval_every": eval_every,
+        "episodes": episodes,
+        "noise_std": NOISE_STD,
+        "hyperparameters": hyperparameters,
+        "git_commit": git_commit(),
+        "machine": machine(),
+        "wall_s": round(time.time() - started, 1),
+    }
     path.with_suffix(".json").write_text(json.dumps(metadata, indent=1))
     if metadata["git_commit"].endswith("-dirty"):
         path.with_suffix(".diff").write_text(git_diff())
-    return {"algorithm": algorithm, "task": task, "seed": seed, "final": rows[-1]["eval_return_mean"],
-            "wall_s": metadata["wall_s"]}
+    return {
+        "algorithm": algorithm,
+        "task": task,
+        "seed": seed,
+        "final": rows[-1]["eval_return_mean"],
+        "wall_s": metadata["wall_s"],
+    }
 
 
 def summary(out: Path = OUT) -> str:
@@ -110,21 +150,26 @@ def summary(out: Path = OUT) -> str:
     for row in last.itertuples():
         finals.setdefault((row.task, row.algorithm), []).append(float(row.eval_return_mean))
         walls.setdefault((row.task, row.algorithm), []).append(float(row.wall_s))
-    lines = ["| task | TD3 final return | AD3 final return | AD3 - TD3 [95% CI] | P(AD3 > TD3) [95% CI] "
-             "| wall s per run, TD3 / AD3 |",
-             "|---|---|---|---|---|---|"]
+    lines = [
+        "| task | TD3 final return | AD3 final return | AD3 - TD3 [95% CI] | P(AD3 > TD3) [95% CI] "
+        "| wall s per run, TD3 / AD3 |",
+        "|---|---|---|---|---|---|",
+    ]
     for task in dict.fromkeys(t for t, _ in finals):
         td3, ad3 = (np.array(finals.get((task, a), [])) for a in ("td3", "ad3"))
-        cells = [f"{v.mean():.1f} +/- {v.std(ddof=1) if v.size > 1 else 0.0:.1f} ({v.size} seeds)" if v.size else "-"
-                 for v in (td3, ad3)]
+        cells = [
+            f"{v.mean():.1f} +/- {v.std(ddof=1) if v.size > 1 else 0.0:.1f} ({v.size} seeds)" if v.size else "-"
+            for v in (td3, ad3)
+        ]
         if td3.size >= 2 and ad3.size >= 2:
             stats = pair_intervals(ad3[:, None], td3[:, None])
             d, p = stats["difference"], stats["p_improve"]
             cells += [f"{d[0]:+.1f} [{d[1]:+.1f}, {d[2]:+.1f}]", f"{p[0]:.2f} [{p[1]:.2f}, {p[2]:.2f}]"]
         else:
             cells += ["-", "-"]
-        cells.append(" / ".join(f"{np.mean(walls[(task, a)]):.0f}" if (task, a) in walls else "-"
-                                for a in ("td3", "ad3")))
+        cells.append(
+            " / ".join(f"{np.mean(walls[(task, a)]):.0f}" if (task, a) in walls else "-" for a in ("td3", "ad3"))
+        )
         lines.append(f"| {task} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -157,7 +202,7 @@ def learning_curves(out: Path = OUT) -> Path | None:
             if runs.empty:
                 continue
             stats = runs.groupby("timesteps")["eval_return_mean"].agg(["mean", "min", "max", "count"])
-            line, = ax.plot(stats.index, stats["mean"], marker="o", label=f"{label} ({stats['count'].max()} seeds)")
+            (line,) = ax.plot(stats.index, stats["mean"], marker="o", label=f"{label} ({stats['count'].max()} seeds)")
             ax.fill_between(stats.index, stats["min"], stats["max"], color=line.get_color(), alpha=0.2)
         ax.set_title(task)
         ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x / 1000:g}k"))
@@ -182,9 +227,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--jobs", type=int, default=1)
     parser.add_argument("--out", default=str(OUT))
     parser.add_argument("--summary", action="store_true", help="only write the table and figure from the results")
-    parser.add_argument("--allow-dirty", action="store_true",
-                        help="write into the repository's results folder from a tree with uncommitted changes "
-                        "(each run's diff is stored beside its JSON)")
+    parser.add_argument(
+        "--allow-dirty",
+        action="store_true",
+        help="write into the repository's results folder from a tree with uncommitted changes "
+        "(each run's diff is stored beside its JSON)",
+    )
     args = parser.parse_args(argv)
     out = Path(args.out)
     if args.steps <= 0 or args.eval_every <= 0 or args.episodes <= 0:
@@ -201,8 +249,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             check_clean(out, git_commit(), args.allow_dirty)
         except DirtyTreeError as error:
             parser.error(str(error))
-        runs = [(a, t, int(s)) for t in args.tasks.split(",") for a in args.algorithms.split(",")
-                for s in args.seeds.split(",")]
+        runs = [
+            (a, t, int(s))
+            for t in args.tasks.split(",")
+            for a in args.algorithms.split(",")
+            for s in args.seeds.split(",")
+        ]
         runs = [r for r in runs if not (out / r[1].replace("/", "_") / f"{r[0]}__seed{r[2]}.csv").exists()]
         runs.sort(key=lambda r: r[0] != "ad3")  # the slower algorithm first
         import multiprocessing
@@ -211,8 +263,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             futures = [pool.submit(run_one, *r, args.steps, args.eval_every, args.episodes, str(out)) for r in runs]
             for future in as_completed(futures):
                 result = future.result()
-                print(f"{result['algorithm']} {result['task']} seed {result['seed']}: final {result['final']:.1f} "
-                      f"({result['wall_s']:.0f} s)", flush=True)
+                print(
+                    f"{result['algorithm']} {result['task']} seed {result['seed']}: final {result['final']:.1f} "
+                    f"({result['wall_s']:.0f} s)",
+                    flush=True,
+                )
     text = summary(out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "summary.md").write_text(text + "\n")

@@ -39,8 +39,9 @@ def main(argv=None) -> int:
         for lines in (1, 2, 3):
             task = f"AD3/Maze{lines}-v1"
             started = time.time()
-            optimum = maze_optimum(task, args.gamma, resolution=args.resolution, n_directions=args.directions,
-                                   obstacles=obstacles)
+            optimum = maze_optimum(
+                task, args.gamma, resolution=args.resolution, n_directions=args.directions, obstacles=obstacles
+            )
             env = make_eval_env(task, obstacles=obstacles)
             returns, discounted, reached = [], [], []
             for episode in range(args.episodes):
@@ -55,16 +56,24 @@ def main(argv=None) -> int:
                 returns.append(total)
                 discounted.append(value)
                 reached.append(terminated)
-            rows.append({
-                "task": task, "obstacles": obstacles, "gamma": args.gamma, "resolution": args.resolution,
-                "directions": args.directions, "v_star_start": round(optimum.start_value, 3),
-                "never_reaching_start": round(optimum.never_reaching_start_value, 3),
-                "predicted_eval_return": round(optimum.eval_return, 3), "steps_to_goal": optimum.steps_to_goal,
-                "greedy_eval_return": round(float(np.mean(returns)), 3),
-                "greedy_discounted_return": round(float(np.mean(discounted)), 3),
-                "greedy_reached_frac": float(np.mean(reached)), "episodes": args.episodes,
-                "planner_s": round(time.time() - started, 1),
-            })
+            rows.append(
+                {
+                    "task": task,
+                    "obstacles": obstacles,
+                    "gamma": args.gamma,
+                    "resolution": args.resolution,
+                    "directions": args.directions,
+                    "v_star_start": round(optimum.start_value, 3),
+                    "never_reaching_start": round(optimum.never_reaching_start_value, 3),
+                    "predicted_eval_return": round(optimum.eval_return, 3),
+                    "steps_to_goal": optimum.steps_to_goal,
+                    "greedy_eval_return": round(float(np.mean(returns)), 3),
+                    "greedy_discounted_return": round(float(np.mean(discounted)), 3),
+                    "greedy_reached_frac": float(np.mean(reached)),
+                    "episodes": args.episodes,
+                    "planner_s": round(time.time() - started, 1),
+                }
+            )
             print(rows[-1], flush=True)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)

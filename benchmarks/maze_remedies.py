@@ -59,8 +59,15 @@ CONFIGS: dict[str, tuple[str, float, tuple[int, ...], str]] = {
 
 def settings_of(config: str, updates: int) -> dict[str, Any]:
     algorithm, floor, net_arch, obstacles = CONFIGS[config]
-    preset = Preset(name="maze-remedies", algorithms=(algorithm,), tasks=(TASK,), seeds=(0,), updates={TASK: updates},
-                    learning_starts=1_000, net_arch=net_arch)
+    preset = Preset(
+        name="maze-remedies",
+        algorithms=(algorithm,),
+        tasks=(TASK,),
+        seeds=(0,),
+        updates={TASK: updates},
+        learning_starts=1_000,
+        net_arch=net_arch,
+    )
     hp = run_settings(preset, algorithm, TASK)
     hp["noise_min_std"] = floor
     hp["env_kwargs"] = {**(hp.get("env_kwargs") or {}), "obstacles": obstacles}
@@ -103,9 +110,17 @@ def run_one(config: str, seed: int, updates: int, eval_every: int, episodes: int
         def _evaluate(self, n_updates: int) -> None:
             result = evaluate_parallel(self.model, eval_env, seed=10_000 + seed)
             reached = float(np.mean(result["lengths"] < 100))
-            rows.append({"config": config, "seed": seed, "update": n_updates,
-                         "eval_return_mean": result["return_mean"], "eval_return_std": result["return_std"],
-                         "reached_goal_frac": reached, "wall_s": round(time.time() - started, 1)})
+            rows.append(
+                {
+                    "config": config,
+                    "seed": seed,
+                    "update": n_updates,
+                    "eval_return_mean": result["return_mean"],
+                    "eval_return_std": result["return_std"],
+                    "reached_goal_frac": reached,
+                    "wall_s": round(time.time() - started, 1),
+                }
+            )
 
     from stable_baselines3.common.callbacks import CallbackList
 
@@ -123,16 +138,32 @@ def run_one(config: str, seed: int, updates: int, eval_every: int, episodes: int
     q = q_estimates(model, obs)
     mc = monte_carlo_returns(model, batched, positions, np.random.default_rng(seed))
     moves = _env_actions(model, _policy_actions(model, obs))
-    maps = [{"x": x, "y": y, "q": qe, "mc_return": g, "v_star": v, "ax": ax, "ay": ay}
-            for (x, y), qe, g, v, (ax, ay) in zip(positions, q["estimate"], mc, optimum.value(positions), moves,
-                                                   strict=True)]
+    maps = [
+        {"x": x, "y": y, "q": qe, "mc_return": g, "v_star": v, "ax": ax, "ay": ay}
+        for (x, y), qe, g, v, (ax, ay) in zip(
+            positions, q["estimate"], mc, optimum.value(positions), moves, strict=True
+        )
+    ]
     _write(path.with_name(f"{config}__seed{seed}__maps.csv"), maps)
     with open(path.with_suffix(".json"), "w") as file:
-        json.dump({"config": config, "seed": seed, "algorithm": algorithm, "noise_min_std": floor,
-                   "net_arch": list(net_arch), "obstacles": obstacles, "updates": int(model._n_updates),
-                   "eval_every": eval_every, "episodes": episodes, "wall_s": round(time.time() - started, 1),
-                   "optimum_eval_return": optimum.eval_return, "settings": {k: repr(v) for k, v in hp.items()}},
-                  file, indent=1)
+        json.dump(
+            {
+                "config": config,
+                "seed": seed,
+                "algorithm": algorithm,
+                "noise_min_std": floor,
+                "net_arch": list(net_arch),
+                "obstacles": obstacles,
+                "updates": int(model._n_updates),
+                "eval_every": eval_every,
+                "episodes": episodes,
+                "wall_s": round(time.time() - started, 1),
+                "optimum_eval_return": optimum.eval_return,
+                "settings": {k: repr(v) for k, v in hp.items()},
+            },
+            file,
+            indent=1,
+        )
     return {"config": config, "seed": seed, "final": rows[-1]["eval_return_mean"], "wall_s": time.time() - started}
 
 
@@ -151,10 +182,12 @@ def summary(out: Path = OUT, at: Sequence[int] = (10_000, 20_000)) -> str:
     if not files:
         return "no results"
     frame = pd.concat([pd.read_csv(p) for p in files])
-    lines = ["| config | algorithm | noise floor | width | obstacles | seeds | "
-             + " | ".join(f"return at {u // 1000}k (mean, per seed)" for u in at)
-             + " | seeds reaching the goal (final) | Q - MC (final, mean over maze) | Q - V* |",
-             "|" + "---|" * (9 + len(at))]
+    lines = [
+        "| config | algorithm | noise floor | width | obstacles | seeds | "
+        + " | ".join(f"return at {u // 1000}k (mean, per seed)" for u in at)
+        + " | seeds reaching the goal (final) | Q - MC (final, mean over maze) | Q - V* |",
+        "|" + "---|" * (9 + len(at)),
+    ]
     optimum = {o: maze_optimum(TASK, obstacles=o) for o in ("block", "pass")}
     for config, (algorithm, floor, net_arch, obstacles) in CONFIGS.items():
         part = frame[frame.config == config]
@@ -177,13 +210,20 @@ def summary(out: Path = OUT, at: Sequence[int] = (10_000, 20_000)) -> str:
                 maps = pd.read_csv(maps_path)
                 errors_mc.append(float(np.mean(maps.q - maps.mc_return)))
                 errors_v.append(float(np.mean(maps.q - maps.v_star)))
-        lines.append(f"| {config} | {algorithm} | {floor} | {list(net_arch)} | {obstacles} | {part.seed.nunique()} | "
-                     + " | ".join(cells) + f" | {reaching}/{final.seed.nunique()} | "
-                     + (f"{np.mean(errors_mc):+.1f}" if errors_mc else "-") + " | "
-                     + (f"{np.mean(errors_v):+.1f}" if errors_v else "-") + " |")
+        lines.append(
+            f"| {config} | {algorithm} | {floor} | {list(net_arch)} | {obstacles} | {part.seed.nunique()} | "
+            + " | ".join(cells)
+            + f" | {reaching}/{final.seed.nunique()} | "
+            + (f"{np.mean(errors_mc):+.1f}" if errors_mc else "-")
+            + " | "
+            + (f"{np.mean(errors_v):+.1f}" if errors_v else "-")
+            + " |"
+        )
     lines.append("")
-    lines.append(f"Optimal eval return (Runout 100): {optimum['block'].eval_return:.1f} (barriers block), "
-                 f"{optimum['pass'].eval_return:.1f} (barriers passable).")
+    lines.append(
+        f"Optimal eval return (Runout 100): {optimum['block'].eval_return:.1f} (barriers block), "
+        f"{optimum['pass'].eval_return:.1f} (barriers passable)."
+    )
     return "\n".join(lines)
 
 
@@ -204,8 +244,11 @@ def plot_jam_maps(folder: str | Path, seed: int = 0, configs: Sequence[str] = JA
     from sb3_ad3.envs.maze import CELL, START_CELL, barrier_boxes, goal_cell
 
     folder = Path(folder)
-    rows = [(c, pd.read_csv(folder / f"{c}__seed{seed}__maps.csv")) for c in configs
-            if (folder / f"{c}__seed{seed}__maps.csv").exists()]
+    rows = [
+        (c, pd.read_csv(folder / f"{c}__seed{seed}__maps.csv"))
+        for c in configs
+        if (folder / f"{c}__seed{seed}__maps.csv").exists()
+    ]
     if not rows:
         return None
     fig, axes = plt.subplots(len(rows), 3, figsize=(12.5, 3.6 * len(rows)), squeeze=False)
@@ -214,20 +257,24 @@ def plot_jam_maps(folder: str | Path, seed: int = 0, configs: Sequence[str] = JA
         for x0, y0, x1, y1 in barrier_boxes(1):
             ax.add_patch(plt.Rectangle((x0, y0), x1 - x0, y1 - y0, facecolor="0.6", edgecolor="k", lw=0.8))
         for (column, row), text in ((goal_cell(1), "G"), (START_CELL, "S")):
-            ax.add_patch(plt.Rectangle((column * CELL, row * CELL), CELL, CELL, facecolor="none", edgecolor="gold",
-                                       lw=1.5))
+            ax.add_patch(
+                plt.Rectangle((column * CELL, row * CELL), CELL, CELL, facecolor="none", edgecolor="gold", lw=1.5)
+            )
             ax.text((column + 0.5) * CELL, (row + 0.5) * CELL, text, ha="center", va="center", fontsize=8)
         ax.set_xlim(0, 1)
         ax.set_ylim(0, 1)
         ax.set_aspect("equal")
 
     for (config, data), axs in zip(rows, axes, strict=True):
-        for ax, column, title in ((axs[0], "mc_return", "Q(s, mu(s)) - MC return of mu"),
-                                  (axs[1], "v_star", "Q(s, mu(s)) - V*(s)")):
+        for ax, column, title in (
+            (axs[0], "mc_return", "Q(s, mu(s)) - MC return of mu"),
+            (axs[1], "v_star", "Q(s, mu(s)) - V*(s)"),
+        ):
             error = data["q"] - data[column]
             limit = max(1.0, float(np.nanpercentile(np.abs(error), 95)))
-            image = ax.scatter(data["x"], data["y"], c=error, cmap="coolwarm", vmin=-limit, vmax=limit, s=28,
-                               marker="s")
+            image = ax.scatter(
+                data["x"], data["y"], c=error, cmap="coolwarm", vmin=-limit, vmax=limit, s=28, marker="s"
+            )
             fig.colorbar(image, ax=ax, shrink=0.85)
             maze(ax)
             ax.set_title(f"{config} seed {seed}: {title}\n(mean {error.mean():+.1f})", fontsize=8)
@@ -236,8 +283,9 @@ def plot_jam_maps(folder: str | Path, seed: int = 0, configs: Sequence[str] = JA
         fig.colorbar(image, ax=ax, shrink=0.85, label="V*(s)")
         # every other position; an arrow of length 0.08 is a full action (a move of one step, 0.2)
         sparse = data[(np.round(data["x"] * 25).astype(int) % 2 == 0) & (np.round(data["y"] * 25).astype(int) % 2 == 0)]
-        ax.quiver(sparse["x"], sparse["y"], sparse["ax"], sparse["ay"], angles="xy", scale_units="xy", scale=12.5,
-                  width=0.005)
+        ax.quiver(
+            sparse["x"], sparse["y"], sparse["ax"], sparse["ay"], angles="xy", scale_units="xy", scale=12.5, width=0.005
+        )
         maze(ax)
         ax.set_title(f"{config} seed {seed}: the policy's moves over V*\n(arrow 0.08 = a full step)", fontsize=8)
     fig.tight_layout()
@@ -267,12 +315,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         import multiprocessing
 
         with ProcessPoolExecutor(max_workers=args.jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
-            futures = {pool.submit(run_one, c, s, args.updates, args.eval_every, args.episodes, str(out)): (c, s)
-                       for c, s in todo}
+            futures = {
+                pool.submit(run_one, c, s, args.updates, args.eval_every, args.episodes, str(out)): (c, s)
+                for c, s in todo
+            }
             for future in as_completed(futures):
                 result = future.result()
-                print(f"{result['config']} seed {result['seed']}: final {result['final']:.1f} "
-                      f"({result['wall_s']:.0f} s)", flush=True)
+                print(
+                    f"{result['config']} seed {result['seed']}: final {result['final']:.1f} ({result['wall_s']:.0f} s)",
+                    flush=True,
+                )
     text = summary(out)
     (out / "summary.md").write_text(text + "\n")
     print(text)

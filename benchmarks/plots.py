@@ -49,11 +49,28 @@ from benchmarks.presets import PAPER_ALGORITHMS as PAPER
 PERIOD = 500  # the paper's update period
 LAST = 3  # evaluations averaged into a run's final score
 ORDER = ["ddpg", "td3", "td3-delay1", "ad3", "uad3", "uddpg", "utd3", "ad3-proof", "tqc"]
-COLORS = {"ddpg": "tab:blue", "td3": "tab:orange", "ad3": "tab:red", "uad3": "tab:purple", "uddpg": "tab:green",
-          "utd3": "tab:olive", "td3-delay1": "tab:pink",
-          "ad3-proof": "tab:brown", "tqc": "tab:gray"}
-LABELS = {"ddpg": "DDPG", "td3": "TD3", "ad3": "AD3", "uad3": "UAD3", "uddpg": "UDDPG", "utd3": "UTD3",
-          "td3-delay1": "TD3 (policy delay 1)", "ad3-proof": "AD3 (proof sign)", "tqc": "TQC (sb3-contrib)"}
+COLORS = {
+    "ddpg": "tab:blue",
+    "td3": "tab:orange",
+    "ad3": "tab:red",
+    "uad3": "tab:purple",
+    "uddpg": "tab:green",
+    "utd3": "tab:olive",
+    "td3-delay1": "tab:pink",
+    "ad3-proof": "tab:brown",
+    "tqc": "tab:gray",
+}
+LABELS = {
+    "ddpg": "DDPG",
+    "td3": "TD3",
+    "ad3": "AD3",
+    "uad3": "UAD3",
+    "uddpg": "UDDPG",
+    "utd3": "UTD3",
+    "td3-delay1": "TD3 (policy delay 1)",
+    "ad3-proof": "AD3 (proof sign)",
+    "tqc": "TQC (sb3-contrib)",
+}
 FIGURE_TASKS = {
     "fig2_maze": ["AD3/Maze1-v1", "AD3/Maze2-v1", "AD3/Maze3-v1"],
     "fig3_arm": [f"AD3/RobotArm{k}-v0" for k in range(2, 8)],
@@ -85,8 +102,11 @@ def _algorithms(frame: pd.DataFrame) -> list[str]:
 
 def finished_runs(folder: str | Path) -> list[Path]:
     """The CSVs of the finished runs under ``folder`` (not ``*.partial.csv`` nor ``*__lambda.csv``), sorted."""
-    return [path for path in sorted(Path(folder).rglob("*.csv"))
-            if "__seed" in path.name and not path.name.endswith((".partial.csv", "__lambda.csv"))]
+    return [
+        path
+        for path in sorted(Path(folder).rglob("*.csv"))
+        if "__seed" in path.name and not path.name.endswith((".partial.csv", "__lambda.csv"))
+    ]
 
 
 def load_results(folders: Sequence[str | Path]) -> pd.DataFrame:
@@ -117,8 +137,15 @@ def save_figure(fig, path: Path, dpi: int = 110, **kwargs) -> str:
     return Path(path).name
 
 
-def _band(ax, frame: pd.DataFrame, column: str, algorithm: str, linestyle: str = "-", label: str | None = None,
-          color: str | None = None) -> None:
+def _band(
+    ax,
+    frame: pd.DataFrame,
+    column: str,
+    algorithm: str,
+    linestyle: str = "-",
+    label: str | None = None,
+    color: str | None = None,
+) -> None:
     data = frame[frame["algorithm"] == algorithm].dropna(subset=[column])
     if data.empty:
         return
@@ -126,14 +153,22 @@ def _band(ax, frame: pd.DataFrame, column: str, algorithm: str, linestyle: str =
     x = stats.index.to_numpy() / PERIOD
     mean, std = stats["mean"].to_numpy(), stats["std"].fillna(0.0).to_numpy()
     color = color or COLORS.get(algorithm)
-    ax.plot(x, mean, linestyle, color=color, label=label if label is not None else LABELS.get(algorithm, algorithm),
-            lw=1.4)
+    ax.plot(
+        x, mean, linestyle, color=color, label=label if label is not None else LABELS.get(algorithm, algorithm), lw=1.4
+    )
     if linestyle == "-":
         ax.fill_between(x, mean - std, mean + std, color=color, alpha=0.15, lw=0)
 
 
-def _task_grid(frame: pd.DataFrame, tasks: list[str], column: str, ylabel: str, path: Path, title: str,
-               algorithms: list[str] | None = None) -> bool:
+def _task_grid(
+    frame: pd.DataFrame,
+    tasks: list[str],
+    column: str,
+    ylabel: str,
+    path: Path,
+    title: str,
+    algorithms: list[str] | None = None,
+) -> bool:
     tasks = [t for t in tasks if t in set(frame["task"])]
     if not tasks:
         return False
@@ -159,14 +194,23 @@ def _task_grid(frame: pd.DataFrame, tasks: list[str], column: str, ylabel: str, 
 def learning_curves(frame: pd.DataFrame, out: Path) -> list[str]:
     written = []
     for name, tasks in FIGURE_TASKS.items():
-        if _task_grid(frame, tasks, "eval_return_mean", "mean test return", out / f"{name}.png",
-                      "Test return (deterministic policy, mean over seeds +/- 1 std)"):
+        if _task_grid(
+            frame,
+            tasks,
+            "eval_return_mean",
+            "mean test return",
+            out / f"{name}.png",
+            "Test return (deterministic policy, mean over seeds +/- 1 std)",
+        ):
             written.append(f"{name}.png")
     task = "AD3/CartPoleContinuous-v0"
     data = frame[frame["task"] == task]
     if not data.empty:
-        columns = [("eval_return_mean", "return"), ("info_average_velocity", "average velocity"),
-                   ("info_distance", "distance")]
+        columns = [
+            ("eval_return_mean", "return"),
+            ("info_average_velocity", "average velocity"),
+            ("info_distance", "distance"),
+        ]
         fig, axes = plt.subplots(1, 3, figsize=(13.8, 3.6))
         for ax, (column, label) in zip(axes, columns, strict=False):
             if column in data:
@@ -196,8 +240,14 @@ def value_and_bias(frame: pd.DataFrame, out: Path) -> list[str]:
     axes[0][0].legend(fontsize=8)
     save_figure(fig, out / "fig7_value.png")
     written.append("fig7_value.png")
-    if _task_grid(frame, tasks, "bias", "estimate - true return", out / "bias.png",
-                  "Overestimation: value estimate minus Monte-Carlo return of the same states (mean +/- 1 std)"):
+    if _task_grid(
+        frame,
+        tasks,
+        "bias",
+        "estimate - true return",
+        out / "bias.png",
+        "Overestimation: value estimate minus Monte-Carlo return of the same states (mean +/- 1 std)",
+    ):
         written.append("bias.png")
     weighted = frame[frame["algorithm"].isin(["ad3", "uad3", "ad3-proof"])].copy()
     if not weighted.empty:
@@ -207,9 +257,12 @@ def value_and_bias(frame: pd.DataFrame, out: Path) -> list[str]:
         fig, axes = plt.subplots(1, len(pairs), figsize=(4.2 * len(pairs), 3.5), squeeze=False)
         for ax, (task, algorithm) in zip(axes[0], pairs, strict=False):
             data = weighted[(weighted["task"] == task) & (weighted["algorithm"] == algorithm)]
-            for column, label, color in [("bias_q1", "Q1", "tab:blue"), ("bias_q2", "Q2", "tab:orange"),
-                                         ("bias_min", "min(Q1,Q2)", "tab:green"),
-                                         ("bias", "combined (lambda)", "tab:red")]:
+            for column, label, color in [
+                ("bias_q1", "Q1", "tab:blue"),
+                ("bias_q2", "Q2", "tab:orange"),
+                ("bias_min", "min(Q1,Q2)", "tab:green"),
+                ("bias", "combined (lambda)", "tab:red"),
+            ]:
                 _band(ax, data, column, algorithm, label=label, color=color)
             ax.axhline(0, color="k", lw=0.6)
             ax.set_title(f"{LABELS.get(algorithm, algorithm)} on {task}", fontsize=9)
@@ -247,24 +300,34 @@ def run_scores(frame: pd.DataFrame) -> pd.DataFrame:
         span = high - low if high > low else 1.0
         returns = data["eval_return_mean"].to_numpy()
         final = returns[-LAST:].mean()
-        rows.append({
-            "algorithm": algorithm, "task": task, "seed": seed, "updates": int(data["update"].max()),
-            "final_return": final, "final_score": (final - low) / span,
-            "auc_return": returns.mean(), "auc_score": ((returns - low) / span).mean(),
-            # the bias at the last evaluations that measured it (every one, unless the preset has truth_every)
-            "final_bias": last_measured(data, "bias"),
-            # the same measure on the state sets shared by every algorithm (NaN for results without them)
-            **{f"final_bias_{name}": last_measured(data, column)
-               for name, column in (("iid", "iid_bias"), ("visited", "visited_bias"))},
-            "final_bias_min": last_measured(data, "bias_min"),
-            "final_estimate": data["q_estimate"].to_numpy()[-LAST:].mean(),
-            "final_true": last_measured(data, "q_true"),
-            # stability: mean absolute change of the test return between consecutive evaluations, 2nd half
-            "late_jitter": float(np.abs(np.diff(returns[len(returns) // 2 :])).mean() / span)
-            if len(returns) > 3 else np.nan,
-            # the env's own episode statistics (CartPole: distance, average velocity), last evaluations
-            **{f"final_{c}": data[c].to_numpy()[-LAST:].mean() for c in data.columns if c.startswith("info_")},
-        })
+        rows.append(
+            {
+                "algorithm": algorithm,
+                "task": task,
+                "seed": seed,
+                "updates": int(data["update"].max()),
+                "final_return": final,
+                "final_score": (final - low) / span,
+                "auc_return": returns.mean(),
+                "auc_score": ((returns - low) / span).mean(),
+                # the bias at the last evaluations that measured it (every one, unless the preset has truth_every)
+                "final_bias": last_measured(data, "bias"),
+                # the same measure on the state sets shared by every algorithm (NaN for results without them)
+                **{
+                    f"final_bias_{name}": last_measured(data, column)
+                    for name, column in (("iid", "iid_bias"), ("visited", "visited_bias"))
+                },
+                "final_bias_min": last_measured(data, "bias_min"),
+                "final_estimate": data["q_estimate"].to_numpy()[-LAST:].mean(),
+                "final_true": last_measured(data, "q_true"),
+                # stability: mean absolute change of the test return between consecutive evaluations, 2nd half
+                "late_jitter": float(np.abs(np.diff(returns[len(returns) // 2 :])).mean() / span)
+                if len(returns) > 3
+                else np.nan,
+                # the env's own episode statistics (CartPole: distance, average velocity), last evaluations
+                **{f"final_{c}": data[c].to_numpy()[-LAST:].mean() for c in data.columns if c.startswith("info_")},
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -286,8 +349,9 @@ def interval_estimates(matrices: dict[str, np.ndarray], stat: str = "iqm") -> di
     return {a: resampled([m], stat) for a, m in matrices.items()}
 
 
-def performance_profile(matrices: dict[str, np.ndarray], taus: np.ndarray, reps: int = 2000, seed: int = 0
-                        ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+def performance_profile(
+    matrices: dict[str, np.ndarray], taus: np.ndarray, reps: int = 2000, seed: int = 0
+) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
     """Fraction of runs with normalised score > tau, with rliable's stratified-bootstrap 95% intervals."""
     from rliable import library
 
@@ -310,8 +374,9 @@ def aggregates(scores: pd.DataFrame, out: Path) -> tuple[list[str], list[str]]:
     if "tqc" in set(scores["algorithm"]) and paper:
         # the outside reference, on the tasks it ran (and every paper algorithm ran)
         with_tqc = [*paper, "tqc"]
-        common = [t for t in all_tasks if all(((scores["algorithm"] == a) & (scores["task"] == t)).any()
-                                              for a in with_tqc)]
+        common = [
+            t for t in all_tasks if all(((scores["algorithm"] == a) & (scores["task"] == t)).any() for a in with_tqc)
+        ]
         if common:
             groups.append(("with TQC as outside reference, the tasks TQC ran", with_tqc, common))
     for title, algorithms, tasks in groups:
@@ -331,9 +396,11 @@ def aggregates(scores: pd.DataFrame, out: Path) -> tuple[list[str], list[str]]:
         for algorithm in finals:
             bias = scores[(scores["algorithm"] == algorithm) & scores["task"].isin(tasks)]["final_bias"].mean()
             f, a, m = iqm_final[algorithm], iqm_auc[algorithm], mean_final[algorithm]
-            lines.append(f"| {LABELS.get(algorithm, algorithm)} | {finals[algorithm].size} | "
-                         f"{interval_cell(f, '.3f')} | {interval_cell(a, '.3f')} | "
-                         f"{interval_cell(m, '.3f')} | {bias:.2f} |")
+            lines.append(
+                f"| {LABELS.get(algorithm, algorithm)} | {finals[algorithm].size} | "
+                f"{interval_cell(f, '.3f')} | {interval_cell(a, '.3f')} | "
+                f"{interval_cell(m, '.3f')} | {bias:.2f} |"
+            )
         lines.append("")
         if title.startswith("paper") and finals:
             fig, axes = plt.subplots(1, 2, figsize=(10, 0.6 * len(finals) + 1.6))
@@ -341,10 +408,19 @@ def aggregates(scores: pd.DataFrame, out: Path) -> tuple[list[str], list[str]]:
                 names = list(estimates)
                 y = np.arange(len(names))
                 points = np.array([estimates[n][0] for n in names])
-                errors = np.array([[estimates[n][0] - estimates[n][1], estimates[n][2] - estimates[n][0]]
-                                   for n in names]).T
-                ax.errorbar(points, y, xerr=errors, fmt="o", color="k", ecolor=[COLORS.get(n, "k") for n in names],
-                            elinewidth=6, alpha=0.8)
+                errors = np.array(
+                    [[estimates[n][0] - estimates[n][1], estimates[n][2] - estimates[n][0]] for n in names]
+                ).T
+                ax.errorbar(
+                    points,
+                    y,
+                    xerr=errors,
+                    fmt="o",
+                    color="k",
+                    ecolor=[COLORS.get(n, "k") for n in names],
+                    elinewidth=6,
+                    alpha=0.8,
+                )
                 ax.set_yticks(y, [LABELS.get(n, n) for n in names])
                 ax.set_xlabel(f"IQM of normalised {name} (95% CI)")
                 ax.grid(alpha=0.3, axis="x")
@@ -354,13 +430,22 @@ def aggregates(scores: pd.DataFrame, out: Path) -> tuple[list[str], list[str]]:
             profiles, intervals = performance_profile(finals, taus)
             fig, ax = plt.subplots(figsize=(6.4, 4.2))
             plot_utils.plot_performance_profiles(
-                profiles, taus, performance_profile_cis=intervals, ax=ax,
-                colors={a: COLORS.get(a, "k") for a in profiles}, xlabel="normalised final score $\\tau$",
-                ylabel="fraction of runs with score > $\\tau$")
+                profiles,
+                taus,
+                performance_profile_cis=intervals,
+                ax=ax,
+                colors={a: COLORS.get(a, "k") for a in profiles},
+                xlabel="normalised final score $\\tau$",
+                ylabel="fraction of runs with score > $\\tau$",
+            )
             from matplotlib.lines import Line2D
 
-            ax.legend([Line2D([0], [0], color=COLORS.get(a, "k"), lw=2) for a in profiles],
-                      [LABELS.get(a, a) for a in profiles], fontsize=8, loc="lower left")
+            ax.legend(
+                [Line2D([0], [0], color=COLORS.get(a, "k"), lw=2) for a in profiles],
+                [LABELS.get(a, a) for a in profiles],
+                fontsize=8,
+                loc="lower left",
+            )
             save_figure(fig, out / "performance_profile.png")
             written.append("performance_profile.png")
     return lines, written
@@ -370,8 +455,9 @@ def aggregates(scores: pd.DataFrame, out: Path) -> tuple[list[str], list[str]]:
 PAIRS = (("ad3", "td3"), ("uad3", "uddpg"), ("uad3", "ad3"), ("uad3", "td3"))
 
 
-def pair_intervals(x: np.ndarray, y: np.ndarray, stats: Sequence[str] = ("p_improve", "difference")
-                   ) -> dict[str, tuple[float, float, float]]:
+def pair_intervals(
+    x: np.ndarray, y: np.ndarray, stats: Sequence[str] = ("p_improve", "difference")
+) -> dict[str, tuple[float, float, float]]:
     """For (runs, tasks) score matrices of X and Y: rliable's probability of improvement P(X > Y) (averaged over
     tasks; ``"p_improve"``) and the difference of mean scores mean(X) - mean(Y) (``"difference"``), those of
     ``stats``, each ``(point, low, high)`` with the 95% percentile interval of a stratified bootstrap (runs of
@@ -397,41 +483,58 @@ def pairwise_table(scores: pd.DataFrame, pairs: Sequence[tuple[str, str]] = PAIR
     P(X > Y) on the final and on the AUC scores, the difference of the final scores (normalised; raw final return
     per task) and, per task, the difference of the final |bias|, each with its interval."""
     present = set(scores["algorithm"])
-    lines = ["| X vs Y | tasks | seeds X / Y | P(X > Y), final [95% CI] | P(X > Y), AUC [95% CI] | "
-             "mean final score X - Y [95% CI] | final return X - Y (raw) [95% CI] | final abs(bias) X - Y [95% CI] |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "| X vs Y | tasks | seeds X / Y | P(X > Y), final [95% CI] | P(X > Y), AUC [95% CI] | "
+        "mean final score X - Y [95% CI] | final return X - Y (raw) [95% CI] | final abs(bias) X - Y [95% CI] |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
 
     cell = interval_cell
 
     for x_name, y_name in pairs:
         if x_name not in present or y_name not in present:
             continue
-        tasks = [t for t in dict.fromkeys(scores["task"])
-                 if {x_name, y_name} <= set(scores[scores["task"] == t]["algorithm"])]
+        tasks = [
+            t
+            for t in dict.fromkeys(scores["task"])
+            if {x_name, y_name} <= set(scores[scores["task"] == t]["algorithm"])
+        ]
         for label, chosen in [*[(t, [t]) for t in tasks], ("all tasks above", tasks)]:
             x = score_matrix(scores, x_name, chosen, "final_score")
             y = score_matrix(scores, y_name, chosen, "final_score")
             if x is None or y is None or len(x) < 2 or len(y) < 2:
                 continue
             stats = pair_intervals(x, y)
-            auc = pair_intervals(score_matrix(scores, x_name, chosen, "auc_score"),
-                                 score_matrix(scores, y_name, chosen, "auc_score"), stats=["p_improve"])["p_improve"]
+            auc = pair_intervals(
+                score_matrix(scores, x_name, chosen, "auc_score"),
+                score_matrix(scores, y_name, chosen, "auc_score"),
+                stats=["p_improve"],
+            )["p_improve"]
             raw = bias = "-"
             if len(chosen) == 1:
-                matrices = {c: (score_matrix(scores, x_name, chosen, c), score_matrix(scores, y_name, chosen, c))
-                            for c in ("final_return", "final_bias")}
+                matrices = {
+                    c: (score_matrix(scores, x_name, chosen, c), score_matrix(scores, y_name, chosen, c))
+                    for c in ("final_return", "final_bias")
+                }
                 raw = cell(pair_intervals(*matrices["final_return"], stats=["difference"])["difference"], "+.2f")
-                bias = cell(pair_intervals(*(np.abs(m) for m in matrices["final_bias"]), stats=["difference"])
-                            ["difference"], "+.2f")
-            lines.append(f"| {LABELS.get(x_name, x_name)} vs {LABELS.get(y_name, y_name)} | {label} | "
-                         f"{len(x)} / {len(y)} | {cell(stats['p_improve'], '.2f')} | {cell(auc, '.2f')} | "
-                         f"{cell(stats['difference'], '+.3f')} | {raw} | {bias} |")
+                bias = cell(
+                    pair_intervals(*(np.abs(m) for m in matrices["final_bias"]), stats=["difference"])["difference"],
+                    "+.2f",
+                )
+            lines.append(
+                f"| {LABELS.get(x_name, x_name)} vs {LABELS.get(y_name, y_name)} | {label} | "
+                f"{len(x)} / {len(y)} | {cell(stats['p_improve'], '.2f')} | {cell(auc, '.2f')} | "
+                f"{cell(stats['difference'], '+.3f')} | {raw} | {bias} |"
+            )
     return lines
 
 
 #: the state sets of a run's bias: (score column, label)
-BIAS_SETS = (("final_bias", "own data (Fig. 7)"), ("final_bias_iid", "IID model states"),
-             ("final_bias_visited", "greedy-visited states"))
+BIAS_SETS = (
+    ("final_bias", "own data (Fig. 7)"),
+    ("final_bias_iid", "IID model states"),
+    ("final_bias_visited", "greedy-visited states"),
+)
 #: the family comparisons of the bias (unbiased framework against its replay-buffer counterpart), then AD3 vs TD3
 BIAS_PAIRS = (("uad3", "ad3"), ("uddpg", "ddpg"), ("ad3", "td3"))
 
@@ -443,8 +546,11 @@ def bias_sets_table(scores: pd.DataFrame, pairs: Sequence[tuple[str, str]] = BIA
     also over all tasks). The own-data set compares replay states with IID states across families: read the
     shared sets for those pairs."""
     present = set(scores["algorithm"])
-    lines = ["| X vs Y | state set | task | bias X | bias Y | bias X - Y [95% CI] | abs(bias) X - Y [95% CI] | "
-             "P(abs(bias) X < Y) [95% CI] |", "|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "| X vs Y | state set | task | bias X | bias Y | bias X - Y [95% CI] | abs(bias) X - Y [95% CI] | "
+        "P(abs(bias) X < Y) [95% CI] |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
 
     cell = interval_cell
 
@@ -458,8 +564,11 @@ def bias_sets_table(scores: pd.DataFrame, pairs: Sequence[tuple[str, str]] = BIA
             if column not in scores or scores[column].isna().all():
                 continue
             measured = scores.dropna(subset=[column])
-            tasks = [t for t in dict.fromkeys(measured["task"])
-                     if {x_name, y_name} <= set(measured[measured["task"] == t]["algorithm"])]
+            tasks = [
+                t
+                for t in dict.fromkeys(measured["task"])
+                if {x_name, y_name} <= set(measured[measured["task"] == t]["algorithm"])
+            ]
             overall = [("all tasks above", tasks)] if len(tasks) > 1 else []
             for name, chosen in [*[(t, [t]) for t in tasks], *overall]:
                 x = score_matrix(measured, x_name, chosen, column)
@@ -474,8 +583,10 @@ def bias_sets_table(scores: pd.DataFrame, pairs: Sequence[tuple[str, str]] = BIA
                 else:
                     bias = absolute = "-"
                     own = ("-", "-")
-                lines.append(f"| {LABELS.get(x_name, x_name)} vs {LABELS.get(y_name, y_name)} | {label} | {name} | "
-                             f"{own[0]} | {own[1]} | {bias} | {absolute} | {cell(p_lower, '.2f')} |")
+                lines.append(
+                    f"| {LABELS.get(x_name, x_name)} vs {LABELS.get(y_name, y_name)} | {label} | {name} | "
+                    f"{own[0]} | {own[1]} | {bias} | {absolute} | {cell(p_lower, '.2f')} |"
+                )
     return lines
 
 
@@ -497,8 +608,14 @@ def bias_sets(scores: pd.DataFrame, out: Path) -> str | None:
                 if not values.size:
                     continue
                 x = j - 0.4 + (k + 0.5) * width
-                ax.bar(x, values.mean(), width=width * 0.9, color=COLORS.get(algorithm), alpha=0.35,
-                       label=LABELS.get(algorithm, algorithm) if j == 0 else None)
+                ax.bar(
+                    x,
+                    values.mean(),
+                    width=width * 0.9,
+                    color=COLORS.get(algorithm),
+                    alpha=0.35,
+                    label=LABELS.get(algorithm, algorithm) if j == 0 else None,
+                )
                 ax.plot(np.full(values.size, x), values, "o", color=COLORS.get(algorithm), ms=3)
         ax.axhline(0, color="k", lw=0.6)
         ax.set_xticks(range(len(sets)), [label for _, label in sets], fontsize=8)
@@ -512,10 +629,12 @@ def bias_sets(scores: pd.DataFrame, out: Path) -> str | None:
 
 def per_task_table(scores: pd.DataFrame) -> list[str]:
     shared = [(c, label) for c, label in BIAS_SETS[1:] if c in scores and scores[c].notna().any()]
-    lines = ["| task | algorithm | seeds | final return (mean +/- std over seeds) | fraction of the optimum "
-             "(mazes) | seeds with final return > 0 | AUC return | final estimate | final true return | final bias "
-             "(own data) | " + "".join(f"final bias ({label}) | " for _, label in shared) + "late jitter |",
-             "|---|---|---|---|---|---|---|---|---|---|" + "---|" * len(shared) + "---|"]
+    lines = [
+        "| task | algorithm | seeds | final return (mean +/- std over seeds) | fraction of the optimum "
+        "(mazes) | seeds with final return > 0 | AUC return | final estimate | final true return | final bias "
+        "(own data) | " + "".join(f"final bias ({label}) | " for _, label in shared) + "late jitter |",
+        "|---|---|---|---|---|---|---|---|---|---|" + "---|" * len(shared) + "---|",
+    ]
     for task in dict.fromkeys(scores["task"]):
         data = scores[scores["task"] == task]
         optimum = maze_optimal_return(task)
@@ -527,15 +646,22 @@ def per_task_table(scores: pd.DataFrame) -> list[str]:
                 f"{d['final_return'].std(ddof=1) if len(d) > 1 else 0.0:.2f} | {fraction} | "
                 f"{int((d['final_return'] > 0).sum())}/{len(d)} | {d['auc_return'].mean():.2f} | "
                 f"{d['final_estimate'].mean():.2f} | {d['final_true'].mean():.2f} | {d['final_bias'].mean():.2f} | "
-                + "".join(f"{d[c].mean():.2f} | " for c, _ in shared) + f"{d['late_jitter'].mean():.3f} |")
+                + "".join(f"{d[c].mean():.2f} | " for c, _ in shared)
+                + f"{d['late_jitter'].mean():.3f} |"
+            )
     info = [c for c in scores.columns if c.startswith("final_info_")]
     for task in dict.fromkeys(scores["task"]):
         data = scores[scores["task"] == task].dropna(subset=info, how="all") if info else scores.iloc[:0]
         if data.empty:
             continue
-        names = [c[len("final_info_"):].replace("_", " ") for c in info]
-        lines += ["", f"{task}, the env's episode statistics (last {LAST} evaluations, mean +/- std over seeds):", "",
-                  "| algorithm | " + " | ".join(names) + " |", "|---|" + "---|" * len(info)]
+        names = [c[len("final_info_") :].replace("_", " ") for c in info]
+        lines += [
+            "",
+            f"{task}, the env's episode statistics (last {LAST} evaluations, mean +/- std over seeds):",
+            "",
+            "| algorithm | " + " | ".join(names) + " |",
+            "|---|" + "---|" * len(info),
+        ]
         for algorithm in _algorithms(data):
             d = data[data["algorithm"] == algorithm]
             cells = [f"{d[c].mean():.3f} +/- {d[c].std(ddof=1) if len(d) > 1 else 0.0:.3f}" for c in info]
@@ -565,11 +691,13 @@ def lambda_maze(grids: pd.DataFrame, out: Path) -> str | None:
         image = ax.imshow(table, origin="lower", extent=(0, 1, 0, 1), vmin=0, vmax=1, cmap="coolwarm")
         lines = int(task.split("Maze")[1][0])
         for x0, y0, x1, y1 in barrier_boxes(lines):
-            ax.add_patch(plt.Rectangle((x0, y0), x1 - x0, y1 - y0, facecolor="none", edgecolor="k", hatch="///",
-                                       lw=1.0))
+            ax.add_patch(
+                plt.Rectangle((x0, y0), x1 - x0, y1 - y0, facecolor="none", edgecolor="k", hatch="///", lw=1.0)
+            )
         for (column, row), text in ((goal_cell(lines), "G"), (START_CELL, "S")):
-            ax.add_patch(plt.Rectangle((column * CELL, row * CELL), CELL, CELL, facecolor="none", edgecolor="gold",
-                                       lw=1.5))
+            ax.add_patch(
+                plt.Rectangle((column * CELL, row * CELL), CELL, CELL, facecolor="none", edgecolor="gold", lw=1.5)
+            )
             ax.text((column + 0.5) * CELL, (row + 0.5) * CELL, text, ha="center", va="center", fontsize=8)
         ax.set_title(f"{LABELS.get(algorithm, algorithm)} seed {seed}, {task}", fontsize=8)
         ax.set_xlabel("x")
@@ -589,8 +717,12 @@ def sign_rule(frame: pd.DataFrame, out: Path) -> str | None:
     data = frame[(frame["task"] == task) & frame["algorithm"].isin(["ad3", "ad3-proof"])].copy()
     data["critic_gap"] = (data["q1"] - data["q2"]).abs()
     fig, axes = plt.subplots(1, 4, figsize=(17, 3.5))
-    panels = [("eval_return_mean", "test return"), ("bias", "bias (combined)"), ("lambda_mean", "mean lambda(s)"),
-              ("critic_gap", "|mean Q1 - mean Q2|")]
+    panels = [
+        ("eval_return_mean", "test return"),
+        ("bias", "bias (combined)"),
+        ("lambda_mean", "mean lambda(s)"),
+        ("critic_gap", "|mean Q1 - mean Q2|"),
+    ]
     for ax, (column, label) in zip(axes, panels, strict=False):
         for algorithm in ("ad3", "ad3-proof"):
             _band(ax, data, column, algorithm, label="AD3, text rule" if algorithm == "ad3" else "AD3, proof rule")
@@ -607,8 +739,9 @@ def sign_rule(frame: pd.DataFrame, out: Path) -> str | None:
 # ---------------------------------------------------------------------------------------------------------
 
 
-def width_scores(folders: dict[str, Sequence[str | Path]], tasks: Sequence[str], algorithms: Sequence[str],
-                 updates: int) -> pd.DataFrame:
+def width_scores(
+    folders: dict[str, Sequence[str | Path]], tasks: Sequence[str], algorithms: Sequence[str], updates: int
+) -> pd.DataFrame:
     """One row per run and width: final return (mean of the last evaluations up to ``updates``), for each
     ``label -> results folders`` of ``folders`` (e.g. ``{"[64, 64]": [...medium], "[400, 300]": [...wide]}``).
 
@@ -623,14 +756,27 @@ def width_scores(folders: dict[str, Sequence[str | Path]], tasks: Sequence[str],
             data = data.sort_values("update")
             if int(data["update"].max()) != updates:
                 continue  # an unfinished or shorter run
-            rows.append({"width": label, "algorithm": algorithm, "task": task, "seed": int(seed),
-                         "final_return": float(data["eval_return_mean"].to_numpy()[-LAST:].mean())})
+            rows.append(
+                {
+                    "width": label,
+                    "algorithm": algorithm,
+                    "task": task,
+                    "seed": int(seed),
+                    "final_return": float(data["eval_return_mean"].to_numpy()[-LAST:].mean()),
+                }
+            )
     return pd.DataFrame(rows, columns=["width", "algorithm", "task", "seed", "final_return"])
 
 
-def width_figure(scores: pd.DataFrame, widths: Sequence[str], out: Path, name: str = "width_study.png",
-                 by: str = "width", xlabel: str = "actor and critic hidden layers",
-                 title: str = "Final return against network width") -> str | None:
+def width_figure(
+    scores: pd.DataFrame,
+    widths: Sequence[str],
+    out: Path,
+    name: str = "width_study.png",
+    by: str = "width",
+    xlabel: str = "actor and critic hidden layers",
+    title: str = "Final return against network width",
+) -> str | None:
     """Final return against network width (or another setting, the column ``by`` of ``scores``), per task
     (panels) and algorithm (lines through the means, a dot per seed), the maze optimum drawn."""
     if scores.empty:
@@ -647,8 +793,9 @@ def width_figure(scores: pd.DataFrame, widths: Sequence[str], out: Path, name: s
             for j, width in enumerate(widths):
                 values = d[d[by] == width]["final_return"].to_numpy()
                 if values.size:
-                    ax.plot(np.full(values.size, j + offset), values, "o", color=COLORS.get(algorithm), ms=3.5,
-                            alpha=0.7)
+                    ax.plot(
+                        np.full(values.size, j + offset), values, "o", color=COLORS.get(algorithm), ms=3.5, alpha=0.7
+                    )
                     xs.append(j + offset)
                     means.append(values.mean())
             ax.plot(xs, means, "-", color=COLORS.get(algorithm), lw=1.6, label=LABELS.get(algorithm, algorithm))
@@ -666,15 +813,23 @@ def width_figure(scores: pd.DataFrame, widths: Sequence[str], out: Path, name: s
     return name
 
 
-def width_table(scores: pd.DataFrame, widths: Sequence[str],
-                pairs: Sequence[tuple[str, str]] = (("uad3", "ad3"), ("ad3", "td3"), ("uad3", "uddpg")),
-                by: str = "width") -> list[str]:
+def width_table(
+    scores: pd.DataFrame,
+    widths: Sequence[str],
+    pairs: Sequence[tuple[str, str]] = (("uad3", "ad3"), ("ad3", "td3"), ("uad3", "uddpg")),
+    by: str = "width",
+) -> list[str]:
     """Markdown: per task and width (or the column ``by``), each algorithm's final return (mean +/- std, seeds
     above 0), and the raw final-return difference of each pair with its 95% bootstrap interval."""
     algorithms = [a for a in ORDER if a in set(scores["algorithm"])]
-    lines = [f"| task | {by} | " + " | ".join(LABELS.get(a, a) for a in algorithms) + " | "
-             + " | ".join(f"{LABELS[x]} - {LABELS[y]} [95% CI]" for x, y in pairs) + " |",
-             "|---|---|" + "---|" * (len(algorithms) + len(pairs))]
+    lines = [
+        f"| task | {by} | "
+        + " | ".join(LABELS.get(a, a) for a in algorithms)
+        + " | "
+        + " | ".join(f"{LABELS[x]} - {LABELS[y]} [95% CI]" for x, y in pairs)
+        + " |",
+        "|---|---|" + "---|" * (len(algorithms) + len(pairs)),
+    ]
     for task in dict.fromkeys(scores["task"]):
         for width in widths:
             data = scores[(scores["task"] == task) & (scores[by] == width)]
@@ -683,8 +838,12 @@ def width_table(scores: pd.DataFrame, widths: Sequence[str],
             cells = []
             for algorithm in algorithms:
                 values = data[data["algorithm"] == algorithm]["final_return"].to_numpy()
-                cells.append(f"{values.mean():.1f} +/- {values.std(ddof=1) if values.size > 1 else 0.0:.1f} "
-                             f"({int((values > 0).sum())}/{values.size} > 0)" if values.size else "-")
+                cells.append(
+                    f"{values.mean():.1f} +/- {values.std(ddof=1) if values.size > 1 else 0.0:.1f} "
+                    f"({int((values > 0).sum())}/{values.size} > 0)"
+                    if values.size
+                    else "-"
+                )
             for x, y in pairs:
                 a = data[data["algorithm"] == x]["final_return"].to_numpy()
                 b = data[data["algorithm"] == y]["final_return"].to_numpy()
@@ -701,12 +860,17 @@ def _bias_section(scores: pd.DataFrame) -> list[str]:
     table = bias_sets_table(scores)
     if len(table) <= 2:
         return []
-    return ["## Overestimation on the same states", "",
-            "Final bias (mean of the last evaluations' estimate - Monte-Carlo return) per state set: the own-data "
-            "set is the replay buffer for DDPG, TD3 and AD3 and IID model states for UAD3 and UDDPG; the IID set is "
-            "the same seeded draw of model states for every algorithm; the visited set is the states the greedy "
-            "policy meets in its test episodes. 95% intervals of a stratified bootstrap over runs.", "",
-            *table, ""]
+    return [
+        "## Overestimation on the same states",
+        "",
+        "Final bias (mean of the last evaluations' estimate - Monte-Carlo return) per state set: the own-data "
+        "set is the replay buffer for DDPG, TD3 and AD3 and IID model states for UAD3 and UDDPG; the IID set is "
+        "the same seeded draw of model states for every algorithm; the visited set is the states the greedy "
+        "policy meets in its test episodes. 95% intervals of a stratified bootstrap over runs.",
+        "",
+        *table,
+        "",
+    ]
 
 
 def seeds_a_side(scores: pd.DataFrame, pairs: Sequence[tuple[str, str]] = PAIRS) -> str:
@@ -740,16 +904,29 @@ def make_all(folders: Sequence[str | Path], out: str | Path | None = None) -> di
     name = sign_rule(frame, out)
     if name:
         written.append(name)
-    summary = ["# Summary of the results", "",
-               f"{frame.groupby(['algorithm', 'task', 'seed']).ngroups} runs; final = mean of the last {LAST} "
-               "evaluations; scores normalised per task (min-max over every evaluation of that task).", "",
-               *lines, "## The paper's pairwise claims", "",
-               "P(X > Y): rliable's probability of improvement, the chance that a run of X scores above a run of Y "
-               "on the same task (0.5 = no difference), averaged over tasks, on the final score and on the AUC score "
-               "(learning speed); abs(bias): the final |estimate - Monte-Carlo return|. 95% intervals of a "
-               f"stratified bootstrap over runs. With {seeds_a_side(scores)} a side, a per-task interval is coarse: "
-               "it can only say that the two sets of runs do or do not separate.", "",
-               *pairwise_table(scores), "", *_bias_section(scores), "## Per task", "", *per_task_table(scores), ""]
+    summary = [
+        "# Summary of the results",
+        "",
+        f"{frame.groupby(['algorithm', 'task', 'seed']).ngroups} runs; final = mean of the last {LAST} "
+        "evaluations; scores normalised per task (min-max over every evaluation of that task).",
+        "",
+        *lines,
+        "## The paper's pairwise claims",
+        "",
+        "P(X > Y): rliable's probability of improvement, the chance that a run of X scores above a run of Y "
+        "on the same task (0.5 = no difference), averaged over tasks, on the final score and on the AUC score "
+        "(learning speed); abs(bias): the final |estimate - Monte-Carlo return|. 95% intervals of a "
+        f"stratified bootstrap over runs. With {seeds_a_side(scores)} a side, a per-task interval is coarse: "
+        "it can only say that the two sets of runs do or do not separate.",
+        "",
+        *pairwise_table(scores),
+        "",
+        *_bias_section(scores),
+        "## Per task",
+        "",
+        *per_task_table(scores),
+        "",
+    ]
     (out / "summary.md").write_text("\n".join(summary))
     return {"figures": written, "scores": scores, "summary": out / "summary.md"}
 

@@ -58,14 +58,26 @@ ALGORITHMS: dict[str, tuple[str, str, dict[str, Any]]] = {
 PAPER_ALGORITHMS = ("ddpg", "td3", "ad3", "uad3", "uddpg")
 #: algorithms trained on IID virtual agents (one iteration = n_samples timesteps): those of our classes that
 #: are (SB3's and sb3-contrib's never are, and are not imported here)
-UNBIASED = tuple(label for label, (_, path, _) in ALGORITHMS.items()
-                 if path.startswith("sb3_ad3:") and is_unbiased(getattr(sb3_ad3, path.split(":")[1])))
+UNBIASED = tuple(
+    label
+    for label, (_, path, _) in ALGORITHMS.items()
+    if path.startswith("sb3_ad3:") and is_unbiased(getattr(sb3_ad3, path.split(":")[1]))
+)
 #: TQC's own parameters (sb3-contrib defaults except n_critics, 5 -> 2, as many critics as TD3/AD3)
 TQC_KWARGS: dict[str, Any] = {"top_quantiles_to_drop_per_net": 2, "ent_coef": "auto"}
 TQC_POLICY_KWARGS: dict[str, Any] = {"n_critics": 2, "n_quantiles": 25}
 #: keys of the Table 1 entries that are TD3's, not TQC's
-_NOT_TQC = ("policy_delay", "target_policy_noise", "target_noise_clip", "callback", "noise_type", "noise_std",
-            "noise_std_units", "noise_decay", "noise_min_std")
+_NOT_TQC = (
+    "policy_delay",
+    "target_policy_noise",
+    "target_noise_clip",
+    "callback",
+    "noise_type",
+    "noise_std",
+    "noise_std_units",
+    "noise_decay",
+    "noise_min_std",
+)
 #: keys of the final step's info averaged over test episodes, per task (Fig. 4)
 INFO_KEYS: dict[str, tuple[str, ...]] = {"AD3/CartPoleContinuous-v0": ("distance", "average_velocity")}
 
@@ -122,8 +134,14 @@ TRAIN_NUM: dict[str, int] = {
 PAPER_TASKS = tuple(task for task in TRAIN_NUM if not (task.startswith("AD3/RobotArm") and task.endswith("-v0")))
 
 #: the tasks where the paper's algorithms separate (Figs. 2-4, 7)
-MEDIUM_TASKS = ("AD3/Maze1-v1", "AD3/Maze2-v1", "AD3/Maze3-v1", "AD3/RobotArm2-v0", "AD3/RobotArm6-v0",
-                "AD3/CartPoleContinuous-v0")
+MEDIUM_TASKS = (
+    "AD3/Maze1-v1",
+    "AD3/Maze2-v1",
+    "AD3/Maze3-v1",
+    "AD3/RobotArm2-v0",
+    "AD3/RobotArm6-v0",
+    "AD3/CartPoleContinuous-v0",
+)
 
 #: the tasks whose medium verdicts may turn on the width ([64, 64] there), and their budget at the YAMLs' width
 WIDE_TASKS = ("AD3/Maze2-v1", "AD3/Maze3-v1", "AD3/RobotArm2-v0")
@@ -137,8 +155,13 @@ ARM_TASKS = tuple(f"AD3/RobotArm{k}-v1" for k in (2, 4, 6, 3, 5, 7))
 
 #: Figs. 2(a), 4, 5 and 7(c) at the networks we ship: Fig. 5's three tasks first (they never ran in another preset),
 #: Pendulum first of them (Fig. 7(c) too), then Maze1 (Fig. 2(a)) and CartPole (Fig. 4)
-CONTROL_TASKS = ("Pendulum-v1", "AD3/AcrobotContinuous-v0", "MountainCarContinuous-v0", "AD3/Maze1-v1",
-                 "AD3/CartPoleContinuous-v0")
+CONTROL_TASKS = (
+    "Pendulum-v1",
+    "AD3/AcrobotContinuous-v0",
+    "MountainCarContinuous-v0",
+    "AD3/Maze1-v1",
+    "AD3/CartPoleContinuous-v0",
+)
 #: the control preset's budgets: the wide preset's; CartPole (Table 1's Train_num 100,000, not 800,000) the medium
 #: preset's 30,000, so that its medium verdicts differ from these in the width alone (measured slice: a CartPole
 #: update costs what the other tasks' do, and its test episodes grow to Runout's 1,000 steps as the pole stays up)

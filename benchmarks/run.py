@@ -77,12 +77,42 @@ SCRATCH_OUT = Path(tempfile.gettempdir()) / "sb3_ad3_benchmarks"
 
 #: columns of every results file, in order (info_* columns follow for tasks that have them)
 COLUMNS = [
-    "algorithm", "task", "seed", "update", "timesteps", "eval_return_mean", "eval_return_std", "eval_episodes",
-    "eval_length_mean", "eval_terminated", "q_estimate", "q_true", "bias", "q1", "q2", "q_min", "bias_min",
-    "lambda_mean", "value_states", "value_states_source",
-    "iid_q_estimate", "iid_q_true", "iid_bias", "iid_bias_min", "iid_states",
-    "visited_q_estimate", "visited_q_true", "visited_bias", "visited_bias_min", "visited_states",
-    "train_episodes", "train_terminated", "wall_s", "preset", "sb3_ad3_version", "git_commit",
+    "algorithm",
+    "task",
+    "seed",
+    "update",
+    "timesteps",
+    "eval_return_mean",
+    "eval_return_std",
+    "eval_episodes",
+    "eval_length_mean",
+    "eval_terminated",
+    "q_estimate",
+    "q_true",
+    "bias",
+    "q1",
+    "q2",
+    "q_min",
+    "bias_min",
+    "lambda_mean",
+    "value_states",
+    "value_states_source",
+    "iid_q_estimate",
+    "iid_q_true",
+    "iid_bias",
+    "iid_bias_min",
+    "iid_states",
+    "visited_q_estimate",
+    "visited_q_true",
+    "visited_bias",
+    "visited_bias_min",
+    "visited_states",
+    "train_episodes",
+    "train_terminated",
+    "wall_s",
+    "preset",
+    "sb3_ad3_version",
+    "git_commit",
 ]
 
 
@@ -127,8 +157,13 @@ def git_commit() -> str:
     try:
         out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO, capture_output=True, text=True, timeout=10)
         commit = out.stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=REPO,
-                               capture_output=True, text=True, timeout=10).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=REPO,
+            capture_output=True,
+            text=True,
+            timeout=10,
+        ).stdout.strip()
         return (commit + ("-dirty" if dirty else "")) if commit else "unknown"
     except (OSError, subprocess.SubprocessError):
         return "unknown"
@@ -175,16 +210,26 @@ def machine() -> dict[str, Any]:
 
     import sb3_ad3
 
-    versions = {"sb3_ad3": sb3_ad3.__version__, "stable_baselines3": stable_baselines3.__version__,
-                "torch": torch.__version__, "gymnasium": gymnasium.__version__, "python": platform.python_version()}
+    versions = {
+        "sb3_ad3": sb3_ad3.__version__,
+        "stable_baselines3": stable_baselines3.__version__,
+        "torch": torch.__version__,
+        "gymnasium": gymnasium.__version__,
+        "python": platform.python_version(),
+    }
     try:
         import sb3_contrib
 
         versions["sb3_contrib"] = sb3_contrib.__version__
     except ImportError:
         pass
-    return {"hostname": socket.gethostname(), "cpu": cpu_model(), "cpu_count": os.cpu_count(),
-            "torch_threads": torch.get_num_threads(), "versions": versions}
+    return {
+        "hostname": socket.gethostname(),
+        "cpu": cpu_model(),
+        "cpu_count": os.cpu_count(),
+        "torch_threads": torch.get_num_threads(),
+        "versions": versions,
+    }
 
 
 def build_callbacks(settings: dict[str, Any]) -> list[Any]:
@@ -217,13 +262,23 @@ def _maze_lambda_grid(model: Any, task: str, path: Path, resolution: int = 50) -
     obs = np.stack([xs.ravel(), ys.ravel()], axis=1).astype(np.float32)
     with th.no_grad():
         weight = model.weight(th.as_tensor(obs)).reshape(-1).numpy()
-    rows = [{"task": task, "x": f"{x:.4f}", "y": f"{y:.4f}", "lambda": f"{w:.6g}"}
-            for (x, y), w in zip(obs, weight, strict=True)]
+    rows = [
+        {"task": task, "x": f"{x:.4f}", "y": f"{y:.4f}", "lambda": f"{w:.6g}"}
+        for (x, y), w in zip(obs, weight, strict=True)
+    ]
     write_csv_atomically(path, rows, ["task", "x", "y", "lambda"])
 
 
-def execute(preset_name: str, algorithm: str, task: str, seed: int, out: str, overrides: dict[str, Any] | None = None,
-            checkpoint_every: int | None = None, allow_dirty: bool = False) -> dict[str, Any]:
+def execute(
+    preset_name: str,
+    algorithm: str,
+    task: str,
+    seed: int,
+    out: str,
+    overrides: dict[str, Any] | None = None,
+    checkpoint_every: int | None = None,
+    allow_dirty: bool = False,
+) -> dict[str, Any]:
     """One run: train with the protocol's evaluations, write its CSV (atomically, at the end) and JSON.
 
     Checkpoints every ``checkpoint_every`` updates (None: the preset's default, 0: none); a run with a
@@ -270,21 +325,32 @@ def execute(preset_name: str, algorithm: str, task: str, seed: int, out: str, ov
     else:
         model, callbacks = build_model(algorithm, task, settings, seed)
     info_keys = INFO_KEYS.get(task, ())
-    evaluator = ParallelEvalCallback(lambda: make_eval_env(task), eval_freq=preset.eval_freq,
-                                     n_eval_episodes=preset.eval_episodes, info_keys=info_keys,
-                                     seed=1_000_000 * (seed + 1), record_observations=True)
+    evaluator = ParallelEvalCallback(
+        lambda: make_eval_env(task),
+        eval_freq=preset.eval_freq,
+        n_eval_episodes=preset.eval_episodes,
+        info_keys=info_keys,
+        seed=1_000_000 * (seed + 1),
+        record_observations=True,
+    )
     batched = get_batched_model(model.env)
-    bias = OverestimationCallback(batched, eval_freq=preset.eval_freq, n_states=preset.n_states, seed=seed + 777,
-                                  truth_every=preset.truth_every)
+    bias = OverestimationCallback(
+        batched, eval_freq=preset.eval_freq, n_states=preset.n_states, seed=seed + 777, truth_every=preset.truth_every
+    )
 
     def same_states_bias(prefix: str, observations: Any, stream: int, updates: int) -> dict[str, Any]:
         """The bias on a state set shared across algorithms (random dynamics from a generator of its own)."""
         rng = np.random.default_rng([seed + 777, updates, stream])
-        value = measure_overestimation(model, batched, preset.n_states, rng, observations=observations,
-                                       truth=bias.truth_due(updates))
-        return {f"{prefix}q_estimate": value["estimate"], f"{prefix}q_true": value["true_return"],
-                f"{prefix}bias": value["bias"], f"{prefix}bias_min": value["bias_min"],
-                f"{prefix}states": int(value["n_states"])}
+        value = measure_overestimation(
+            model, batched, preset.n_states, rng, observations=observations, truth=bias.truth_due(updates)
+        )
+        return {
+            f"{prefix}q_estimate": value["estimate"],
+            f"{prefix}q_true": value["true_return"],
+            f"{prefix}bias": value["bias"],
+            f"{prefix}bias_min": value["bias_min"],
+            f"{prefix}states": int(value["n_states"]),
+        }
 
     columns = COLUMNS + [f"info_{key}" for key in info_keys]
     rows: list[dict[str, Any]] = []
@@ -300,9 +366,14 @@ def execute(preset_name: str, algorithm: str, task: str, seed: int, out: str, ov
         """Evaluates returns and bias at the same update and appends one row."""
 
         def state_dict(self) -> dict[str, Any]:
-            return {**super().state_dict(), "rows": [dict(row) for row in rows], "resumed": list(resumed),
-                    "wall_s": time.time() - started, "updates": int(self.model._n_updates),
-                    "episodes": list(episodes)}
+            return {
+                **super().state_dict(),
+                "rows": [dict(row) for row in rows],
+                "resumed": list(resumed),
+                "wall_s": time.time() - started,
+                "updates": int(self.model._n_updates),
+                "episodes": list(episodes),
+            }
 
         def load_state_dict(self, state: dict[str, Any]) -> None:
             nonlocal started
@@ -329,20 +400,33 @@ def execute(preset_name: str, algorithm: str, task: str, seed: int, out: str, ov
             bias._evaluate(updates)
             ret, value = evaluator.history[-1], bias.history[-1]
             row = {
-                "algorithm": algorithm, "task": task, "seed": seed, "update": updates, "timesteps": self.num_timesteps,
-                "eval_return_mean": ret["return_mean"], "eval_return_std": ret["return_std"],
-                "eval_episodes": preset.eval_episodes, "eval_length_mean": ret["length_mean"],
+                "algorithm": algorithm,
+                "task": task,
+                "seed": seed,
+                "update": updates,
+                "timesteps": self.num_timesteps,
+                "eval_return_mean": ret["return_mean"],
+                "eval_return_std": ret["return_std"],
+                "eval_episodes": preset.eval_episodes,
+                "eval_length_mean": ret["length_mean"],
                 "eval_terminated": ret["terminated_fraction"],
-                "q_estimate": value["estimate"], "q_true": value["true_return"], "bias": value["bias"],
-                "q1": value.get("q1", ""), "q2": value.get("q2", ""), "q_min": value["q_min"],
-                "bias_min": value["bias_min"], "lambda_mean": value.get("lambda_mean", ""),
+                "q_estimate": value["estimate"],
+                "q_true": value["true_return"],
+                "bias": value["bias"],
+                "q1": value.get("q1", ""),
+                "q2": value.get("q2", ""),
+                "q_min": value["q_min"],
+                "bias_min": value["bias_min"],
+                "lambda_mean": value.get("lambda_mean", ""),
                 "value_states": int(value["n_states"]),
                 "value_states_source": "model" if algorithm in UNBIASED else "buffer",
                 **same_states_bias("iid_", iid_observations(batched, preset.n_states, seed + 777, updates), 1, updates),
                 **same_states_bias("visited_", evaluator.last_observations, 2, updates),
                 **({} if algorithm in UNBIASED else {"train_episodes": episodes[0], "train_terminated": episodes[1]}),
-                "wall_s": round(time.time() - started, 2), "preset": preset.name,
-                "sb3_ad3_version": sb3_ad3.__version__, "git_commit": commit,
+                "wall_s": round(time.time() - started, 2),
+                "preset": preset.name,
+                "sb3_ad3_version": sb3_ad3.__version__,
+                "git_commit": commit,
             }
             for key in info_keys:
                 row[f"info_{key}"] = ret[f"info_{key}"]
@@ -354,12 +438,17 @@ def execute(preset_name: str, algorithm: str, task: str, seed: int, out: str, ov
                 writer.writerow(row)
 
     recorder = Recorder(preset.eval_freq)
-    track = {"evaluator": evaluator, "bias": bias, "recorder": recorder,
-             **{f"callback{k}": callback for k, callback in enumerate(callbacks)}}
+    track = {
+        "evaluator": evaluator,
+        "bias": bias,
+        "recorder": recorder,
+        **{f"callback{k}": callback for k, callback in enumerate(callbacks)},
+    }
     keeper = []
     if every or checkpoint is not None:
-        keeper.append(TrainingCheckpointCallback(checkpoints, every or 2**62, keep=2, track=track,
-                                                 resume_from=checkpoint))
+        keeper.append(
+            TrainingCheckpointCallback(checkpoints, every or 2**62, keep=2, track=track, resume_from=checkpoint)
+        )
     if checkpoint is not None:
         write_partial()  # its rows up to the checkpoint; the later ones come again, identical
     bias.init_callback(model)
@@ -372,14 +461,25 @@ def execute(preset_name: str, algorithm: str, task: str, seed: int, out: str, ov
     if hasattr(model, "weight") and task.startswith("AD3/Maze"):
         _maze_lambda_grid(model, task, path.with_name(path.stem + "__lambda.csv"))
     metadata = {
-        "algorithm": algorithm, "task": task, "seed": seed, "preset": preset.name,
-        "preset_description": preset.description, "updates": int(model._n_updates),
-        "eval_freq": preset.eval_freq, "eval_episodes": preset.eval_episodes, "value_states": preset.n_states,
+        "algorithm": algorithm,
+        "task": task,
+        "seed": seed,
+        "preset": preset.name,
+        "preset_description": preset.description,
+        "updates": int(model._n_updates),
+        "eval_freq": preset.eval_freq,
+        "eval_episodes": preset.eval_episodes,
+        "value_states": preset.n_states,
         "truth_every": preset.truth_every or preset.eval_freq,
-        "checkpoint_every": every, "resumed_from_updates": resumed,
-        "settings": {key: repr(value) if not isinstance(value, (int, float, str, list, dict, type(None))) else value
-                     for key, value in settings.items()},
-        "git_commit": commit, "diff": path.with_suffix(".diff").name if diff else None, "machine": machine(),
+        "checkpoint_every": every,
+        "resumed_from_updates": resumed,
+        "settings": {
+            key: repr(value) if not isinstance(value, (int, float, str, list, dict, type(None))) else value
+            for key, value in settings.items()
+        },
+        "git_commit": commit,
+        "diff": path.with_suffix(".diff").name if diff else None,
+        "machine": machine(),
         "started": datetime.datetime.fromtimestamp(started, datetime.timezone.utc).isoformat(timespec="seconds"),
         "wall_s": round(time.time() - started, 1),
     }
@@ -392,16 +492,23 @@ def execute(preset_name: str, algorithm: str, task: str, seed: int, out: str, ov
         partial.unlink()
     shutil.rmtree(checkpoints, ignore_errors=True)
     final = rows[-1]["eval_return_mean"] if rows else math.nan
-    return {"algorithm": algorithm, "task": task, "seed": seed, "wall_s": metadata["wall_s"], "final": final,
-            "path": str(path)}
+    return {
+        "algorithm": algorithm,
+        "task": task,
+        "seed": seed,
+        "wall_s": metadata["wall_s"],
+        "final": final,
+        "path": str(path),
+    }
 
 
 #: relative cost of a run per update (AD3's iteration does about twice TD3's work; TQC's quantile critics more)
 RUN_WEIGHT = {"tqc": 3.0, "ad3": 2.0, "ad3-proof": 2.0, "uad3": 2.0}
 
 
-def execution_order(runs: Sequence[tuple[str, str, int]], tasks: Sequence[str],
-                    updates: int | dict[str, int]) -> list[tuple[str, str, int]]:
+def execution_order(
+    runs: Sequence[tuple[str, str, int]], tasks: Sequence[str], updates: int | dict[str, int]
+) -> list[tuple[str, str, int]]:
     """The order the runs start in: task by task in the preset's order, so that the runs finished at any time
     are whole tasks but for the last (all algorithms and seeds of each), and within a task the longest first,
     so that parallel workers finish the task together."""
@@ -432,15 +539,27 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--updates", type=int, help="override the updates of every task")
     parser.add_argument("--shard", help="i/n: run only every n-th run of the grid, from the i-th (1-based)")
     parser.add_argument("--jobs", type=int, default=1, help="runs in parallel processes (1 torch thread each)")
-    parser.add_argument("--out", default=None, help="results folder (default benchmarks/results; for the smoke-test "
-                        "preset tiny, a folder of the system's temporary directory)")
-    parser.add_argument("--checkpoint-every", type=int, default=None, metavar="N",
-                        help="checkpoint every N updates (default: 10,000 for presets with runs of 100,000 updates "
-                        "or more, else none; 0: none); a restarted run continues from its newest checkpoint")
+    parser.add_argument(
+        "--out",
+        default=None,
+        help="results folder (default benchmarks/results; for the smoke-test "
+        "preset tiny, a folder of the system's temporary directory)",
+    )
+    parser.add_argument(
+        "--checkpoint-every",
+        type=int,
+        default=None,
+        metavar="N",
+        help="checkpoint every N updates (default: 10,000 for presets with runs of 100,000 updates "
+        "or more, else none; 0: none); a restarted run continues from its newest checkpoint",
+    )
     parser.add_argument("--list", action="store_true", help="list the runs of this slice and whether they are done")
-    parser.add_argument("--allow-dirty", action="store_true",
-                        help="write into the repository's results folder from a tree with uncommitted changes "
-                        "(each run's diff is stored beside its JSON)")
+    parser.add_argument(
+        "--allow-dirty",
+        action="store_true",
+        help="write into the repository's results folder from a tree with uncommitted changes "
+        "(each run's diff is stored beside its JSON)",
+    )
     args = parser.parse_args(argv)
 
     preset = PRESETS[args.preset]
@@ -477,17 +596,22 @@ def main(argv: Sequence[str] | None = None) -> int:
             check_clean(out, git_commit(), args.allow_dirty)
         except DirtyTreeError as error:
             parser.error(str(error))
-    print(f"preset {preset.name}: {len(runs)} runs in this slice, {len(runs) - len(todo)} done, {len(todo)} to run "
-          f"(results in {out})", flush=True)
+    print(
+        f"preset {preset.name}: {len(runs)} runs in this slice, {len(runs) - len(todo)} done, {len(todo)} to run "
+        f"(results in {out})",
+        flush=True,
+    )
     todo = execution_order(todo, preset.tasks, overrides.get("updates") or preset.updates)
     started = time.time()
     failures = 0
 
     def report(k: int, result: dict[str, Any]) -> None:
         elapsed = time.time() - started
-        print(f"[{k}/{len(todo)}] {result['algorithm']} {result['task']} seed {result['seed']}: "
-              f"final return {result['final']:.2f}, {result['wall_s']:.0f} s (elapsed {elapsed / 60:.1f} min)",
-              flush=True)
+        print(
+            f"[{k}/{len(todo)}] {result['algorithm']} {result['task']} seed {result['seed']}: "
+            f"final return {result['final']:.2f}, {result['wall_s']:.0f} s (elapsed {elapsed / 60:.1f} min)",
+            flush=True,
+        )
 
     if args.jobs <= 1:
         for k, run in enumerate(todo, 1):
@@ -496,9 +620,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     import multiprocessing
 
     with ProcessPoolExecutor(max_workers=args.jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = {pool.submit(execute, preset.name, *run, str(out), overrides, args.checkpoint_every,
-                               args.allow_dirty): run
-                   for run in todo}
+        futures = {
+            pool.submit(execute, preset.name, *run, str(out), overrides, args.checkpoint_every, args.allow_dirty): run
+            for run in todo
+        }
         for k, future in enumerate(as_completed(futures), 1):
             try:
                 report(k, future.result())

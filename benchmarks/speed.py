@@ -73,8 +73,9 @@ UNBIASED: dict[str, Callable[..., OffPolicyAlgorithm]] = {"UAD3": UAD3, "UDDPG":
 def make_model(algo: str, arch: list[int], batch: int, seed: int = 0) -> OffPolicyAlgorithm:
     env = gym.make("Pendulum-v1")
     if algo in UNBIASED:
-        return UNBIASED[algo]("MlpPolicy", env, n_samples=batch, policy_kwargs=dict(net_arch=arch), seed=seed,
-                              device="cpu")
+        return UNBIASED[algo](
+            "MlpPolicy", env, n_samples=batch, policy_kwargs=dict(net_arch=arch), seed=seed, device="cpu"
+        )
     return ALGOS[algo](
         "MlpPolicy",
         env,
@@ -128,9 +129,13 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=1, help="torch threads (1 is fastest for small MLPs)")
     parser.add_argument("--n-samples", type=int, default=200, help="N of the unbiased comparison (Table 1: 200)")
     parser.add_argument("--skip-unbiased", action="store_true", help="only AD3 against TD3")
-    parser.add_argument("--clock", choices=("wall", "cpu"), default="wall",
-                        help="wall time, or this process's CPU time (less sensitive to other processes on a busy "
-                        "machine; both count the same work)")
+    parser.add_argument(
+        "--clock",
+        choices=("wall", "cpu"),
+        default="wall",
+        help="wall time, or this process's CPU time (less sensitive to other processes on a busy "
+        "machine; both count the same work)",
+    )
     parser.add_argument("--only-bf16", action="store_true", help="only the bfloat16 comparison (2.)")
     parser.add_argument("--out", help="optional CSV file to append the results to")
     parser.add_argument("--txt", help="optional text file to write the printed table to")
@@ -158,9 +163,22 @@ def main() -> None:
         ratio = rates[a] / rates[b]
         label = f"{a} / {b}"
         say(f"{label:>26} | {arch!s:>10} | {batch:5d} | {mode:>5} | {rates[a]:8.1f} | {rates[b]:8.1f} | {ratio:5.2f}")
-        rows.append(dict(a=a, b=b, net_arch=str(arch), batch=batch, mode=mode, threads=args.threads,
-                         a_updates_per_s=round(rates[a], 2), b_updates_per_s=round(rates[b], 2),
-                         ratio=round(ratio, 3), machine=platform.node(), cpus=os.cpu_count(), clock=args.clock))
+        rows.append(
+            dict(
+                a=a,
+                b=b,
+                net_arch=str(arch),
+                batch=batch,
+                mode=mode,
+                threads=args.threads,
+                a_updates_per_s=round(rates[a], 2),
+                b_updates_per_s=round(rates[b], 2),
+                ratio=round(ratio, 3),
+                machine=platform.node(),
+                cpus=os.cpu_count(),
+                clock=args.clock,
+            )
+        )
 
     for arch in archs if not args.only_bf16 else []:
         for mode in ("train", "learn"):
@@ -170,8 +188,14 @@ def main() -> None:
     for arch in archs:
         for mode in ("train", "learn"):
             rates = compare(BF16, mode, arch, args, args.batch)
-            for a, b in (("AD3-bf16", "TD3"), ("AD3-bf16", "TD3-autocast"), ("AD3-bf16", "AD3"),
-                         ("AD3-bf16", "AD3-autocast"), ("TD3-autocast", "TD3"), ("AD3-bf16(delay=2)", "TD3")):
+            for a, b in (
+                ("AD3-bf16", "TD3"),
+                ("AD3-bf16", "TD3-autocast"),
+                ("AD3-bf16", "AD3"),
+                ("AD3-bf16", "AD3-autocast"),
+                ("TD3-autocast", "TD3"),
+                ("AD3-bf16(delay=2)", "TD3"),
+            ):
                 report(a, b, arch, args.batch, mode, rates)
     if not args.skip_unbiased and not args.only_bf16:
         arch = archs[min(1, len(archs) - 1)]

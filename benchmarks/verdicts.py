@@ -63,8 +63,9 @@ class Interval(tuple):
     mc_error: float
     resamples: int
 
-    def __new__(cls, point: float, low: float, high: float, exact: bool = True, mc_error: float = 0.0,
-                resamples: int = 0) -> Interval:
+    def __new__(
+        cls, point: float, low: float, high: float, exact: bool = True, mc_error: float = 0.0, resamples: int = 0
+    ) -> Interval:
         interval = super().__new__(cls, (float(point), float(low), float(high)))
         interval.exact, interval.mc_error, interval.resamples = bool(exact), float(mc_error), int(resamples)
         return interval
@@ -107,8 +108,12 @@ def stat_p_improve(samples: Sequence[np.ndarray]) -> np.ndarray:
     return (above + 0.5 * ties).mean(axis=1)
 
 
-STATISTICS: dict[str, Statistic] = {"mean": stat_mean, "iqm": stat_iqm, "difference": stat_difference,
-                                     "p_improve": stat_p_improve}
+STATISTICS: dict[str, Statistic] = {
+    "mean": stat_mean,
+    "iqm": stat_iqm,
+    "difference": stat_difference,
+    "p_improve": stat_p_improve,
+}
 
 
 def _matrix(data: np.ndarray) -> np.ndarray:
@@ -153,8 +158,14 @@ def _gather(data: np.ndarray, indices: np.ndarray) -> np.ndarray:
     return np.take_along_axis(data[None, :, :], indices, axis=1) if indices.size else data[None, :0, :]
 
 
-def resampled(samples: Sequence[np.ndarray], statistic: str | Statistic, size: float = SIZE,
-              exact_limit: int = EXACT_LIMIT, draws: int = DRAWS, seed: int = SEED) -> Interval:
+def resampled(
+    samples: Sequence[np.ndarray],
+    statistic: str | Statistic,
+    size: float = SIZE,
+    exact_limit: int = EXACT_LIMIT,
+    draws: int = DRAWS,
+    seed: int = SEED,
+) -> Interval:
     """``statistic`` of ``samples`` (``(runs,)`` or ``(runs, tasks)`` arrays, each resampled independently, runs
     within each task) with its percentile interval over every resample when there are at most ``exact_limit`` of
     them, else over ``draws`` resamples of a generator seeded with ``seed``. See :class:`Interval`."""
@@ -255,8 +266,11 @@ def complete(scores: pd.DataFrame, algorithms: Sequence[str] = PAPER_ALGORITHMS)
 
 
 def markdown_table(rows: list[dict[str, str]], columns: Sequence[str]) -> list[str]:
-    return ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns),
-            *("| " + " | ".join(row[c] for c in columns) + " |" for row in rows)]
+    return [
+        "| " + " | ".join(columns) + " |",
+        "|" + "---|" * len(columns),
+        *("| " + " | ".join(row[c] for c in columns) + " |" for row in rows),
+    ]
 
 
 RESULTS = Path(__file__).resolve().parent / "results"

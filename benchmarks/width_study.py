@@ -32,10 +32,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     scores.to_csv(out / "width_scores.csv", index=False)
     name = plots.width_figure(scores, list(WIDTHS), out)
     counts = scores.groupby("width").size().to_dict()
-    lines = ["# Width study", "",
-             f"Final return (mean of the last {plots.LAST} evaluations, at {WIDE_UPDATES:,} updates), per task and "
-             f"width; runs per width: {counts}. Differences: raw final return, 95% bootstrap interval over seeds.", "",
-             *plots.width_table(scores, list(WIDTHS)), ""]
+    lines = [
+        "# Width study",
+        "",
+        f"Final return (mean of the last {plots.LAST} evaluations, at {WIDE_UPDATES:,} updates), per task and "
+        f"width; runs per width: {counts}. Differences: raw final return, 95% bootstrap interval over seeds.",
+        "",
+        *plots.width_table(scores, list(WIDTHS)),
+        "",
+    ]
     (out / "width_study.md").write_text("\n".join(lines))
     print(f"wrote {name} and width_study.md in {out} ({len(scores)} runs)")
     return 0

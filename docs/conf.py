@@ -16,6 +16,7 @@ from pathlib import Path
 
 from docutils import nodes
 from sphinx import addnodes
+from sphinx.ext import viewcode
 
 import sb3_ad3
 
@@ -93,8 +94,11 @@ def _repository_file(app, node: nodes.Element) -> tuple[str, str | None] | None:
 def _repository_links(app, doctree: nodes.document) -> None:
     """Point the MyST links to files of the repository that are no pages at their pages (included
     files, the guides from an included file) or at the files in the repository."""
-    links = doctree.findall(lambda node: isinstance(node, addnodes.pending_xref | addnodes.download_reference)
-                            and node.get("reftype") == "myst")
+    links = doctree.findall(
+        lambda node: (
+            isinstance(node, addnodes.pending_xref | addnodes.download_reference) and node.get("reftype") == "myst"
+        )
+    )
     for node in list(links):
         found = _repository_file(app, node)
         if found is None:
@@ -107,8 +111,13 @@ def _repository_links(app, doctree: nodes.document) -> None:
                 continue  # a file of docs/ that is no page: Sphinx's own download
         if docname is not None:
             new = addnodes.pending_xref(
-                "", refdomain="doc", reftarget=docname, reftargetid=anchor, refdoc=app.env.docname,
-                reftype="myst", refexplicit=node.get("refexplicit", True),
+                "",
+                refdomain="doc",
+                reftarget=docname,
+                reftargetid=anchor,
+                refdoc=app.env.docname,
+                reftype="myst",
+                refexplicit=node.get("refexplicit", True),
             )
         else:
             uri = posixpath.join(repository_url, relative) + (f"#{anchor}" if anchor else "")
@@ -118,7 +127,38 @@ def _repository_links(app, doctree: nodes.document) -> None:
         node.replace_self(new)
 
 
+def _source_backlink_targets(app, doctree: nodes.document, docname: str) -> None:
+    """Give each documented object the id that its ``[docs]`` link on the highlighted source page names.
+
+    ``sphinx.ext.viewcode`` writes those links as ``<page>#<path>.<name>`` with one ``<path>`` per source
+    module: the module path under which the first object of that module was documented. The pages here
+    document one module's objects under two paths: ``sb3_ad3.AD3`` (where the package exports it) and
+    ``sb3_ad3.ad3.ad3.sign_of`` (which it does not export); ``sb3_ad3.envs.BatchedModel`` and
+    ``sb3_ad3.envs.batched.ScalarMath``; ``sb3_ad3.UAD3``'s inherited members and
+    ``sb3_ad3.common.virtual_agents.VirtualAgentsMixin``. The link of the second would name
+    ``sb3_ad3.sign_of``, an id no page has: such an object gets that id too (beside its own)."""
+    modules = getattr(app.env, "_viewcode_modules", {})
+    follow = app.config.viewcode_follow_imported_members
+    for signode in doctree.findall(addnodes.desc_signature):
+        module, fullname = signode.get("module"), signode.get("fullname")
+        if not module or not fullname:
+            continue
+        source = module
+        if follow:
+            source = app.emit_firstresult("viewcode-follow-imported", module, fullname) or viewcode._get_full_modname(
+                module, fullname
+            )
+        entry = modules.get(source)
+        if not entry or entry[2].get(fullname) != docname:
+            continue  # no [docs] link to this page for it
+        target = f"{entry[3]}.{fullname}"
+        if target not in signode["ids"]:
+            signode["ids"].append(target)
+
+
 def setup(app):
     # before Sphinx's collector of downloads, so that the replaced links are not copied into the build
     app.connect("doctree-read", _repository_links, priority=400)
+    # once every page is read: viewcode's links are all known then
+    app.connect("doctree-resolved", _source_backlink_targets)
     return {"parallel_read_safe": True, "parallel_write_safe": True}

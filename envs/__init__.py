@@ -67,8 +67,11 @@ _OUR_ENVS: dict[str, tuple[str, dict[str, Any], tuple[int, int]]] = {
     # v1: the goal box of the public robot-arm tutorial whose Table 1 column this is (side 0.2 of the reach);
     # v0 keeps our first, unsourced 0.1
     **{
-        f"AD3/RobotArm{k}-v1": ("sb3_ad3.envs.robot_arm:RobotArmEnv", {"sections": k, "box_size": TUTORIAL_BOX_SIZE},
-                                _ARM)
+        f"AD3/RobotArm{k}-v1": (
+            "sb3_ad3.envs.robot_arm:RobotArmEnv",
+            {"sections": k, "box_size": TUTORIAL_BOX_SIZE},
+            _ARM,
+        )
         for k in range(2, 8)
     },
     "AD3/CartPoleContinuous-v0": ("sb3_ad3.envs.cartpole_continuous:CartPoleContinuousEnv", {}, _CARTPOLE),

@@ -97,8 +97,10 @@ def _check_maze_args(lines, step_size, goal_reward, jam_reward, obstacles):
         if not np.isfinite(value):
             raise ValueError(f"{name} must be a finite number, got {value!r}")
     if obstacles not in OBSTACLE_READINGS:
-        raise ValueError(f"obstacles must be one of {OBSTACLE_READINGS} (barriers block, or can be crossed "
-                         f"at the jam penalty), got {obstacles!r}")
+        raise ValueError(
+            f"obstacles must be one of {OBSTACLE_READINGS} (barriers block, or can be crossed "
+            f"at the jam penalty), got {obstacles!r}"
+        )
 
 
 class ContinuousMazeModel(KernelModel):

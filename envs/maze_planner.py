@@ -164,15 +164,18 @@ def maze_optimum(
     if not 0.0 <= gamma < 1.0:
         raise ValueError(f"gamma must be in [0, 1), got {gamma!r}")
     if resolution <= 0 or resolution % model.grid != 0:
-        raise ValueError(f"resolution must be a positive multiple of the maze's grid ({model.grid}), "
-                         f"got {resolution!r}")
+        raise ValueError(
+            f"resolution must be a positive multiple of the maze's grid ({model.grid}), got {resolution!r}"
+        )
     if n_directions < 4:
         raise ValueError(f"n_directions must be at least 4, got {n_directions!r}")
     if not magnitudes or not all(0.0 < m <= 1.0 for m in magnitudes):
         raise ValueError(f"magnitudes must be step lengths in (0, 1], got {magnitudes!r}")
     if min(magnitudes) * model.step_size < 1.0 / resolution:
-        raise ValueError(f"the shortest move ({min(magnitudes) * model.step_size:g}) is shorter than a fine cell "
-                         f"(1 / resolution = {1.0 / resolution:g}) and would never leave it: raise the resolution")
+        raise ValueError(
+            f"the shortest move ({min(magnitudes) * model.step_size:g}) is shorter than a fine cell "
+            f"(1 / resolution = {1.0 / resolution:g}) and would never leave it: raise the resolution"
+        )
     eval_steps = 100 if eval_steps is None else int(eval_steps)
     actions = _moves(n_directions, tuple(magnitudes))
     centres = _cell_centres(resolution)
@@ -192,8 +195,7 @@ def maze_optimum(
     gx0, gy0, gx1, gy1 = model.goal_box
     in_goal = (centres[:, 0] > gx0) & (centres[:, 0] < gx1) & (centres[:, 1] > gy0) & (centres[:, 1] < gy1)
     values, q = _value_iteration(rewards, terminal, next_index, gamma, tol, 10_000, in_goal)
-    never_values, _ = _value_iteration(rewards, terminal, next_index, gamma, tol, 10_000, in_goal,
-                                       allowed=~terminal)
+    never_values, _ = _value_iteration(rewards, terminal, next_index, gamma, tol, 10_000, in_goal, allowed=~terminal)
     greedy = np.argmax(q, axis=1)
 
     # the greedy policy's undiscounted return over eval_steps, on the cells (its prediction)

@@ -1,9 +1,9 @@
 """The main job: train an agent, evaluate it, save it.
 
-    python -m sb3_ad3                      # AD3 on Pendulum-v1, progress bar, mean return, saved model
-    python -m sb3_ad3 --env AD3/Maze1-v1   # any env with a continuous (Box) action space; saved as ad3_AD3-Maze1-v1.zip
-    python -m sb3_ad3 --timesteps 20000 --seed 1 --save-path models/ad3_pendulum
-    sb3-ad3 --help                         # the same, as a console script
+python -m sb3_ad3                      # AD3 on Pendulum-v1, progress bar, mean return, saved model
+python -m sb3_ad3 --env AD3/Maze1-v1   # any env with a continuous (Box) action space; saved as ad3_AD3-Maze1-v1.zip
+python -m sb3_ad3 --timesteps 20000 --seed 1 --save-path models/ad3_pendulum
+sb3-ad3 --help                         # the same, as a console script
 """
 
 from __future__ import annotations
@@ -21,7 +21,10 @@ from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.noise import NormalActionNoise
 
-from sb3_ad3 import AD3
+from sb3_ad3 import AD3, __version__
+
+#: the published documentation (a wheel's user has no docs/ folder); ``sb3-ad3-zoo`` prints it too
+DOCS_URL = "https://sb3-ad3.readthedocs.io/"
 
 # RL-Zoo's tuned TD3 settings for Pendulum-v1 (gamma 0.98, Gaussian noise 0.1, lr 1e-3), with
 # learning starting after 1,000 steps instead of 10,000 so that a short run shows learning, and
@@ -47,8 +50,13 @@ def default_save_path(env_id: str) -> str:
 def main(argv: list[str] | None = None) -> None:
     # "python -m sb3_ad3" rather than argparse's "__main__.py"; the console script keeps its own name
     prog = "python -m sb3_ad3" if os.path.basename(sys.argv[0]) == "__main__.py" else None
-    parser = argparse.ArgumentParser(prog=prog, description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog=prog,
+        description=__doc__,
+        epilog=f"Documentation: {DOCS_URL}",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     parser.add_argument("--env", default="Pendulum-v1", help="gymnasium id (default: Pendulum-v1)")
     parser.add_argument("--timesteps", type=int, default=12_000, help="training steps (default: 12000)")
     parser.add_argument("--seed", type=int, default=0)

@@ -246,8 +246,9 @@ def test_shared_features_extractor_learns_from_the_actor():
             return th.relu(self.linear(obs))
 
     model = small_ad3(
-        policy_kwargs=dict(net_arch=[8], weight_net_arch=[4], share_features_extractor=True,
-                           features_extractor_class=LinearFeatures)
+        policy_kwargs=dict(
+            net_arch=[8], weight_net_arch=[4], share_features_extractor=True, features_extractor_class=LinearFeatures
+        )
     )
     shared = model.actor.features_extractor.linear.weight
     assert model.critic.features_extractor is model.actor.features_extractor
@@ -281,8 +282,15 @@ def test_cnn_policy_builds_and_predicts():
         def step(self, action):
             return self.observation_space.sample(), 0.0, False, False, {}
 
-    model = AD3("CnnPolicy", ImageEnv(), buffer_size=100, learning_starts=10, batch_size=4,
-                policy_kwargs=dict(net_arch=[8], weight_net_arch=[4]), device="cpu")
+    model = AD3(
+        "CnnPolicy",
+        ImageEnv(),
+        buffer_size=100,
+        learning_starts=10,
+        batch_size=4,
+        policy_kwargs=dict(net_arch=[8], weight_net_arch=[4]),
+        device="cpu",
+    )
     model.learn(20)
     assert model.predict(ImageEnv().observation_space.sample())[0].shape == (2,)
 
@@ -475,8 +483,10 @@ def test_fast_adam_falls_back_where_its_fast_path_does_not_apply(case):
     nets = [th.nn.Linear(3, 2) for _ in range(2)]
     nets[1].load_state_dict(nets[0].state_dict())
     kwargs = {"decoupled_weight_decay": True, "weight_decay": 0.1} if case == "decoupled_weight_decay" else {}
-    opts = [FastAdam(nets[0].parameters(), lr=1e-2, **kwargs),
-            th.optim.Adam(nets[1].parameters(), lr=1e-2, fused=True, **kwargs)]
+    opts = [
+        FastAdam(nets[0].parameters(), lr=1e-2, **kwargs),
+        th.optim.Adam(nets[1].parameters(), lr=1e-2, fused=True, **kwargs),
+    ]
     scalers = [th.amp.GradScaler("cpu"), th.amp.GradScaler("cpu")] if case == "grad_scaler" else [None, None]
     x = th.randn(8, 3)
     for step in range(5):
@@ -573,16 +583,23 @@ def test_soft_update_without_torchs_private_foreach_lerp(monkeypatch):
     from stable_baselines3.common.type_aliases import ReplayBufferSamples
 
     gen = th.Generator().manual_seed(0)
-    data = ReplayBufferSamples(th.randn(16, 3, generator=gen), th.rand(16, 1, generator=gen) * 2 - 1,
-                               th.randn(16, 3, generator=gen), th.zeros(16, 1), th.randn(16, 1, generator=gen))
+    data = ReplayBufferSamples(
+        th.randn(16, 3, generator=gen),
+        th.rand(16, 1, generator=gen) * 2 - 1,
+        th.randn(16, 3, generator=gen),
+        th.zeros(16, 1),
+        th.randn(16, 1, generator=gen),
+    )
     models = [small_ad3(), small_ad3()]
     models[0].update(data)
     monkeypatch.delattr(th, "_foreach_lerp_")
     models[1].update(data)
     for p, q in zip(models[0].policy.parameters(), models[1].policy.parameters(), strict=True):
         assert th.equal(p, q)
-    moved = [not th.equal(p, q) for p, q in zip(models[1].critic_target.parameters(),
-                                                 small_ad3().critic_target.parameters(), strict=True)]
+    moved = [
+        not th.equal(p, q)
+        for p, q in zip(models[1].critic_target.parameters(), small_ad3().critic_target.parameters(), strict=True)
+    ]
     assert all(moved)  # the targets did move
 
 

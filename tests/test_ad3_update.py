@@ -93,9 +93,7 @@ def test_policy_delay_skips_actor_weight_and_targets(make_model, make_batch):
     for name in ("actor", "weight", "actor_target", "critic_target", "weight_target"):
         for p, q in zip(getattr(model, name).parameters(), getattr(before, name).parameters(), strict=True):
             assert th.equal(p, q), name
-    assert not all(
-        th.equal(p, q) for p, q in zip(model.critic.parameters(), before.critic.parameters(), strict=True)
-    )
+    assert not all(th.equal(p, q) for p, q in zip(model.critic.parameters(), before.critic.parameters(), strict=True))
 
 
 def test_critic_parameters_get_no_gradient_from_the_actor_step(make_model, make_batch, q_net, q_values, hand_check):

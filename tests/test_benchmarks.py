@@ -107,6 +107,7 @@ def test_plots_run_on_the_results(results, tmp_path):
 
 def test_seeds_a_side_from_the_data():
     """summary.md's "N seeds a side" counts the seeds of the compared algorithms, a range where they differ."""
+
     def scores(cells):
         return pd.DataFrame([{"algorithm": a, "task": t, "seed": s} for (a, t), n in cells.items() for s in range(n)])
 
@@ -138,10 +139,28 @@ def test_pairwise_table_and_per_task_counts():
     rows = []
     for seed in range(3):
         for task, base in (("A", 0.0), ("B", 10.0)):
-            rows.append(dict(algorithm="ad3", task=task, seed=seed, final_return=base + 5 + seed, final_score=0.9,
-                             auc_score=0.2, final_bias=1.0 + seed))
-            rows.append(dict(algorithm="td3", task=task, seed=seed, final_return=base - 5 - seed, final_score=0.1,
-                             auc_score=0.2, final_bias=-4.0 - seed))
+            rows.append(
+                dict(
+                    algorithm="ad3",
+                    task=task,
+                    seed=seed,
+                    final_return=base + 5 + seed,
+                    final_score=0.9,
+                    auc_score=0.2,
+                    final_bias=1.0 + seed,
+                )
+            )
+            rows.append(
+                dict(
+                    algorithm="td3",
+                    task=task,
+                    seed=seed,
+                    final_return=base - 5 - seed,
+                    final_score=0.1,
+                    auc_score=0.2,
+                    final_bias=-4.0 - seed,
+                )
+            )
     scores = pd.DataFrame(rows)
     lines = plots.pairwise_table(scores)
     body = [line for line in lines[2:] if line.startswith("| AD3 vs TD3")]
@@ -210,8 +229,9 @@ def test_runner_refuses_a_dirty_tree_for_the_repository_results(tmp_path, monkey
         run.check_clean(run.DEFAULT_OUT, "0123abc-dirty", allow_dirty=False)
     run.check_clean(run.DEFAULT_OUT, "0123abc", allow_dirty=False)  # clean: fine
     # outside the repository, or allowed: the run is written with its diff beside its JSON
-    result = run.execute("tiny", "td3", "Pendulum-v1", 0, str(tmp_path), {"updates": {"Pendulum-v1": 100}},
-                         checkpoint_every=0)
+    result = run.execute(
+        "tiny", "td3", "Pendulum-v1", 0, str(tmp_path), {"updates": {"Pendulum-v1": 100}}, checkpoint_every=0
+    )
     path = Path(result["path"])
     metadata = __import__("json").loads(path.with_suffix(".json").read_text())
     assert metadata["git_commit"] == "0123abc-dirty" and metadata["diff"] == path.with_suffix(".diff").name
@@ -223,14 +243,31 @@ def test_bias_sets_table_compares_families_on_each_set():
     rows = []
     for seed in range(3):
         for task in ("A", "B"):
-            rows.append(dict(algorithm="uad3", task=task, seed=seed, final_bias=10.0 + seed, final_bias_iid=1.0,
-                             final_bias_visited=-0.5 - seed))
-            rows.append(dict(algorithm="ad3", task=task, seed=seed, final_bias=0.5, final_bias_iid=-6.0 - seed,
-                             final_bias_visited=4.0))
+            rows.append(
+                dict(
+                    algorithm="uad3",
+                    task=task,
+                    seed=seed,
+                    final_bias=10.0 + seed,
+                    final_bias_iid=1.0,
+                    final_bias_visited=-0.5 - seed,
+                )
+            )
+            rows.append(
+                dict(
+                    algorithm="ad3",
+                    task=task,
+                    seed=seed,
+                    final_bias=0.5,
+                    final_bias_iid=-6.0 - seed,
+                    final_bias_visited=4.0,
+                )
+            )
     lines = plots.bias_sets_table(pd.DataFrame(rows))
     cells = {(line.split(" | ")[1], line.split(" | ")[2]): line.split(" | ") for line in lines[2:]}
-    own, iid, visited = (cells[(label, "A")] for label in ("own data (Fig. 7)", "IID model states",
-                                                           "greedy-visited states"))
+    own, iid, visited = (
+        cells[(label, "A")] for label in ("own data (Fig. 7)", "IID model states", "greedy-visited states")
+    )
     assert own[3] == "+11.00 +/- 1.00" and own[4] == "+0.50 +/- 0.00"
     assert own[5].startswith("+10.50 [") and own[7] == "0.00 [0.00, 0.00] |"  # |UAD3| always above |AD3|
     assert iid[5].startswith("+8.00 [") and iid[6].startswith("-6.00 [")  # 1 - (-7), |1| - |-7|
@@ -246,13 +283,22 @@ def test_width_scores_cut_longer_runs_at_the_common_budget(tmp_path):
         folder = tmp_path / label / "AD3_Maze3-v1"
         folder.mkdir(parents=True)
         updates = list(range(500, last + 1, 500))
-        pd.DataFrame({"algorithm": algorithm, "task": "AD3/Maze3-v1", "seed": 0, "update": updates,
-                      "eval_return_mean": [offset + u / 500 for u in updates]}).to_csv(folder / "ad3__seed0.csv")
+        pd.DataFrame(
+            {
+                "algorithm": algorithm,
+                "task": "AD3/Maze3-v1",
+                "seed": 0,
+                "update": updates,
+                "eval_return_mean": [offset + u / 500 for u in updates],
+            }
+        ).to_csv(folder / "ad3__seed0.csv")
     short = tmp_path / "wide" / "AD3_Maze3-v1" / "td3__seed0.csv"
-    pd.DataFrame({"algorithm": "td3", "task": "AD3/Maze3-v1", "seed": 0, "update": [500, 1000],
-                  "eval_return_mean": [1.0, 2.0]}).to_csv(short)
-    scores = plots.width_scores({"[8]": [tmp_path / "narrow"], "[16]": [tmp_path / "wide"]}, ["AD3/Maze3-v1"],
-                                ["ad3", "td3"], updates=2000)
+    pd.DataFrame(
+        {"algorithm": "td3", "task": "AD3/Maze3-v1", "seed": 0, "update": [500, 1000], "eval_return_mean": [1.0, 2.0]}
+    ).to_csv(short)
+    scores = plots.width_scores(
+        {"[8]": [tmp_path / "narrow"], "[16]": [tmp_path / "wide"]}, ["AD3/Maze3-v1"], ["ad3", "td3"], updates=2000
+    )
     final = scores.set_index(["width", "algorithm"])["final_return"]
     assert final[("[8]", "ad3")] == pytest.approx((2 + 3 + 4) / 3)  # 2,500 and 3,000 dropped
     assert final[("[16]", "ad3")] == pytest.approx(100 + (2 + 3 + 4) / 3)
@@ -285,7 +331,7 @@ def test_arm_preset_is_fig3_at_v1_with_complete_tasks_first():
     order = list(dict.fromkeys(task for _, task, _ in runs))
     assert order[:3] == ["AD3/RobotArm2-v1", "AD3/RobotArm4-v1", "AD3/RobotArm6-v1"]
     for k, task in enumerate(order):
-        block = runs[15 * k: 15 * (k + 1)]
+        block = runs[15 * k : 15 * (k + 1)]
         assert {t for _, t, _ in block} == {task}
         assert {(a, s) for a, _, s in block} == {(a, s) for a in preset.algorithms for s in (0, 1, 2)}
     settings = run_settings(preset, "uad3", "AD3/RobotArm6-v1")
@@ -306,13 +352,17 @@ def test_runs_start_task_by_task_longest_first_within_a_task():
     assert set(first[:6]) == {"ad3", "uad3"} and set(first[6:]) == {"ddpg", "td3", "uddpg"}  # longest first
 
 
-
 def test_control_preset_runs_figs_2a_4_5_7c_task_by_task():
     preset = PRESETS["control"]
     runs = preset.grid()
     assert len(runs) == 75 and set(preset.algorithms) == {"ddpg", "td3", "ad3", "uad3", "uddpg"}
-    assert set(preset.tasks) == {"AD3/Maze1-v1", "AD3/CartPoleContinuous-v0", "Pendulum-v1",
-                                 "AD3/AcrobotContinuous-v0", "MountainCarContinuous-v0"}
+    assert set(preset.tasks) == {
+        "AD3/Maze1-v1",
+        "AD3/CartPoleContinuous-v0",
+        "Pendulum-v1",
+        "AD3/AcrobotContinuous-v0",
+        "MountainCarContinuous-v0",
+    }
     order = run.execution_order(runs, preset.tasks, preset.updates)
     tasks = [task for _, task, _ in order]
     assert list(dict.fromkeys(tasks)) == list(preset.tasks) and tasks == sorted(tasks, key=list(preset.tasks).index)
@@ -321,6 +371,7 @@ def test_control_preset_runs_figs_2a_4_5_7c_task_by_task():
     for task in preset.tasks:
         settings = run_settings(preset, "ad3", task)
         assert settings["policy_kwargs"]["net_arch"] == [400, 300] and settings["learning_starts"] == 1_000
+
 
 def test_delay_preset_is_td3_at_delay_1_with_the_control_settings():
     delay, control = PRESETS["delay"], PRESETS["control"]
@@ -341,12 +392,17 @@ def test_control_study_judges_faster_than_td3_against_td3_at_delay_1():
     from benchmarks import control_study as cs
 
     def rows(task, levels):
-        return [{"algorithm": a, "task": task, "seed": seed, "auc_return": level + seed, "final_return": level + seed}
-                for a, level in levels.items() for seed in range(3)]
+        return [
+            {"algorithm": a, "task": task, "seed": seed, "auc_return": level + seed, "final_return": level + seed}
+            for a, level in levels.items()
+            for seed in range(3)
+        ]
 
-    control = pd.DataFrame(rows(cs.PENDULUM, {"td3": -300, "ad3": -200, "uad3": -200})
-                           + rows(cs.ACROBOT, {"td3": -400, "ad3": -200, "uad3": -150})
-                           + rows(cs.MAZE1, {"td3": 20, "ad3": 40}))
+    control = pd.DataFrame(
+        rows(cs.PENDULUM, {"td3": -300, "ad3": -200, "uad3": -200})
+        + rows(cs.ACROBOT, {"td3": -400, "ad3": -200, "uad3": -150})
+        + rows(cs.MAZE1, {"td3": 20, "ad3": 40})
+    )
     delayed = pd.DataFrame(rows(cs.PENDULUM, {"td3-delay1": -200}) + rows(cs.ACROBOT, {"td3-delay1": -400}))
     verdicts = {(r["task"], r["claim"]): r for r in cs.delay_rows(control, delayed)}
     assert len(verdicts) == 12
@@ -355,8 +411,9 @@ def test_control_study_judges_faster_than_td3_against_td3_at_delay_1():
     assert verdicts[(cs.PENDULUM, "TD3 at policy delay 1 above TD3 at its own 2 (AUC)")]["verdict"] == "reproduced"
     assert verdicts[(cs.ACROBOT, auc)]["verdict"] == "reproduced"
     assert "UAD3 - TD3 (policy delay 1) +250.0" in verdicts[(cs.ACROBOT, auc)]["numbers"]
-    assert verdicts[(cs.ACROBOT, "TD3 at policy delay 1 above TD3 at its own 2 (final)")]["verdict"] == \
-        "not established"
+    assert (
+        verdicts[(cs.ACROBOT, "TD3 at policy delay 1 above TD3 at its own 2 (final)")]["verdict"] == "not established"
+    )
     assert verdicts[(cs.MAZE1, "AD3 above TD3 at policy delay 1 (AUC)")]["verdict"] == "pending"
     two = cs.delay_rows(control, delayed[~((delayed["task"] == cs.ACROBOT) & (delayed["seed"] == 2))])
     acrobot = {r["claim"]: r for r in two if r["task"] == cs.ACROBOT}[auc]
@@ -377,8 +434,15 @@ def test_arm_study_scores_and_verdict_words(tmp_path):
                 returns = [base + min(k, 4) - 4 * max(k - 4, 0) + 0.1 * seed for k in range(len(updates))]
             else:
                 returns = [base + 0.5 * seed + (k % 2) for k in range(len(updates))]
-            pd.DataFrame({"algorithm": algorithm, "task": "AD3/RobotArm6-v1", "seed": seed, "update": updates,
-                          "eval_return_mean": returns}).to_csv(folder / f"{algorithm}__seed{seed}.csv", index=False)
+            pd.DataFrame(
+                {
+                    "algorithm": algorithm,
+                    "task": "AD3/RobotArm6-v1",
+                    "seed": seed,
+                    "update": updates,
+                    "eval_return_mean": returns,
+                }
+            ).to_csv(folder / f"{algorithm}__seed{seed}.csv", index=False)
     scores = arm_study.arm_scores(tmp_path / "arm", ["AD3/RobotArm6-v1"], updates=4000)
     assert len(scores) == 15 and set(scores["sections"]) == {6}
     td3 = scores[scores["algorithm"] == "td3"]
@@ -425,15 +489,35 @@ def test_control_study_flag_counts_value_convergence_and_words(tmp_path):
     for algorithm in ("ddpg", "td3", "ad3", "uad3", "uddpg"):
         for seed in range(3):
             reached = np.where(k >= 3 + seed, 0.4, 0.0) if algorithm == "ad3" and seed < 2 else np.zeros(len(k))
-            _control_run(car, algorithm, cs.MOUNTAINCAR, seed, updates, eval_return_mean=-20 + 100 * reached,
-                         eval_terminated=reached)
+            _control_run(
+                car,
+                algorithm,
+                cs.MOUNTAINCAR,
+                seed,
+                updates,
+                eval_return_mean=-20 + 100 * reached,
+                eval_terminated=reached,
+            )
             truth = -50.0 + 0 * k
-            estimate = truth + (8.0 * k if algorithm == "td3" else 20.0 * 0.3 ** k + 0.1 * seed)
-            value = {f"{p}{c}": v for p in ("iid_", "visited_") for c, v in
-                     (("q_estimate", estimate), ("q_true", truth), ("bias", estimate - truth))}
-            _control_run(pendulum, algorithm, cs.PENDULUM, seed, updates, bias=estimate - truth, q_estimate=estimate,
-                         q_true=truth, bias_min=0.0, eval_return_mean=(-100.0 if algorithm == "ddpg" else -50.0) + k
-                         + seed, **value)
+            estimate = truth + (8.0 * k if algorithm == "td3" else 20.0 * 0.3**k + 0.1 * seed)
+            value = {
+                f"{p}{c}": v
+                for p in ("iid_", "visited_")
+                for c, v in (("q_estimate", estimate), ("q_true", truth), ("bias", estimate - truth))
+            }
+            _control_run(
+                pendulum,
+                algorithm,
+                cs.PENDULUM,
+                seed,
+                updates,
+                bias=estimate - truth,
+                q_estimate=estimate,
+                q_true=truth,
+                bias_min=0.0,
+                eval_return_mean=(-100.0 if algorithm == "ddpg" else -50.0) + k + seed,
+                **value,
+            )
     _control_run(car, "ddpg", cs.MOUNTAINCAR, 3, updates[:4], eval_return_mean=0.0 * k[:4], eval_terminated=k[:4])
     scores = cs.control_scores(tmp_path / "control", {cs.MOUNTAINCAR: 4000, cs.PENDULUM: 4000})
     assert len(scores) == 30  # DDPG's seed 3 stopped at 2,000 updates

@@ -32,7 +32,6 @@ ROUNDINGS = 16  # 2 x the 8 roundings of the longest path
 NETWORKS = ("actor", "actor_target", "critic", "critic_target", "weight", "weight_target")
 
 
-
 @pytest.fixture
 def force_bf16(monkeypatch):
     """The bf16 code path on every CPU. Without native bf16 (AMX/AVX512-BF16) ``resolve_dtype`` would fall back
@@ -63,9 +62,15 @@ def assert_changes_close(model: AD3, before: dict, expected: dict, names=NETWORK
     import re
 
     for name in names:
-        triples = [(pname, (p - p0).detach(), (q - p0).detach()) for (pname, p), q, p0 in zip(
-            getattr(model, name).named_parameters(), expected[name].parameters(), before[name].parameters(), strict=True
-        )]
+        triples = [
+            (pname, (p - p0).detach(), (q - p0).detach())
+            for (pname, p), q, p0 in zip(
+                getattr(model, name).named_parameters(),
+                expected[name].parameters(),
+                before[name].parameters(),
+                strict=True,
+            )
+        ]
         # the same layer of the twin critics (qf0.2.bias, qf1.2.bias) is one tensor of the fused pass: its scale is
         # the largest change over both
         layer = {pname: re.sub(r"^qf\d+\.", "qf*.", pname) for pname, _, _ in triples}
@@ -169,8 +174,9 @@ def test_two_bf16_updates_use_the_updated_networks(make_batch, reference_step, b
     model.update(second)
     # the first update's bf16 error carries into the second: twice the tolerance
     for name in NETWORKS:
-        for p, q, p0 in zip(getattr(model, name).parameters(), expected[name].parameters(),
-                            before[name].parameters(), strict=True):
+        for p, q, p0 in zip(
+            getattr(model, name).parameters(), expected[name].parameters(), before[name].parameters(), strict=True
+        ):
             tol = 2 * ROUNDINGS * U * float((q - p0).detach().abs().max()) + 1e-6
             assert float((p - q).detach().abs().max()) <= tol, name
 
@@ -216,8 +222,16 @@ def test_low_precision_casts_once_until_forgotten():
 def golden_fp32_run() -> float:
     th.manual_seed(0)
     # gamma and tau of the code the checksum comes from (Table 1's, AD3's defaults then)
-    model = AD3("MlpPolicy", gym.make("Pendulum-v1"), batch_size=8, gamma=0.9, tau=0.01,
-                policy_kwargs=dict(net_arch=[16, 16]), seed=0, device="cpu")
+    model = AD3(
+        "MlpPolicy",
+        gym.make("Pendulum-v1"),
+        batch_size=8,
+        gamma=0.9,
+        tau=0.01,
+        policy_kwargs=dict(net_arch=[16, 16]),
+        seed=0,
+        device="cpu",
+    )
     for seed in (3, 4, 5):
         gen = th.Generator().manual_seed(seed)
         obs, next_obs = th.randn(8, 3, generator=gen), th.randn(8, 3, generator=gen)
@@ -245,12 +259,14 @@ class DtypesSeen(th.overrides.TorchFunctionMode):
 def test_fp32_update_never_leaves_fp32():
     """The default path is untouched by the option: no tensor of the update is anything but fp32 (a cast to
     bf16 anywhere in it fails this, on any CPU)."""
-    model = AD3("MlpPolicy", gym.make("Pendulum-v1"), batch_size=8, policy_kwargs=dict(net_arch=[16, 16]), seed=0,
-                device="cpu")
+    model = AD3(
+        "MlpPolicy", gym.make("Pendulum-v1"), batch_size=8, policy_kwargs=dict(net_arch=[16, 16]), seed=0, device="cpu"
+    )
     gen = th.Generator().manual_seed(3)
     obs, next_obs = th.randn(8, 3, generator=gen), th.randn(8, 3, generator=gen)
-    data = ReplayBufferSamples(obs, th.rand(8, 1, generator=gen) * 2 - 1, next_obs, th.zeros(8, 1),
-                               th.randn(8, 1, generator=gen))
+    data = ReplayBufferSamples(
+        obs, th.rand(8, 1, generator=gen) * 2 - 1, next_obs, th.zeros(8, 1), th.randn(8, 1, generator=gen)
+    )
     with DtypesSeen() as seen:
         model.update(data)
     assert seen.dtypes == {th.float32}
@@ -307,8 +323,16 @@ def test_no_native_bf16_warns_once_and_runs_fp32(monkeypatch, make_model, make_b
 
 @needs_bf16
 def test_save_load_keeps_bf16(tmp_path):
-    model = AD3("MlpPolicy", "Pendulum-v1", precision="bf16", learning_starts=20, batch_size=16,
-                policy_kwargs=dict(net_arch=[16]), seed=0, device="cpu")
+    model = AD3(
+        "MlpPolicy",
+        "Pendulum-v1",
+        precision="bf16",
+        learning_starts=20,
+        batch_size=16,
+        policy_kwargs=dict(net_arch=[16]),
+        seed=0,
+        device="cpu",
+    )
     model.learn(40)
     model.save(tmp_path / "model.zip")
     loaded = AD3.load(tmp_path / "model.zip", device="cpu")
@@ -334,21 +358,35 @@ def make_batch_for(model: AD3):
 
 @needs_bf16
 def test_uad3_and_uddpg_take_the_option(tmp_path):
-    uad3 = UAD3("MlpPolicy", "Pendulum-v1", n_samples=16, precision="bf16", policy_kwargs=dict(net_arch=[16]),
-                seed=0, device="cpu")
+    uad3 = UAD3(
+        "MlpPolicy",
+        "Pendulum-v1",
+        n_samples=16,
+        precision="bf16",
+        policy_kwargs=dict(net_arch=[16]),
+        seed=0,
+        device="cpu",
+    )
     uad3.learn(16 * 3)
     assert uad3._update_dtype == ("bf16", th.bfloat16) and uad3._n_updates == 3
-    uddpg = UDDPG("MlpPolicy", "Pendulum-v1", n_samples=16, precision="bf16", policy_kwargs=dict(net_arch=[16]),
-                  seed=0, device="cpu")
+    uddpg = UDDPG(
+        "MlpPolicy",
+        "Pendulum-v1",
+        n_samples=16,
+        precision="bf16",
+        policy_kwargs=dict(net_arch=[16]),
+        seed=0,
+        device="cpu",
+    )
     uddpg.learn(16 * 3)
     uddpg.save(tmp_path / "uddpg.zip")
     assert UDDPG.load(tmp_path / "uddpg.zip", device="cpu").precision == "bf16"
     # under autocast: the critic's passes in bf16 (the update's own numbers differ from fp32)
-    reference = UDDPG("MlpPolicy", "Pendulum-v1", n_samples=16, policy_kwargs=dict(net_arch=[16]), seed=0,
-                      device="cpu")
+    reference = UDDPG("MlpPolicy", "Pendulum-v1", n_samples=16, policy_kwargs=dict(net_arch=[16]), seed=0, device="cpu")
     reference.learn(16 * 3)
-    assert any(not th.equal(p, q) for p, q in zip(uddpg.critic.parameters(), reference.critic.parameters(),
-                                                 strict=True))
+    assert any(
+        not th.equal(p, q) for p, q in zip(uddpg.critic.parameters(), reference.critic.parameters(), strict=True)
+    )
 
 
 @needs_bf16
@@ -376,12 +414,27 @@ def test_update_drops_the_copies_of_each_network_it_steps(monkeypatch, make_batc
 @pytest.mark.skipif(not th.cuda.is_available(), reason="no CUDA device")
 def test_bf16_runs_on_cuda():
     """The same path on a GPU: casts, autocast device type and the fp32 outputs follow the model's device."""
-    model = AD3("MlpPolicy", "Pendulum-v1", precision="bf16", learning_starts=20, batch_size=16,
-                policy_kwargs=dict(net_arch=[16]), seed=0, device="cuda")
+    model = AD3(
+        "MlpPolicy",
+        "Pendulum-v1",
+        precision="bf16",
+        learning_starts=20,
+        batch_size=16,
+        policy_kwargs=dict(net_arch=[16]),
+        seed=0,
+        device="cuda",
+    )
     expected = th.bfloat16 if th.cuda.is_bf16_supported() else None
     assert model._update_dtype == ("bf16", expected)
     model.learn(40)
     assert all(th.isfinite(p).all() and p.dtype == th.float32 for p in model.policy.parameters())
-    uddpg = UDDPG("MlpPolicy", "Pendulum-v1", n_samples=16, precision="bf16", policy_kwargs=dict(net_arch=[16]),
-                  seed=0, device="cuda")
+    uddpg = UDDPG(
+        "MlpPolicy",
+        "Pendulum-v1",
+        n_samples=16,
+        precision="bf16",
+        policy_kwargs=dict(net_arch=[16]),
+        seed=0,
+        device="cuda",
+    )
     uddpg.learn(16 * 2)

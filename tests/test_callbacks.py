@@ -114,8 +114,14 @@ def test_estimate_of_ad3_is_the_combined_value(ad3):
 
 def test_estimate_of_tqc_is_the_mean_of_its_quantiles():
     sb3_contrib = pytest.importorskip("sb3_contrib")
-    model = sb3_contrib.TQC("MlpPolicy", "Pendulum-v1", learning_starts=10,
-                            policy_kwargs=dict(net_arch=[16, 16], n_critics=2, n_quantiles=5), seed=0, device="cpu")
+    model = sb3_contrib.TQC(
+        "MlpPolicy",
+        "Pendulum-v1",
+        learning_starts=10,
+        policy_kwargs=dict(net_arch=[16, 16], n_critics=2, n_quantiles=5),
+        seed=0,
+        device="cpu",
+    )
     obs = get_batched_model(model.env).sample_observations(20, np.random.default_rng(0))
     values = q_estimates(model, obs)
     with th.no_grad():

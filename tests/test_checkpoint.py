@@ -61,8 +61,9 @@ def build(algo: str):
         total = 30 + UPDATES
         if algo in ("td3", "ddpg"):
             extra.append(NoiseDecayCallback())  # SB3's TD3 and DDPG as the paper's baselines
-    evaluator = ParallelEvalCallback(lambda: make_eval_env("Pendulum-v1", max_episode_steps=20), eval_freq=EVAL_FREQ,
-                                     n_eval_episodes=2, seed=11)
+    evaluator = ParallelEvalCallback(
+        lambda: make_eval_env("Pendulum-v1", max_episode_steps=20), eval_freq=EVAL_FREQ, n_eval_episodes=2, seed=11
+    )
     bias = OverestimationCallback(eval_freq=EVAL_FREQ, n_states=32, seed=5, horizon_tol=0.05)
     return model, total, [*extra, evaluator, bias], {"evaluator": evaluator, "bias": bias}
 
@@ -220,8 +221,16 @@ def test_an_env_that_cannot_be_pickled_is_left_out_and_the_run_continues_with_a_
     def make_env():
         return _Unpicklable(make_train_env("Pendulum-v1", max_episode_steps=40))
 
-    model = TD3("MlpPolicy", make_env(), learning_starts=30, batch_size=16, buffer_size=500,
-                policy_kwargs=dict(net_arch=[16, 16]), seed=3, device="cpu")
+    model = TD3(
+        "MlpPolicy",
+        make_env(),
+        learning_starts=30,
+        batch_size=16,
+        buffer_size=500,
+        policy_kwargs=dict(net_arch=[16, 16]),
+        seed=3,
+        device="cpu",
+    )
     model.learn(30 + 25, callback=TrainingCheckpointCallback(tmp_path, every_updates=20))
     with pytest.raises(CheckpointError, match=r"holds no env .*could not be pickled.*pass env="):
         load_checkpoint(tmp_path)
@@ -239,7 +248,8 @@ def test_checkpoints_keep_the_newest_and_no_temporary_files(tmp_path):
     model.learn(total, callback=CallbackList([*callbacks, keeper]))
     # at 20, 40, 60, 80 (the last update, 100, ends the run: no rollout follows it); the two newest kept
     assert sorted(p.name for p in tmp_path.iterdir()) == [
-        "checkpoint_000000060_updates.zip", "checkpoint_000000080_updates.zip"
+        "checkpoint_000000060_updates.zip",
+        "checkpoint_000000080_updates.zip",
     ]
 
 
@@ -309,9 +319,11 @@ def test_zoo_train_resumes_a_checkpoint_exactly(tmp_path, capsys, eval_freq):
     the best model so far; every 250 steps: the first one, a new best, after it."""
     from sb3_ad3 import zoo
 
-    command = ("train --algo ad3 --env Pendulum-v1 -n 300 -params learning_starts:100 buffer_size:300 "
-               f"policy_kwargs:dict(net_arch=[16,16]) --eval-freq {eval_freq} --eval-episodes 1 --seed 0 "
-               f"-f {tmp_path} --checkpoint-every 100").split()
+    command = (
+        "train --algo ad3 --env Pendulum-v1 -n 300 -params learning_starts:100 buffer_size:300 "
+        f"policy_kwargs:dict(net_arch=[16,16]) --eval-freq {eval_freq} --eval-episodes 1 --seed 0 "
+        f"-f {tmp_path} --checkpoint-every 100"
+    ).split()
     zoo.main(command)  # the whole run, checkpointed at update 100 (of 200)
     first, second = tmp_path / "ad3" / "Pendulum-v1_1", tmp_path / "ad3" / "Pendulum-v1_2"
     assert [p.name for p in find_checkpoints(first / "checkpoints")] == ["checkpoint_000000100_updates.zip"]
@@ -320,16 +332,21 @@ def test_zoo_train_resumes_a_checkpoint_exactly(tmp_path, capsys, eval_freq):
     out = capsys.readouterr().out
     assert "Continuing" in out
     # the run's size: what is left of it (no second warm-up), its one evaluation after the checkpoint
-    assert ("Run size: resumed at timestep 200 of 300 (100 updates done); the remaining 100 timesteps = 0 steps "
-            "filling the replay memory (learning_starts) + 100 steps with 100 updates; training episodes of at most "
-            "200 steps; 1 evaluation x 1 episodes of at most 100 steps (up to 100 evaluation steps)\n") in out
+    assert (
+        "Run size: resumed at timestep 200 of 300 (100 updates done); the remaining 100 timesteps = 0 steps "
+        "filling the replay memory (learning_starts) + 100 steps with 100 updates; training episodes of at most "
+        "200 steps; 1 evaluation x 1 episodes of at most 100 steps (up to 100 evaluation steps)\n"
+    ) in out
     whole, resumed = AD3.load(first / "Pendulum-v1.zip"), AD3.load(second / "Pendulum-v1.zip")
     assert resumed._n_updates == whole._n_updates == 200 and resumed.num_timesteps == 300
     assert _same_policy(whole, resumed)
     # RL-Zoo's evaluations: those before the checkpoint carried over, those after it the same
     whole_evals, resumed_evals = np.load(first / "evaluations.npz"), np.load(second / "evaluations.npz")
-    assert resumed_evals["timesteps"].tolist() == whole_evals["timesteps"].tolist() == list(
-        range(eval_freq, 301, eval_freq))
+    assert (
+        resumed_evals["timesteps"].tolist()
+        == whole_evals["timesteps"].tolist()
+        == list(range(eval_freq, 301, eval_freq))
+    )
     assert resumed_evals["results"].tolist() == whole_evals["results"].tolist()
     if eval_freq == 250:
         assert "New best mean reward!" in out  # after the checkpoint: the resumed run saves a best model
@@ -340,9 +357,12 @@ def test_zoo_train_resumes_a_checkpoint_exactly(tmp_path, capsys, eval_freq):
         return
     # other callback options than the run's, or another total: refused, naming them, and no run folder left
     checkpoints = str(first / "checkpoints")
-    with pytest.raises(SystemExit, match=r"written by a run with --eval-freq 100, --eval-episodes 1, --n-eval-envs 1; "
-                       r"this one has --eval-freq none, --eval-episodes unset, --n-eval-envs unset: resume with the "
-                       r"options the run was started with \(--eval-freq, --eval-episodes, --n-eval-envs must match\)"):
+    with pytest.raises(
+        SystemExit,
+        match=r"written by a run with --eval-freq 100, --eval-episodes 1, --n-eval-envs 1; "
+        r"this one has --eval-freq none, --eval-episodes unset, --n-eval-envs unset: resume with the "
+        r"options the run was started with \(--eval-freq, --eval-episodes, --n-eval-envs must match\)",
+    ):
         zoo.main([*_with_option(command, "--eval-freq", "-1"), "--resume-checkpoint", checkpoints])
     with pytest.raises(SystemExit, match=r"is of a run of 300 timesteps; this one has -n 400: resume with -n 300"):
         zoo.main([*_with_option(command, "-n", "400"), "--resume-checkpoint", checkpoints])
@@ -366,9 +386,11 @@ def test_zoo_train_ctrl_c_checkpoints_and_says_how_to_resume(tmp_path, capsys, m
 
     from sb3_ad3 import zoo
 
-    command = ("train --algo ad3 --env Pendulum-v1 -n 300 -params learning_starts:100 buffer_size:300 "
-               "policy_kwargs:dict(net_arch=[16,16]) --eval-freq 100 --eval-episodes 1 --seed 0 "
-               f"-f {tmp_path}").split()
+    command = (
+        "train --algo ad3 --env Pendulum-v1 -n 300 -params learning_starts:100 buffer_size:300 "
+        "policy_kwargs:dict(net_arch=[16,16]) --eval-freq 100 --eval-episodes 1 --seed 0 "
+        f"-f {tmp_path}"
+    ).split()
     zoo.main(command)  # uninterrupted: Pendulum-v1_1
     train = AD3.train
 
@@ -392,6 +414,8 @@ def test_zoo_train_ctrl_c_checkpoints_and_says_how_to_resume(tmp_path, capsys, m
     assert hint[2].endswith(f"--resume-checkpoint {checkpoint}") and checkpoint.is_file()
     monkeypatch.setattr(AD3, "train", train)
     zoo.main(shlex.split(hint[2]))  # Pendulum-v1_3
-    whole, resumed = AD3.load(tmp_path / "ad3" / "Pendulum-v1_1" / "Pendulum-v1.zip"), AD3.load(
-        tmp_path / "ad3" / "Pendulum-v1_3" / "Pendulum-v1.zip")
+    whole, resumed = (
+        AD3.load(tmp_path / "ad3" / "Pendulum-v1_1" / "Pendulum-v1.zip"),
+        AD3.load(tmp_path / "ad3" / "Pendulum-v1_3" / "Pendulum-v1.zip"),
+    )
     assert resumed._n_updates == 200 and _same_policy(whole, resumed)

@@ -84,8 +84,12 @@ def test_a_file_of_another_class_is_refused_naming_both(tmp_path, saver, loader)
 
 @pytest.mark.parametrize(
     "saver, loader, source",
-    [(UAD3, AD3, "IID virtual agents"), (UDDPG, AD3, "IID virtual agents"), (AD3, UAD3, "a replay buffer"),
-     (AD3, UTD3, "a replay buffer")],
+    [
+        (UAD3, AD3, "IID virtual agents"),
+        (UDDPG, AD3, "IID virtual agents"),
+        (AD3, UAD3, "a replay buffer"),
+        (AD3, UTD3, "a replay buffer"),
+    ],
 )
 def test_files_without_the_class_name_are_told_apart_by_their_data_source(tmp_path, saver, loader, source):
     """Files saved before the class name was stored: what their buffer class says."""

@@ -16,11 +16,17 @@ def test_main_job_reports_return_and_saved_path(tmp_path, capsys):
     # the evaluation says how long its episodes are (gymnasium's Pendulum-v1: 200 steps)
     assert re.search(r"Mean return over 1 episodes of at most 200 steps \(the env's own limit\): -?\d+\.\d", out)
     assert f"Model saved to {path}.zip" in out
-    assert re.search(r"Weight lambda\(s\) at the end \(the actor ascends \(1 - lambda\) Q1 \+ lambda Q2 \[eq\. 6\]\), "
-                     r"over \d+ replay states: mean 0\.\d+", out)
-    frequency = re.search(r"In (\d+\.\d)% of all (\d+) updates the weight moved towards the smaller critic "
-                          r"\(the pessimistic choice, as TD3's min\), in the rest towards the larger \[Sign = \+1 in "
-                          r"eq\. 8\]", out)
+    assert re.search(
+        r"Weight lambda\(s\) at the end \(the actor ascends \(1 - lambda\) Q1 \+ lambda Q2 \[eq\. 6\]\), "
+        r"over \d+ replay states: mean 0\.\d+",
+        out,
+    )
+    frequency = re.search(
+        r"In (\d+\.\d)% of all (\d+) updates the weight moved towards the smaller critic "
+        r"\(the pessimistic choice, as TD3's min\), in the rest towards the larger \[Sign = \+1 in "
+        r"eq\. 8\]",
+        out,
+    )
     assert frequency and 0 <= float(frequency.group(1)) <= 100
     assert "Sign (eq. 8) was" not in out  # the paper's jargon only in brackets
     model = AD3.load(path)
@@ -47,8 +53,10 @@ def test_discrete_action_space_is_refused_with_a_clear_error(tmp_path, capsys):
     assert not list(tmp_path.iterdir())
 
 
-@pytest.mark.parametrize(("argv0", "usage"), [("/site-packages/sb3_ad3/__main__.py", "usage: python -m sb3_ad3 "),
-                                              ("/venv/bin/sb3-ad3", "usage: sb3-ad3 ")])
+@pytest.mark.parametrize(
+    ("argv0", "usage"),
+    [("/site-packages/sb3_ad3/__main__.py", "usage: python -m sb3_ad3 "), ("/venv/bin/sb3-ad3", "usage: sb3-ad3 ")],
+)
 def test_help_names_the_command_as_typed(monkeypatch, capsys, argv0, usage):
     monkeypatch.setattr("sys.argv", [argv0, "--help"])
     with pytest.raises(SystemExit):

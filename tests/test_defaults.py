@@ -45,8 +45,10 @@ def test_ad3_defaults_are_td3s():
     assert model.train_freq.frequency == sb3_default(TD3, "train_freq")
     # and what is AD3's own stays AD3's: Algorithm 1 updates the actor every iteration, no target smoothing
     assert (model.policy_delay, model.target_policy_noise) == (1, 0.0)
-    assert (model.policy_delay, model.target_policy_noise) != (sb3_default(TD3, "policy_delay"),
-                                                               sb3_default(TD3, "target_policy_noise"))
+    assert (model.policy_delay, model.target_policy_noise) != (
+        sb3_default(TD3, "policy_delay"),
+        sb3_default(TD3, "target_policy_noise"),
+    )
 
 
 @pytest.mark.parametrize("algo, reference", [(UAD3, TD3), (UTD3, TD3), (UDDPG, DDPG), (UDDPG, TD3)])

@@ -32,9 +32,18 @@ def test_one_run_uses_the_same_call_for_both(tmp_path):
 def write_run(out, task, algorithm, seed, finals):
     path = out / task / f"{algorithm}__seed{seed}.csv"
     path.parent.mkdir(parents=True, exist_ok=True)
-    pd.DataFrame({"algorithm": algorithm, "task": task, "seed": seed, "timesteps": [100, 200],
-                  "eval_return_mean": finals, "eval_return_std": 0.0, "eval_length_mean": 10.0,
-                  "wall_s": [5.0, 10.0 + seed]}).to_csv(path, index=False)
+    pd.DataFrame(
+        {
+            "algorithm": algorithm,
+            "task": task,
+            "seed": seed,
+            "timesteps": [100, 200],
+            "eval_return_mean": finals,
+            "eval_return_std": 0.0,
+            "eval_length_mean": 10.0,
+            "wall_s": [5.0, 10.0 + seed],
+        }
+    ).to_csv(path, index=False)
 
 
 def test_summary_compares_the_last_evaluations(tmp_path):

@@ -34,8 +34,9 @@ def test_every_algorithm_has_the_same_floor_on_a_task():
 def test_the_decayed_std_stops_at_the_floor(task):
     entry = entries("uad3")[task]
     space = gym.make(task).action_space
-    noise = decaying_noise(entry["noise_std"], space, entry["noise_std_units"], entry["noise_decay"],
-                           entry["noise_min_std"])
+    noise = decaying_noise(
+        entry["noise_std"], space, entry["noise_std_units"], entry["noise_decay"], entry["noise_min_std"]
+    )
     noise.set_num_updates(4_000)  # 10 x 0.9995**4000 = 1.35 action units: above the floor, Table 1's schedule
     half_range = (space.high - space.low) / 2
     np.testing.assert_allclose(noise.sigma, entry["noise_std"] / half_range * 0.9995**4_000)

@@ -50,8 +50,12 @@ def _prose_lines(text: str) -> list[str]:
             lines[number] = ""
         elif fence is not None:
             closing = _FENCE.match(line)
-            if closing and closing.group(1)[0] == fence[0] and len(closing.group(1)) >= len(fence) \
-                    and not line.strip()[len(closing.group(1)):].strip():
+            if (
+                closing
+                and closing.group(1)[0] == fence[0]
+                and len(closing.group(1)) >= len(fence)
+                and not line.strip()[len(closing.group(1)) :].strip()
+            ):
                 fence = None
             lines[number] = ""
     return lines
@@ -83,8 +87,11 @@ def _heading_text(markdown: str) -> str:
 def github_slug(text: str) -> str:
     """GitHub's anchor for a heading's text (github-slugger): lowercase; letters, digits, marks, ``_`` and
     ``-`` kept, other characters removed but spaces, which become hyphens."""
-    kept = (ch for ch in text.lower() if ch in " -_" or unicodedata.category(ch)[0] in "LMN"
-            or unicodedata.category(ch) == "Pc")
+    kept = (
+        ch
+        for ch in text.lower()
+        if ch in " -_" or unicodedata.category(ch)[0] in "LMN" or unicodedata.category(ch) == "Pc"
+    )
     return "".join(kept).replace(" ", "-")
 
 
@@ -97,8 +104,13 @@ def headings(text: str) -> list[str]:
             found.append(_heading_text(atx.group(2) or ""))
             continue
         previous = lines[number - 1] if number else ""
-        if (_SETEXT.match(line) and previous.strip() and not _ATX.match(previous)
-                and not re.match(r"^ {0,3}([-*+>|]|\d+[.)])(\s|$)", previous) and not _SETEXT.match(previous)):
+        if (
+            _SETEXT.match(line)
+            and previous.strip()
+            and not _ATX.match(previous)
+            and not re.match(r"^ {0,3}([-*+>|]|\d+[.)])(\s|$)", previous)
+            and not _SETEXT.match(previous)
+        ):
             found.append(_heading_text(previous.strip()))
     return found
 
@@ -118,8 +130,9 @@ def anchors(text: str) -> set[str]:
 
 @cache
 def _git(*args: str) -> tuple[str, ...]:
-    return tuple(subprocess.run(["git", *args], cwd=ROOT, check=True, capture_output=True, text=True)
-                 .stdout.split("\0")[:-1])
+    return tuple(
+        subprocess.run(["git", *args], cwd=ROOT, check=True, capture_output=True, text=True).stdout.split("\0")[:-1]
+    )
 
 
 def _markdown_files() -> list[str]:
@@ -142,8 +155,11 @@ def _anchors_of(path: str) -> frozenset[str]:
 def targets(text: str) -> list[tuple[int, str]]:
     """``(line, target)`` of every link, image and reference definition outside code."""
     text = prose(text)
-    found = [(match.start(1), match.group(1)) for pattern in (_INLINE, _REFERENCE, _HTML_LINK)
-             for match in pattern.finditer(text)]
+    found = [
+        (match.start(1), match.group(1))
+        for pattern in (_INLINE, _REFERENCE, _HTML_LINK)
+        for match in pattern.finditer(text)
+    ]
     return sorted((text.count("\n", 0, start) + 1, target.strip("<>").strip()) for start, target in found)
 
 
@@ -177,17 +193,26 @@ def test_the_checker_follows_github():
     text = (
         "# Budgets and `tiny` runs\n## Budgets and `tiny` runs\n## Budgets and `tiny` runs\n"
         "Setext: the A/B test\n---\n## What *width* does (Maze3, [RobotArm2](x.md)) -- 2.5%\n"
-        "## _Current_ verdicts: n_timesteps\n<a name=\"by-hand\"></a>\n"
+        '## _Current_ verdicts: n_timesteps\n<a name="by-hand"></a>\n'
         "```\n## not a heading\n[no](missing.md)\n```\n"
         "See `[no](missing.md)` and [yes](#budgets-and-tiny-runs-2) <!-- [no](missing.md) -->\n"
     )
     assert anchors(text) == {
-        "budgets-and-tiny-runs", "budgets-and-tiny-runs-1", "budgets-and-tiny-runs-2", "setext-the-ab-test",
-        "what-width-does-maze3-robotarm2----25", "current-verdicts-n_timesteps", "by-hand",
+        "budgets-and-tiny-runs",
+        "budgets-and-tiny-runs-1",
+        "budgets-and-tiny-runs-2",
+        "setext-the-ab-test",
+        "what-width-does-maze3-robotarm2----25",
+        "current-verdicts-n_timesteps",
+        "by-hand",
     }
     assert targets(text) == [(6, "x.md"), (13, "#budgets-and-tiny-runs-2")]
-    assert targets("[![alt](a.png)](b.md#c) ![x](<d e.png> \"title\")\n[r]: f.md#g\n") == [
-        (1, "a.png"), (1, "b.md#c"), (1, "d e.png"), (2, "f.md#g")]
+    assert targets('[![alt](a.png)](b.md#c) ![x](<d e.png> "title")\n[r]: f.md#g\n') == [
+        (1, "a.png"),
+        (1, "b.md#c"),
+        (1, "d e.png"),
+        (2, "f.md#g"),
+    ]
 
 
 @pytest.mark.parametrize("markdown", _markdown_files())

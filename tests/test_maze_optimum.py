@@ -14,8 +14,11 @@ GAMMA = 0.9  # Table 1
 @pytest.fixture(scope="module")
 def optima():
     # 32 headings (the default is 64) keep the suite fast; the tolerances below hold for both
-    return {(lines, obstacles): maze_optimum(f"AD3/Maze{lines}-v1", GAMMA, n_directions=32, obstacles=obstacles)
-            for lines in (1, 2, 3) for obstacles in ("block", "pass")}
+    return {
+        (lines, obstacles): maze_optimum(f"AD3/Maze{lines}-v1", GAMMA, n_directions=32, obstacles=obstacles)
+        for lines in (1, 2, 3)
+        for obstacles in ("block", "pass")
+    }
 
 
 def test_straight_run_to_the_goal_matches_a_hand_computed_value():

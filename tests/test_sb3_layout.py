@@ -18,8 +18,9 @@ ARCH = dict(net_arch=[32, 16])
 @pytest.fixture
 def pair():
     env = gym.make("Pendulum-v1")
-    return AD3("MlpPolicy", env, policy_kwargs=ARCH, seed=0, device="cpu"), TD3("MlpPolicy", env, policy_kwargs=ARCH,
-                                                                                 seed=1, device="cpu")
+    return AD3("MlpPolicy", env, policy_kwargs=ARCH, seed=0, device="cpu"), TD3(
+        "MlpPolicy", env, policy_kwargs=ARCH, seed=1, device="cpu"
+    )
 
 
 def test_the_critic_is_sb3s(pair):
@@ -122,7 +123,11 @@ def test_the_default_optimizer_is_torch_adam():
     model = AD3("MlpPolicy", "Pendulum-v1", policy_kwargs=ARCH, device="cpu")
     for optimizer in (model.actor.optimizer, model.critic.optimizer, model.weight.optimizer):
         assert type(optimizer) is th.optim.Adam
-    custom = AD3("MlpPolicy", "Pendulum-v1", device="cpu",
-                 policy_kwargs=dict(**ARCH, optimizer_class=th.optim.SGD, optimizer_kwargs=dict(momentum=0.5)))
+    custom = AD3(
+        "MlpPolicy",
+        "Pendulum-v1",
+        device="cpu",
+        policy_kwargs=dict(**ARCH, optimizer_class=th.optim.SGD, optimizer_kwargs=dict(momentum=0.5)),
+    )
     assert type(custom.critic.optimizer) is th.optim.SGD and not custom.critic.optimizer.defaults.get("fused")
     assert np.isfinite(custom.predict(np.zeros(3, dtype=np.float32))[0]).all()

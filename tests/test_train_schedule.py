@@ -84,8 +84,16 @@ def test_policy_delay_schedule_in_train(sgd_model, feed_fixed_batches, hand_chec
 
 def test_policy_delay_schedule_in_learn():
     """Through learn() (train_freq = 1: one train() call per env step), policy_delay = 2."""
-    model = AD3("MlpPolicy", "Pendulum-v1", policy_delay=2, learning_starts=30, batch_size=16, seed=0, device="cpu",
-                policy_kwargs=dict(net_arch=[8], weight_net_arch=[4]))
+    model = AD3(
+        "MlpPolicy",
+        "Pendulum-v1",
+        policy_delay=2,
+        learning_starts=30,
+        batch_size=16,
+        seed=0,
+        device="cpu",
+        policy_kwargs=dict(net_arch=[8], weight_net_arch=[4]),
+    )
     flags = record_update_policy(model)
     model.learn(40)
     assert model._n_updates == len(flags) == 10
@@ -140,16 +148,29 @@ def test_weight_learning_rate_schedule(progress_remaining, weight_step, hand_che
 
 def test_weight_learning_rate_schedule_through_learn():
     """Over learn(), the weight head's optimizer follows its own schedule, the actor's and critics' theirs."""
-    model = AD3("MlpPolicy", "Pendulum-v1", learning_rate=1e-3, weight_learning_rate=lambda p: 1e-2 * p,
-                learning_starts=30, batch_size=16, seed=0, device="cpu",
-                policy_kwargs=dict(net_arch=[8], weight_net_arch=[4]))
+    model = AD3(
+        "MlpPolicy",
+        "Pendulum-v1",
+        learning_rate=1e-3,
+        weight_learning_rate=lambda p: 1e-2 * p,
+        learning_starts=30,
+        batch_size=16,
+        seed=0,
+        device="cpu",
+        policy_kwargs=dict(net_arch=[8], weight_net_arch=[4]),
+    )
     seen = []
     train = model.train
 
     def recording_train(gradient_steps, batch_size=100):
         train(gradient_steps, batch_size)
-        seen.append((model._current_progress_remaining, model.weight.optimizer.param_groups[0]["lr"],
-                     model.actor.optimizer.param_groups[0]["lr"]))
+        seen.append(
+            (
+                model._current_progress_remaining,
+                model.weight.optimizer.param_groups[0]["lr"],
+                model.actor.optimizer.param_groups[0]["lr"],
+            )
+        )
 
     model.train = recording_train
     model.learn(50)

@@ -194,8 +194,16 @@ def test_noise_decay_callback_logs_the_std_in_action_units():
 
     box = spaces.Box(-2, 2, (1,))
     noise = DecayingNormalActionNoise(1.0, decay=0.5, min_sigma=0.1, action_space=box)  # torque units
-    model = TD3("MlpPolicy", "Pendulum-v1", action_noise=noise, learning_starts=10, batch_size=8,
-                policy_kwargs=dict(net_arch=[8]), seed=0, device="cpu")
+    model = TD3(
+        "MlpPolicy",
+        "Pendulum-v1",
+        action_noise=noise,
+        learning_starts=10,
+        batch_size=8,
+        policy_kwargs=dict(net_arch=[8]),
+        seed=0,
+        device="cpu",
+    )
     model.learn(40, callback=NoiseDecayCallback())
     assert model.logger.name_to_value["train/exploration_std"] == pytest.approx(0.1)  # the floor, as given
     assert model.logger.name_to_value["train/exploration_std_scaled"] == pytest.approx(0.05)

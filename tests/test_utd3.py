@@ -191,3 +191,32 @@ def test_tau_zero_is_accepted_and_freezes_the_targets(algo):
     assert not all(th.equal(p, q) for p, q in moved)  # the online networks did learn
     with pytest.raises(ValueError, match=r"tau must lie in \[0, 1\]"):
         algo("MlpPolicy", "Pendulum-v1", tau=-0.01, **kwargs)
+
+
+def test_bf16_runs_tds_update_under_autocast(tmp_path, monkeypatch):
+    """``precision="bf16"`` as UDDPG takes it: TD3's update under ``torch.autocast`` (forced here on a CPU without
+    native bf16, where it would warn and run fp32), saved with the model; fp32 stays the default; others refused."""
+    import sb3_ad3.common.precision as precision_module
+
+    monkeypatch.setattr(precision_module, "has_fast_bf16", lambda device: True)
+    assert small().precision == "fp32"
+    with pytest.raises(ValueError, match="precision"):
+        small(precision="fp16")
+    bf16, fp32 = small(n_samples=16, precision="bf16"), small(n_samples=16)
+    seen: list[th.dtype] = []
+    # the dtypes the critic's layers compute in during the updates (autocast: bf16 products)
+    handles = [
+        module.register_forward_hook(lambda module, inputs, out: seen.append(out.dtype))
+        for module in bf16.critic.modules()
+        if isinstance(module, th.nn.Linear)
+    ]
+    bf16.learn(16 * 3)
+    fp32.learn(16 * 3)
+    for handle in handles:
+        handle.remove()
+    assert bf16._n_updates == fp32._n_updates == 3
+    assert th.bfloat16 in seen
+    assert all(p.dtype == th.float32 and th.isfinite(p).all() for p in bf16.policy.parameters())
+    assert any(not th.equal(p, q) for p, q in zip(bf16.critic.parameters(), fp32.critic.parameters(), strict=True))
+    bf16.save(tmp_path / "utd3.zip")
+    assert UTD3.load(tmp_path / "utd3.zip", device="cpu").precision == "bf16"

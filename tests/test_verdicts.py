@@ -34,8 +34,11 @@ def test_exact_ends_are_what_many_draws_tend_to():
 def test_three_against_three_enumerates_every_ordered_resample():
     """27 x 27 = 729 resamples, each once: the interval is the percentile interval of the brute-force list."""
     x, y = np.array([3.0, 7.0, 20.0]), np.array([1.0, 2.0, 15.0])
-    brute = [np.mean(x[list(i)]) - np.mean(y[list(j)])
-             for i in itertools.product(range(3), repeat=3) for j in itertools.product(range(3), repeat=3)]
+    brute = [
+        np.mean(x[list(i)]) - np.mean(y[list(j)])
+        for i in itertools.product(range(3), repeat=3)
+        for j in itertools.product(range(3), repeat=3)
+    ]
     interval = resampled([x, y], "difference")
     assert resample_count([x, y]) == 729 and interval.resamples == 729 and interval.exact
     assert interval[1:] == pytest.approx(tuple(np.percentile(brute, [2.5, 97.5], method="inverted_cdf")))

@@ -89,8 +89,9 @@ def test_reward_wrappers_apply_innermost_first_and_frozen_normalize_reward_scale
 
 def test_uad3_virtual_transitions_are_the_wrapped_envs():
     env = scaled_pendulum()
-    model = UAD3("MlpPolicy", env, n_samples=16, policy_kwargs=dict(net_arch=[8], weight_net_arch=[4]),
-                 seed=0, device="cpu")
+    model = UAD3(
+        "MlpPolicy", env, n_samples=16, policy_kwargs=dict(net_arch=[8], weight_net_arch=[4]), seed=0, device="cpu"
+    )
     batched = model._batched_model
     assert batched.action_space == model.action_space  # the model's [-1, 1], not the torque's [-2, 2]
     rng = copy.deepcopy(model._virtual_rng)
@@ -117,8 +118,9 @@ def test_overestimation_returns_see_the_wrapped_rewards():
 
 
 def test_frozen_vec_normalize_scales_the_virtual_rewards():
-    venv = VecNormalize(DummyVecEnv([lambda: gym.make("Pendulum-v1")]), norm_obs=False, norm_reward=True,
-                        training=False)
+    venv = VecNormalize(
+        DummyVecEnv([lambda: gym.make("Pendulum-v1")]), norm_obs=False, norm_reward=True, training=False
+    )
     venv.ret_rms.var = np.float64(4.0)
     model = UDDPG("MlpPolicy", venv, n_samples=16, policy_kwargs=dict(net_arch=[8]), seed=0, device="cpu")
     rng = copy.deepcopy(model._virtual_rng)
@@ -155,8 +157,10 @@ class StickyAction(gym.ActionWrapper):
 @pytest.mark.parametrize("algo", [UAD3, UDDPG])
 def test_wrappers_it_cannot_compose_are_refused_by_name(algo, wrap, name):
     env = Monitor(wrap(gym.make("Pendulum-v1")))
-    with pytest.raises(UnsupportedWrapperError, match=f"{algo.__name__} cannot sample IID virtual agents: the "
-                                                      f"environment is wrapped in {name}"):
+    with pytest.raises(
+        UnsupportedWrapperError,
+        match=f"{algo.__name__} cannot sample IID virtual agents: the environment is wrapped in {name}",
+    ):
         algo("MlpPolicy", env)
     assert issubclass(UnsupportedWrapperError, NoBatchedModelError)
 

@@ -39,7 +39,10 @@ PENDULUM = spaces.Box(-2.0, 2.0, (1,))
 
 def test_policy_kwargs_text_is_parsed():
     assert parse_kwargs("dict(net_arch=[400, 300], weight_init=0.5, weight_type='state')") == {
-        "net_arch": [400, 300], "weight_init": 0.5, "weight_type": "state"}
+        "net_arch": [400, 300],
+        "weight_init": 0.5,
+        "weight_type": "state",
+    }
     parsed = parse_kwargs("dict(net_arch=dict(pi=[64], qf=[64, 64]), activation_fn=nn.ReLU, log_std_init=-2)")
     assert parsed == {"net_arch": {"pi": [64], "qf": [64, 64]}, "activation_fn": th.nn.ReLU, "log_std_init": -2}
     assert parse_kwargs("{'optimizer_class': th.optim.AdamW, 'squash': True}")["optimizer_class"] is th.optim.AdamW
@@ -56,9 +59,14 @@ def test_malicious_policy_kwargs_are_refused_unrun(tmp_path):
         parse_kwargs(text)
     assert text in str(error.value)  # the bad text, named
     assert not marker.exists()
-    for bad, why in [("dict(a=open('x'))", "a call of open"), ("os.system", "the name 'os.system'"),
-                     ("dict(**globals())", "'\\*\\*'"), ("nn.Module.__subclasses__", "the name"),
-                     ("dict(a=", "never closed"), ("[64, 64]", "not a mapping")]:
+    for bad, why in [
+        ("dict(a=open('x'))", "a call of open"),
+        ("os.system", "the name 'os.system'"),
+        ("dict(**globals())", "'\\*\\*'"),
+        ("nn.Module.__subclasses__", "the name"),
+        ("dict(a=", "never closed"),
+        ("[64, 64]", "not a mapping"),
+    ]:
         with pytest.raises(ValueError, match=why):
             parse_kwargs(bad)
     with pytest.raises(ValueError, match="policy_kwargs"):  # the builder refuses it too
@@ -94,17 +102,27 @@ def test_noise_types():
 
 
 def test_entry_to_kwargs_and_callbacks():
-    entry = {"n_timesteps": 1000, "env_kwargs": {"max_episode_steps": 50}, "policy": "MlpPolicy", "gamma": 0.9,
-             "policy_kwargs": "dict(net_arch=[8])", "noise_type": "normal", "noise_std": 0.1,
-             "callback": ["sb3_ad3.NoiseDecayCallback", {"stable_baselines3.common.callbacks.StopTrainingOnMaxEpisodes":
-                                                          {"max_episodes": 7}}]}
+    entry = {
+        "n_timesteps": 1000,
+        "env_kwargs": {"max_episode_steps": 50},
+        "policy": "MlpPolicy",
+        "gamma": 0.9,
+        "policy_kwargs": "dict(net_arch=[8])",
+        "noise_type": "normal",
+        "noise_std": 0.1,
+        "callback": [
+            "sb3_ad3.NoiseDecayCallback",
+            {"stable_baselines3.common.callbacks.StopTrainingOnMaxEpisodes": {"max_episodes": 7}},
+        ],
+    }
     kwargs, callbacks = model_kwargs(entry, PENDULUM)
     assert set(kwargs) == {"policy", "gamma", "policy_kwargs", "action_noise"}
     assert kwargs["policy_kwargs"] == {"net_arch": [8]} and isinstance(kwargs["action_noise"], NormalActionNoise)
     assert isinstance(callbacks[0], NoiseDecayCallback) and callbacks[1].max_episodes == 7
     assert entry["policy_kwargs"] == "dict(net_arch=[8])"  # the entry is not changed
-    assert build_callbacks(None) == [] and isinstance(build_callbacks("sb3_ad3.NoiseDecayCallback")[0],
-                                                      NoiseDecayCallback)
+    assert build_callbacks(None) == [] and isinstance(
+        build_callbacks("sb3_ad3.NoiseDecayCallback")[0], NoiseDecayCallback
+    )
     with pytest.raises(ValueError, match="class path"):
         build_callbacks("NoiseDecayCallback")
 
@@ -142,13 +160,18 @@ def test_paper_hyperparams_build_table_1():
 def _hyperparameters(model):
     noise = model.action_noise
     return {
-        "gamma": model.gamma, "tau": model.tau, "batch_size": model.batch_size,
-        "learning_starts": model.learning_starts, "buffer_size": model.buffer_size,
-        "net_arch": model.policy_kwargs["net_arch"], "lr": model.lr_schedule(1.0),
+        "gamma": model.gamma,
+        "tau": model.tau,
+        "batch_size": model.batch_size,
+        "learning_starts": model.learning_starts,
+        "buffer_size": model.buffer_size,
+        "net_arch": model.policy_kwargs["net_arch"],
+        "lr": model.lr_schedule(1.0),
         "noise": (type(noise).__name__, noise._initial_sigma.tolist(), noise._min_sigma.tolist(), noise._decay),
         "policy_delay": getattr(model, "policy_delay", None),
         "target_policy_noise": getattr(model, "target_policy_noise", None),
-        "weight": model.policy_kwargs.get("weight_net_arch"), "n_samples": getattr(model, "n_samples", None),
+        "weight": model.policy_kwargs.get("weight_net_arch"),
+        "n_samples": getattr(model, "n_samples", None),
     }
 
 
@@ -168,15 +191,26 @@ def test_zoo_and_benchmarks_build_the_same_model(tmp_path, algorithm):
     zoo.register()
     import argparse
 
-    exp = zoo.ZooExperimentManager(argparse.Namespace(), algorithm, task, str(tmp_path / "logs"), config=str(config),
-                                   eval_freq=-1, seed=0, verbose=0)
+    exp = zoo.ZooExperimentManager(
+        argparse.Namespace(),
+        algorithm,
+        task,
+        str(tmp_path / "logs"),
+        config=str(config),
+        eval_freq=-1,
+        seed=0,
+        verbose=0,
+    )
     zoo_model, _ = exp.setup_experiment()
     runner, callbacks = runner_model(algorithm, task, {**entry, "updates": settings["updates"]}, 0)
     assert _hyperparameters(zoo_model) == _hyperparameters(runner)
     assert _hyperparameters(runner)["net_arch"] == [64, 64]  # the preset's
     assert runner.learning_starts == (0 if algorithm == "uad3" else 1000) and runner.gamma == 0.9  # Table 1's
-    assert [type(c) for c in exp.callbacks] == [type(c) for c in callbacks] == (
-        [NoiseDecayCallback] if algorithm == "td3" else [])
+    assert (
+        [type(c) for c in exp.callbacks]
+        == [type(c) for c in callbacks]
+        == ([NoiseDecayCallback] if algorithm == "td3" else [])
+    )
     assert zoo_model.env.envs[0].spec.max_episode_steps == runner.env.envs[0].spec.max_episode_steps == 200
 
 
@@ -201,8 +235,9 @@ def test_benchmark_runner_needs_neither_optuna_nor_rl_zoo(tmp_path):
         print("ok")
     """)
     env = {**os.environ, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-    result = subprocess.run([sys.executable, "-c", script], cwd=ROOT, env=env, capture_output=True, text=True,
-                            timeout=300)
+    result = subprocess.run(
+        [sys.executable, "-c", script], cwd=ROOT, env=env, capture_output=True, text=True, timeout=300
+    )
     assert result.returncode == 0, result.stderr[-3000:]
     assert result.stdout.strip().endswith("ok")
     assert (tmp_path / "tiny" / "Pendulum-v1" / "td3__seed0.csv").is_file()
@@ -210,7 +245,8 @@ def test_benchmark_runner_needs_neither_optuna_nor_rl_zoo(tmp_path):
 
 def test_the_builder_makes_the_runs_model():
     entry = load_entry("td3", "Pendulum-v1")
-    model, callbacks = build_model(TD3, {**entry, "buffer_size": 100, "policy_kwargs": {"net_arch": [8]}},
-                                   make_train_env("Pendulum-v1"), seed=3)
+    model, callbacks = build_model(
+        TD3, {**entry, "buffer_size": 100, "policy_kwargs": {"net_arch": [8]}}, make_train_env("Pendulum-v1"), seed=3
+    )
     assert model.seed == 3 and model.buffer_size == 100 and model.policy_kwargs == {"net_arch": [8]}
     assert isinstance(callbacks[0], NoiseDecayCallback) and np.allclose(model.action_noise._initial_sigma, 5.0)

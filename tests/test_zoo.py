@@ -140,8 +140,13 @@ def test_paper_protocol_defaults():
     parsed, _ = parser.parse_known_args(argv)
     assert parsed.eval_freq == 100 and parsed.eval_episodes == 100  # the user's value wins, the rest is the paper's
     one_thread = ["--num-threads", "1"]
-    assert zoo.train_argv(["--algo", "td3", "--env", "HalfCheetah-v4"]) == [*one_thread, "--algo", "td3", "--env",
-                                                                           "HalfCheetah-v4"]
+    assert zoo.train_argv(["--algo", "td3", "--env", "HalfCheetah-v4"]) == [
+        *one_thread,
+        "--algo",
+        "td3",
+        "--env",
+        "HalfCheetah-v4",
+    ]
     assert "--eval-freq" not in zoo.train_argv(["--algo", "td3", "--env", "Pendulum-v1", "--conf-file", "zoo"])
     assert "--eval-episodes" not in zoo.train_argv(["--algo", "ad3", "--env", "Pendulum-v1", "-optimize"])
     assert zoo.enjoy_argv(["--algo", "ad3"], threads=False)[:2] == ["--folder", "logs"]
@@ -324,8 +329,9 @@ def test_run_size_of_table_1_budgets(tmp_path):
     assert (size.evaluations, size.eval_episode_steps) == (1600, 100)
     assert "800,000 iterations of 200 virtual agents" in size.describe()
     # a duration from rates: 30,000 x 1 ms + 800,000 x 2 ms training, 16.6 M x 0.1 ms evaluation at most
-    ad3_size = zoo.run_size(AD3("MlpPolicy", "Pendulum-v1", learning_starts=30_000, buffer_size=1), 830_000, 500,
-                            100, 100)
+    ad3_size = zoo.run_size(
+        AD3("MlpPolicy", "Pendulum-v1", learning_starts=30_000, buffer_size=1), 830_000, 500, 100, 100
+    )
     assert zoo.Rates(1e-3, 2e-3, 1e-4).estimate(ad3_size) == pytest.approx((30.0 + 1600.0, 1660.0))
     description = zoo.Rates(1e-3, 2e-3, 1e-4).describe(ad3_size)
     assert description.startswith("about 55 min: training 27 min, evaluation at most 28 min")
@@ -338,8 +344,11 @@ def test_run_size_of_a_resumed_run_counts_what_is_left():
     size = zoo.run_size(model, 250, 100, 1, 100, done_timesteps=50)
     assert (size.timesteps, size.warmup_steps, size.update_steps, size.updates) == (250, 50, 200, 200)
     assert size.evaluations == 3 and size.done_timesteps == 50
-    assert size.describe().startswith("resumed at timestep 50 of 300 (0 updates done); the remaining 250 timesteps = "
-                                      "50 steps filling the replay memory")
+    assert size.describe().startswith(
+        "resumed at timestep 50 of 300 (0 updates done); the remaining 250 timesteps = "
+        "50 steps filling the replay memory"
+    )
+
     class VirtualAgents(VirtualAgentsMixin):  # what run_size reads of UAD3, UDDPG, UTD3
         n_samples = 100
 
@@ -371,9 +380,12 @@ def test_size_and_estimate_print_before_the_first_update(tmp_path, capsys, monke
     exp.learn(model)
     (out,) = printed_before_learning
     assert "Run size: 830,000 timesteps" in out
-    estimate = re.search(r"Estimated duration: about ([\d.]+) (s|min|h|days): training .*, evaluation at most .* "
-                         r"\(([\d.]+) ms per step with an update, (\d+) us per evaluation step\), on this machine "
-                         r"with 1 torch thread\(s\), from a timed probe", out)
+    estimate = re.search(
+        r"Estimated duration: about ([\d.]+) (s|min|h|days): training .*, evaluation at most .* "
+        r"\(([\d.]+) ms per step with an update, (\d+) us per evaluation step\), on this machine "
+        r"with 1 torch thread\(s\), from a timed probe",
+        out,
+    )
     assert estimate, out
     assert 0.05 < float(estimate.group(3)) < 1000 and 1 <= int(estimate.group(4)) < 100_000
     assert th.equal(th.get_rng_state(), rng[0]) and (np.random.get_state()[1] == rng[1]).all()
@@ -383,8 +395,18 @@ def test_size_and_estimate_print_before_the_first_update(tmp_path, capsys, monke
 
 def test_a_seeded_run_is_the_same_with_and_without_the_probe(tmp_path, capsys):
     def final_actor(probe: bool, folder: str):
-        exp = manager(tmp_path / folder, "td3", "Pendulum-v1", n_timesteps=400, hyperparams={
-            "learning_starts": 100, "buffer_size": 2000, "batch_size": 32, "policy_kwargs": "dict(net_arch=[16])"})
+        exp = manager(
+            tmp_path / folder,
+            "td3",
+            "Pendulum-v1",
+            n_timesteps=400,
+            hyperparams={
+                "learning_starts": 100,
+                "buffer_size": 2000,
+                "batch_size": 32,
+                "policy_kwargs": "dict(net_arch=[16])",
+            },
+        )
         exp.estimate_duration, exp.probe_seconds, exp.short_run_updates = probe, 0.1, 100
         model, _ = exp.setup_experiment()
         exp.learn(model)  # 300 updates: more than a short run here, so it is probed
@@ -402,15 +424,27 @@ def test_the_estimate_never_stops_a_run(tmp_path, capsys, monkeypatch):
         raise RuntimeError("no probe today")
 
     monkeypatch.setattr(zoo.sizing, "probe_rates", broken)
-    exp = manager(tmp_path / "td3", "td3", "Pendulum-v1", n_timesteps=150, hyperparams={
-        "learning_starts": 100, "buffer_size": 200, "batch_size": 8, "policy_kwargs": "dict(net_arch=[4])"})
+    exp = manager(
+        tmp_path / "td3",
+        "td3",
+        "Pendulum-v1",
+        n_timesteps=150,
+        hyperparams={
+            "learning_starts": 100,
+            "buffer_size": 200,
+            "batch_size": 8,
+            "policy_kwargs": "dict(net_arch=[4])",
+        },
+    )
     exp.estimate_duration, exp.short_run_updates = True, 10
     model, _ = exp.setup_experiment()
     exp.learn(model)
     assert model._n_updates == 50
     assert "no duration estimate, the probe failed (RuntimeError: no probe today)" in capsys.readouterr().err
-    run_zoo(f"train --algo ppo --env Pendulum-v1 -n 64 -params n_steps:32 batch_size:32 n_envs:1 --eval-freq -1 "
-            f"-f {tmp_path}")
+    run_zoo(
+        f"train --algo ppo --env Pendulum-v1 -n 64 -params n_steps:32 batch_size:32 n_envs:1 --eval-freq -1 "
+        f"-f {tmp_path}"
+    )
     assert "Run size" not in capsys.readouterr().out
     assert (tmp_path / "ppo" / "Pendulum-v1_1" / "Pendulum-v1.zip").is_file()
 
@@ -422,8 +456,10 @@ def test_refuses_a_run_without_updates(tmp_path, capsys):
         run_zoo(f"train --algo utd3 --env AD3/Maze1-v1 -n 100 --eval-freq -1 -f {tmp_path}")
     assert not (tmp_path / "ad3").exists() or not list((tmp_path / "ad3").glob("*/*.zip"))
     # asked for explicitly: it runs, with a warning
-    run_zoo(f"train --algo td3 --env Pendulum-v1 -n 50 -params buffer_size:100 --eval-freq -1 -f {tmp_path} "
-            "--allow-no-updates")
+    run_zoo(
+        f"train --algo td3 --env Pendulum-v1 -n 50 -params buffer_size:100 --eval-freq -1 -f {tmp_path} "
+        "--allow-no-updates"
+    )
     assert "running anyway (--allow-no-updates)" in capsys.readouterr().err
     assert ALGOS["td3"].load(tmp_path / "td3" / "Pendulum-v1_1" / "Pendulum-v1.zip")._n_updates == 0
     assert zoo.ZooExperimentManager.allow_no_updates is False  # for this run only
@@ -431,20 +467,27 @@ def test_refuses_a_run_without_updates(tmp_path, capsys):
 
 def test_a_discrete_action_space_is_named(tmp_path):
     for algo in ("ad3", "td3", "uad3"):
-        with pytest.raises(SystemExit, match=rf"{algo} needs a continuous \(Box\) action space; CartPole-v1 has "
-                                             r"Discrete\(2\)$"):
+        with pytest.raises(
+            SystemExit,
+            match=rf"{algo} needs a continuous \(Box\) action space; CartPole-v1 has "
+            r"Discrete\(2\)$",
+        ):
             run_zoo(f"train --algo {algo} --env CartPole-v1 -n 1000 --eval-freq -1 -f {tmp_path}")
     assert not (tmp_path / "ad3").exists()
 
 
 def test_a_run_failing_before_training_leaves_no_run_folder(tmp_path, capsys):
-    """A typo in -params fails in the constructor: no empty run folder, so enjoy still finds the last run."""
+    """A run that fails in the constructor (here a policy_kwargs key TD3's policy lacks) leaves no empty run
+    folder, so enjoy still finds the last run; a typo in a -params key is named before anything is made."""
     common = f"--algo td3 --env Pendulum-v1 -n 50 --eval-freq -1 -f {tmp_path} --allow-no-updates"
     run_zoo(f"train {common} -params buffer_size:100 policy_kwargs:dict(net_arch=[4])")
-    with pytest.raises(TypeError, match="learning_rat"):
-        run_zoo(f"train {common} -params buffer_size:100 learning_rat:0.001")
+    with pytest.raises(TypeError, match="net_arc"):
+        run_zoo(f"train {common} -params buffer_size:100 policy_kwargs:dict(net_arc=[4])")
     assert sorted(path.name for path in (tmp_path / "td3").iterdir()) == ["Pendulum-v1_1"]
     assert "Pendulum-v1_2 is removed" in capsys.readouterr().err
+    with pytest.raises(SystemExit, match=r"has no hyperparameter 'learning_rat' \(did you mean 'learning_rate'\?\)"):
+        run_zoo(f"train {common} -params buffer_size:100 learning_rat:0.001")
+    assert sorted(path.name for path in (tmp_path / "td3").iterdir()) == ["Pendulum-v1_1"]
     run_zoo(f"enjoy --algo td3 --env Pendulum-v1 -f {tmp_path} --no-render -n 100")
     assert "Episode Reward" in capsys.readouterr().out
 
@@ -526,8 +569,10 @@ def test_train_ad3_from_our_yaml(ad3_run):
     ) in out
     assert out.index("Run size") < out.index("Eval num_timesteps=300")
     # the noise, once, in the file's units
-    noise = ("Exploration noise: decaying-normal, std 10 in action units, actions in [-2, 2]; std x 0.9995 per update, "
-             "floor 0.2\n")
+    noise = (
+        "Exploration noise: decaying-normal, std 10 in action units, actions in [-2, 2]; std x 0.9995 per update, "
+        "floor 0.2\n"
+    )
     assert out.count(noise) == 1
     assert "DecayingNormalActionNoise(" not in out and "Applying" not in out
     run = ad3_run / "ad3" / "Pendulum-v1_1"
@@ -648,6 +693,8 @@ def test_optimize_two_jobs_journal_and_reload(tmp_path, capsys):
     assert all(np.isfinite(trial.value) for trial in complete)  # evaluated, not RL-Zoo's -inf
     best = study.best_trial
     assert f"Best trial number: {best.number}" in out
+    # the hint evaluates as the trials were: once in the run, here 1,600 / n_samples iterations in
+    assert f"--eval-freq {1600 // best.params['n_samples']} --eval-episodes 2 --storage" in out
     # the study's size first; the file's noise said to be the file's; each trial's own noise
     assert "Study: 4 trials, 2 at a time; each trial (the file's settings, trials sample their own): 1,600 " in out
     assert "Exploration noise of the file: decaying-normal, std 10 in action units" in out
@@ -674,6 +721,7 @@ def test_optimize_in_memory_two_jobs(tmp_path, capsys):
     )
     out = capsys.readouterr().out
     assert "Number of finished trials:  2" in out and "Best trial number:" in out
+    assert "The study was in memory and ends here. To train with its best trial, run it with a storage" in out
     assert "Value:  -inf" not in out
 
 
@@ -694,8 +742,18 @@ def test_optimize_hint_trains_what_was_tuned(tmp_path, capsys):
     assert Path(executable[0]).is_file(), hint
     assert Path(executable[0]).name == "sb3-ad3-zoo" or executable[1:] == ["-m", "sb3_ad3.zoo"], hint
     line = shlex.join(args)
-    for part in ("--algo td3", "--env Pendulum-v1", "-n 40", "-params buffer_size:100 learning_starts:20",
-                 "--env-kwargs max_episode_steps:30", f"--storage {storage}", "--study-name hint", "--trial-id 0"):
+    # the trials' evaluations (-n / --n-evaluations steps apart, --eval-episodes each), not Table 1's protocol
+    for part in (
+        "--algo td3",
+        "--env Pendulum-v1",
+        "-n 40",
+        "-params buffer_size:100 learning_starts:20",
+        "--env-kwargs max_episode_steps:30",
+        f"--storage {storage}",
+        "--study-name hint",
+        "--trial-id 0",
+        "--eval-freq 40 --eval-episodes 1",
+    ):
         assert part in line, (part, hint)
     for study_only in ("gamma:0.5", "-optimize", "--n-trials", "--no-optim-plots"):
         assert study_only not in args, (study_only, hint)
@@ -706,6 +764,8 @@ def test_optimize_hint_trains_what_was_tuned(tmp_path, capsys):
     with open(model_path.parent / "Pendulum-v1" / "args.yml") as file:
         run_args = dict(yaml.load(file, Loader=yaml.UnsafeLoader))
     assert run_args["n_timesteps"] == 40 and run_args["env_kwargs"] == {"max_episode_steps": 30}
+    assert run_args["eval_freq"] == 40 and run_args["eval_episodes"] == 1
+    assert "(it evaluates as the trials were: 1 x 1 episodes;" in out
     assert model.buffer_size == 100 and model.learning_starts == 20
     assert math.isclose(model.gamma, 1 - best.params["one_minus_gamma"])  # the trial's, not -params'
 

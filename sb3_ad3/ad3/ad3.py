@@ -241,14 +241,21 @@ class AD3(OffPolicyAlgorithm):
         self._create_aliases()
         self._update_dtype = (self.precision, resolve_dtype(self.precision, self.device))
         self._networks = [
-            self.actor, self.actor_target, self.critic, self.critic_target, self.weight, self.weight_target
+            self.actor,
+            self.actor_target,
+            self.critic,
+            self.critic_target,
+            self.weight,
+            self.weight_target,
         ]
         self.weight_lr_schedule = FloatSchedule(self.weight_learning_rate)
         update_learning_rate(self.weight.optimizer, self.weight_lr_schedule(1.0))
         # Running mean and running var (batch norm), copied to the targets as in SB3's TD3
-        self.batch_norm_stats = get_parameters_by_name(self.actor, ["running_"]) + get_parameters_by_name(
-            self.critic, ["running_"]
-        ) + get_parameters_by_name(self.weight, ["running_"])
+        self.batch_norm_stats = (
+            get_parameters_by_name(self.actor, ["running_"])
+            + get_parameters_by_name(self.critic, ["running_"])
+            + get_parameters_by_name(self.weight, ["running_"])
+        )
         self.batch_norm_stats_target = (
             get_parameters_by_name(self.actor_target, ["running_"])
             + get_parameters_by_name(self.critic_target, ["running_"])
@@ -553,4 +560,3 @@ def _check_finite(new_obs: np.ndarray | dict[str, np.ndarray], reward: np.ndarra
             raise ValueError(f"The environment returned a non-finite observation (NaN or inf): {value}")
     if not np.isfinite(reward).all():
         raise ValueError(f"The environment returned a non-finite reward (NaN or inf): {reward}")
-

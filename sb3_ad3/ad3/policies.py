@@ -204,12 +204,16 @@ class FusedContinuousCritic(LowPrecisionModule, ContinuousCritic):
             if layers[-1][1] is not None:
                 return None
             structures.append(layers)
-        shapes = {tuple((linear.in_features, linear.out_features, type(act)) for linear, act in layers)
-                  for layers in structures}
+        shapes = {
+            tuple((linear.in_features, linear.out_features, type(act)) for linear, act in layers)
+            for layers in structures
+        }
         if len(shapes) != 1:
             return None
-        return [([layers[depth][0] for layers in structures], structures[0][depth][1])
-                for depth in range(len(structures[0]))]
+        return [
+            ([layers[depth][0] for layers in structures], structures[0][depth][1])
+            for depth in range(len(structures[0]))
+        ]
 
     def q_values(self, qvalue_input: th.Tensor) -> th.Tensor:
         """All critics on the same (features, action) rows: shape (n_critics, batch, 1)."""

@@ -315,7 +315,11 @@ def measure_overestimation(
         result["lambda_mean"] = float(estimates["lambda"].mean())
     if truth:
         true = monte_carlo_returns(
-            model, batched, batched.states_from_observations(obs), rng, horizon_tol=horizon_tol,
+            model,
+            batched,
+            batched.states_from_observations(obs),
+            rng,
+            horizon_tol=horizon_tol,
             max_horizon=max_horizon,
         )
         result["true_return"] = float(true.mean())
@@ -418,9 +422,7 @@ class OverestimationCallback(EveryUpdates):
             raise ValueError(f"truth_every must be a positive multiple of eval_freq ({eval_freq}), got {truth_every}")
         self.truth_every = truth_every
         self._target = eval_env_or_model
-        self.batched: BatchedModel | None = (
-            eval_env_or_model if isinstance(eval_env_or_model, BatchedModel) else None
-        )
+        self.batched: BatchedModel | None = eval_env_or_model if isinstance(eval_env_or_model, BatchedModel) else None
         self.n_states = int(n_states)
         self.source = source
         self.horizon_tol = horizon_tol
@@ -448,7 +450,13 @@ class OverestimationCallback(EveryUpdates):
         the estimates alone."""
         assert self.batched is not None
         return measure_overestimation(
-            self.model, self.batched, self.n_states, self.rng, self.source, self.horizon_tol, self.max_horizon,
+            self.model,
+            self.batched,
+            self.n_states,
+            self.rng,
+            self.source,
+            self.horizon_tol,
+            self.max_horizon,
             truth=truth,
         )
 
@@ -503,8 +511,11 @@ class ParallelEvalCallback(EveryUpdates):
 
     def state_dict(self) -> dict[str, Any]:
         """Schedule, history, and each test env's generator (unseeded evaluations continue its stream)."""
-        return {**super().state_dict(), "history": copy.deepcopy(self.history),
-                "eval_env": vec_env_random_state(self.vec_env)}
+        return {
+            **super().state_dict(),
+            "history": copy.deepcopy(self.history),
+            "eval_env": vec_env_random_state(self.vec_env),
+        }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         set_vec_env_random_state(self.vec_env, state["eval_env"])
@@ -513,8 +524,9 @@ class ParallelEvalCallback(EveryUpdates):
 
     def _evaluate(self, updates: int) -> None:
         seed = None if self.seed is None else self.seed + len(self.history)
-        result = evaluate_parallel(self.model, self.vec_env, seed=seed, info_keys=self.info_keys,
-                                   record_observations=self.record_observations)
+        result = evaluate_parallel(
+            self.model, self.vec_env, seed=seed, info_keys=self.info_keys, record_observations=self.record_observations
+        )
         self.last_observations = result.get("observations")
         self.logger.record("eval/mean_reward", result["return_mean"])
         self.logger.record("eval/std_reward", result["return_std"])

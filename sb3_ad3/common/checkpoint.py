@@ -147,8 +147,14 @@ def _set_model_rng_states(model: BaseAlgorithm, states: Mapping[str, Any]) -> No
 
 
 #: what SB3's EvalCallback (RL-Zoo's evaluation) carries from one evaluation to the next
-_EVAL_CALLBACK_STATE = ("evaluations_results", "evaluations_timesteps", "evaluations_length",
-                        "evaluations_successes", "best_mean_reward", "last_mean_reward")
+_EVAL_CALLBACK_STATE = (
+    "evaluations_results",
+    "evaluations_timesteps",
+    "evaluations_length",
+    "evaluations_successes",
+    "best_mean_reward",
+    "last_mean_reward",
+)
 
 
 def vec_env_random_state(vec_env: Any) -> dict[str, Any] | None:
@@ -158,11 +164,13 @@ def vec_env_random_state(vec_env: Any) -> dict[str, Any] | None:
     envs = getattr(inner, "envs", None)
     if envs is None:
         return None
-    return copy.deepcopy({
-        "generators": [env.unwrapped.np_random for env in envs],  # gymnasium's public generator of each env
-        "seeds": getattr(inner, "_seeds", None),
-        "options": getattr(inner, "_options", None),
-    })
+    return copy.deepcopy(
+        {
+            "generators": [env.unwrapped.np_random for env in envs],  # gymnasium's public generator of each env
+            "seeds": getattr(inner, "_seeds", None),
+            "options": getattr(inner, "_options", None),
+        }
+    )
 
 
 def set_vec_env_random_state(vec_env: Any, state: dict[str, Any] | None) -> None:
@@ -375,9 +383,7 @@ def _read(path: Path) -> dict[str, bytes]:
     except CheckpointError:
         raise
     except (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError) as error:
-        raise CorruptCheckpointError(
-            f"{path} is truncated or corrupt ({type(error).__name__}: {error})"
-        ) from error
+        raise CorruptCheckpointError(f"{path} is truncated or corrupt ({type(error).__name__}: {error})") from error
     expected = manifest.get("sha256", {})
     if set(expected) != set(members):
         raise CorruptCheckpointError(f"{path}: members {sorted(members)} differ from its manifest's {sorted(expected)}")
@@ -387,8 +393,9 @@ def _read(path: Path) -> dict[str, bytes]:
     return members
 
 
-def _load_one(path: Path, env: Any, device: str | th.device, custom_objects: dict[str, Any] | None
-              ) -> tuple[BaseAlgorithm, Checkpoint]:
+def _load_one(
+    path: Path, env: Any, device: str | th.device, custom_objects: dict[str, Any] | None
+) -> tuple[BaseAlgorithm, Checkpoint]:
     members = _read(path)
     try:
         state = pickle.loads(members["state.pkl"])
@@ -601,6 +608,10 @@ def resume(
         resume_from=checkpoint,
         name_prefix=match["prefix"] if match else "checkpoint",
     )
-    model.learn(checkpoint.remaining_timesteps, callback=CallbackList([*callbacks, keeper]),
-                reset_num_timesteps=False, **learn_kwargs)
+    model.learn(
+        checkpoint.remaining_timesteps,
+        callback=CallbackList([*callbacks, keeper]),
+        reset_num_timesteps=False,
+        **learn_kwargs,
+    )
     return model

@@ -19,14 +19,23 @@ import numpy as np
 import stable_baselines3
 from stable_baselines3.common.type_aliases import Schedule
 
-__all__ = ["UnsupportedActionSpaceError", "check_hyperparameters", "check_saved_by", "continuous_actions_only",
-           "warn_user"]
+__all__ = [
+    "UnsupportedActionSpaceError",
+    "check_hyperparameters",
+    "check_saved_by",
+    "continuous_actions_only",
+    "warn_user",
+]
 
 #: folders of the library code a warning should not point at: this package, its environments (installed as
 #: ``sb3_ad3.envs`` from their own folder) and Stable-Baselines3
 _LIBRARY_FOLDERS = tuple(
-    str(folder) + "/" for folder in (Path(__file__).resolve().parents[1], Path(__file__).resolve().parents[2] / "envs",
-                                     Path(stable_baselines3.__file__).resolve().parent)
+    str(folder) + "/"
+    for folder in (
+        Path(__file__).resolve().parents[1],
+        Path(__file__).resolve().parents[2] / "envs",
+        Path(stable_baselines3.__file__).resolve().parent,
+    )
 )
 
 

@@ -167,5 +167,7 @@ def _warn_no_fused_adam(reason: str) -> None:
     if _warned_no_fused_adam:
         return
     _warned_no_fused_adam = True
-    warn_user(f"FastAdam: {reason}; running as torch.optim.Adam with torch's default implementation "
-              f"(the same algorithm, slower on small networks; torch {th.__version__})")
+    warn_user(
+        f"FastAdam: {reason}; running as torch.optim.Adam with torch's default implementation "
+        f"(the same algorithm, slower on small networks; torch {th.__version__})"
+    )

@@ -40,16 +40,24 @@ _CHECKED = ("tau", "gamma", "weight_learning_rate", "policy_delay", "target_poli
 
 def check_n_samples(n_samples: Any) -> None:
     if isinstance(n_samples, bool) or not (isinstance(n_samples, (int, np.integer)) and n_samples >= 1):
-        raise ValueError(f"n_samples (Table 1 'Sample', the number of virtual agents) must be an integer >= 1, "
-                         f"got {n_samples!r}")
+        raise ValueError(
+            f"n_samples (Table 1 'Sample', the number of virtual agents) must be an integer >= 1, got {n_samples!r}"
+        )
 
 
 class VirtualAgentBatch(BaseBuffer):
     """Holds the N transitions of the current iteration where the host algorithm expects its
     replay buffer. ``sample`` hands them out once: one update per sampled batch (Algorithm 2)."""
 
-    def __init__(self, buffer_size: int, observation_space: spaces.Space, action_space: spaces.Space,
-                 device: th.device | str = "auto", n_envs: int = 1, **_: Any):
+    def __init__(
+        self,
+        buffer_size: int,
+        observation_space: spaces.Space,
+        action_space: spaces.Space,
+        device: th.device | str = "auto",
+        n_envs: int = 1,
+        **_: Any,
+    ):
         super().__init__(buffer_size, observation_space, action_space, device=device, n_envs=n_envs)
         self.batch: ReplayBufferSamples | None = None
         self.consumed = True
@@ -120,9 +128,11 @@ class VirtualAgentsMixin:
         check_hyperparameters(learning_rate=learning_rate, **{k: host_kwargs[k] for k in _CHECKED if k in host_kwargs})
         if isinstance(learning_rate, (int, float)) and learning_rate >= 1:
             # n_samples used to be the third positional parameter; the slot is TD3's learning_rate now
-            warn_user(f"learning_rate={learning_rate!r} is the third positional parameter, as in TD3; if it was meant "
-                      f"as the number of virtual agents, pass it by keyword: {type(self).__name__}(policy, env, "
-                      f"n_samples={learning_rate!r})")
+            warn_user(
+                f"learning_rate={learning_rate!r} is the third positional parameter, as in TD3; if it was meant "
+                f"as the number of virtual agents, pass it by keyword: {type(self).__name__}(policy, env, "
+                f"n_samples={learning_rate!r})"
+            )
         with continuous_actions_only(type(self).__name__):
             super().__init__(  # type: ignore[call-arg]
                 policy,

@@ -42,8 +42,16 @@ NOISE_TYPES = ("decaying-normal", "normal", "ornstein-uhlenbeck")
 NOISE_UNITS = ("scaled", "action")
 NOISE_KEYS = ("noise_type", "noise_std", "noise_std_units", "noise_decay", "noise_min_std")
 #: keys of an entry that describe the run (its length, its env), not the model
-RUN_KEYS = ("n_timesteps", "env_kwargs", "n_envs", "normalize", "env_wrapper", "vec_env_wrapper", "frame_stack",
-            "monitor_kwargs")
+RUN_KEYS = (
+    "n_timesteps",
+    "env_kwargs",
+    "n_envs",
+    "normalize",
+    "env_wrapper",
+    "vec_env_wrapper",
+    "frame_stack",
+    "monitor_kwargs",
+)
 
 
 def is_unbiased(algorithm: type | object) -> bool:
@@ -84,10 +92,18 @@ def load_entry(algo: str, env_id: str) -> dict[str, Any]:
 # --- policy_kwargs as text ----------------------------------------------------------------------------
 
 #: modules whose classes a kwargs text may name (activation functions, optimizers)
-_CLASS_MODULES: dict[str, Any] = {"nn": th.nn, "th.nn": th.nn, "torch.nn": th.nn, "th.optim": th.optim,
-                                  "torch.optim": th.optim, "optim": th.optim}
-_ALLOWED = ("dict(...) with keyword arguments, {...}, [...], (...), numbers, strings, True, False, None, "
-            "and classes of torch.nn / torch.optim (nn.ReLU, th.optim.Adam)")
+_CLASS_MODULES: dict[str, Any] = {
+    "nn": th.nn,
+    "th.nn": th.nn,
+    "torch.nn": th.nn,
+    "th.optim": th.optim,
+    "torch.optim": th.optim,
+    "optim": th.optim,
+}
+_ALLOWED = (
+    "dict(...) with keyword arguments, {...}, [...], (...), numbers, strings, True, False, None, "
+    "and classes of torch.nn / torch.optim (nn.ReLU, th.optim.Adam)"
+)
 
 
 def _dotted(node: ast.expr) -> str | None:

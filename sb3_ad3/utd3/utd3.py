@@ -6,11 +6,12 @@ from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, Schedule
 
+from sb3_ad3.common.precision import AutocastTrainMixin, Precision
 from sb3_ad3.common.virtual_agents import VirtualAgentsMixin
 from sb3_ad3.utd3.policies import CnnPolicy, MlpPolicy, MultiInputPolicy, TD3Policy
 
 
-class UTD3(VirtualAgentsMixin, TD3):
+class UTD3(AutocastTrainMixin, VirtualAgentsMixin, TD3):
     """
     Unbiased TD3 (UTD3): SB3's TD3 update (clipped double-Q target, delayed actor and target
     updates, target policy smoothing) on IID virtual agents instead of a replay buffer
@@ -44,6 +45,8 @@ class UTD3(VirtualAgentsMixin, TD3):
     :param policy_delay: the actor and the targets are updated every ``policy_delay`` iterations (TD3: 2)
     :param target_policy_noise: std of the Gaussian noise added to the target action (TD3: 0.2)
     :param target_noise_clip: limit of that noise's absolute value (TD3: 0.5)
+    :param precision: ``"fp32"`` (default) or ``"bf16"``: TD3's update under ``torch.autocast`` in bf16, as
+        UDDPG's (``sb3_ad3.common.precision.AutocastTrainMixin``); no native bf16 warns once and runs fp32
     :param stats_window_size: Window size for the rollout logging
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
     :param policy_kwargs: additional arguments to be passed to the policy on creation
@@ -80,6 +83,7 @@ class UTD3(VirtualAgentsMixin, TD3):
         seed: int | None = None,
         device: th.device | str = "auto",
         _init_setup_model: bool = True,
+        precision: Precision = "fp32",
     ):
         # TD3's positional slots keep TD3's meaning: after the learning rate comes TD3's buffer_size, which the
         # virtual agents do not have, so everything else is keyword-only
@@ -87,6 +91,7 @@ class UTD3(VirtualAgentsMixin, TD3):
             policy,
             env,
             learning_rate,
+            precision=precision,
             n_samples=n_samples,
             tau=tau,
             gamma=gamma,

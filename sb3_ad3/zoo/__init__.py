@@ -19,11 +19,13 @@ has; this package registers our algorithms, samplers and hyperparameter files, a
 - Before training, ``train`` prints the run's size (timesteps, updates, evaluations and episodes, episode
   lengths) and an estimate of its duration on this machine from a timed probe of a few seconds.
 - ``train`` refuses a run that would do no gradient update (``-n`` at most ``learning_starts``, or less than
-  one iteration of the virtual agents); ``--allow-no-updates`` runs it anyway. A run that fails before
-  training (e.g. a typo in ``-params``) leaves no run folder behind.
+  one iteration of the virtual agents); ``--allow-no-updates`` runs it anyway. A ``-params`` key the
+  algorithm does not take is named first, with the closest one. A run that fails before training (while
+  the model is built, or at the start of ``learn``, e.g. ``-tb`` without tensorboard) leaves no run folder
+  behind.
 - Checkpoints: ``--checkpoint-every N`` (updates), ``--resume-checkpoint PATH`` continues a run exactly
-  (docs/checkpoints.md). Ctrl-C stops at the end of the iteration with a checkpoint, saves the model,
-  prints the command that resumes the run and exits with status 130.
+  (https://sb3-ad3.readthedocs.io/en/latest/checkpoints.html). Ctrl-C stops at the end of the iteration
+  with a checkpoint, saves the model, prints the command that resumes the run and exits with status 130.
 - Default hyperparameters: ``hyperparams/<algo>.yml`` of this package (installed as
   ``sb3_ad3/hyperparams/``) for ad3, uad3, uddpg, utd3, and for td3/ddpg when the env is one of the
   paper's tasks (else RL-Zoo's own files). An explicit ``--conf-file`` wins; ``--conf-file paper`` and
@@ -43,7 +45,7 @@ has; this package registers our algorithms, samplers and hyperparameter files, a
   reloads; ``--trial-id 0`` loads trial 0 (RL-Zoo skips a falsy id); ``-optimize`` evaluates
   UAD3/UDDPG/UTD3 ``--n-evaluations`` times (their callbacks run once per iteration, not per timestep).
 
-See docs/zoo.md.
+The guide, with tuning studies and checkpoints: https://sb3-ad3.readthedocs.io/en/latest/zoo.html
 """
 
 from __future__ import annotations
@@ -91,11 +93,37 @@ _WITH_RL_ZOO = {
 }
 
 __all__ = [
-    "ALLOW_NO_UPDATES", "BASELINE_ALGOS", "CHECKPOINT_EVERY", "DEFAULT_NUM_THREADS", "HYPERPARAMS_DIR", "NOISE_UNITS",
-    "OUR_NOISE_KEYS", "PAPER_ALGOS", "PAPER_ENV_IDS", "PAPER_EVAL_EPISODES", "PAPER_EVAL_FREQ", "RESUME_CHECKPOINT",
-    "NoUpdatesError", "Rates", "RunSize", "ZooError", "checkpoint_options", "decaying_noise",
-    "describe_episodes", "describe_noise", "enjoy_argv", "hyperparams_path", "inference_loading", "main",
-    "probe_rates", "register", "resolve_config", "run_size", "sizing", "train_argv", "uses_paper_protocol",
+    "ALLOW_NO_UPDATES",
+    "BASELINE_ALGOS",
+    "CHECKPOINT_EVERY",
+    "DEFAULT_NUM_THREADS",
+    "HYPERPARAMS_DIR",
+    "NOISE_UNITS",
+    "OUR_NOISE_KEYS",
+    "PAPER_ALGOS",
+    "PAPER_ENV_IDS",
+    "PAPER_EVAL_EPISODES",
+    "PAPER_EVAL_FREQ",
+    "RESUME_CHECKPOINT",
+    "NoUpdatesError",
+    "Rates",
+    "RunSize",
+    "ZooError",
+    "checkpoint_options",
+    "decaying_noise",
+    "describe_episodes",
+    "describe_noise",
+    "enjoy_argv",
+    "hyperparams_path",
+    "inference_loading",
+    "main",
+    "probe_rates",
+    "register",
+    "resolve_config",
+    "run_size",
+    "sizing",
+    "train_argv",
+    "uses_paper_protocol",
     *_WITH_RL_ZOO,
 ]
 

@@ -37,8 +37,6 @@ class RunInterrupted(Exception):
         self.checkpoint = checkpoint
 
 
-
-
 class RunRecord:
     """Tracked in the run's checkpoints: the options that decide the run's callbacks, and the best model
     of its evaluations so far (``best_model.zip``), which a resumed run puts into its own folder."""
@@ -69,6 +67,7 @@ def check_resume(checkpoint: Checkpoint, n_timesteps: int, options: Mapping[str,
         saved = record["options"]
         names = [name for name in {**saved, **options} if saved.get(name) != options.get(name)]
         if names:
+
             def listed(values: Mapping[str, Any]) -> str:
                 return ", ".join(f"{name} {values.get(name, 'unset')}" for name in names)
 
@@ -150,8 +149,12 @@ def stop_at_next_iteration(keeper: ZooCheckpoints) -> Iterator[None]:
     def request_stop(signum: int, frame: Any) -> None:
         keeper.stop_requested = True
         signal.signal(signal.SIGINT, signal.default_int_handler)
-        print("\nCtrl-C: stopping at the end of this iteration, with a checkpoint to resume from "
-              "(Ctrl-C again to stop now, without one)", file=sys.stderr, flush=True)
+        print(
+            "\nCtrl-C: stopping at the end of this iteration, with a checkpoint to resume from "
+            "(Ctrl-C again to stop now, without one)",
+            file=sys.stderr,
+            flush=True,
+        )
 
     previous = signal.signal(signal.SIGINT, request_stop)
     try:

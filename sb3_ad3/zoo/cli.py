@@ -19,6 +19,8 @@ from sb3_ad3.zoo.config import (
     PAPER_EVAL_EPISODES,
     PAPER_EVAL_FREQ,
     ZooError,
+    docs_page,
+    plain_text,
     train_command,
     uses_paper_protocol,
     warn,
@@ -111,11 +113,12 @@ sb3-ad3-zoo train, on top of RL-Zoo's options above:
                         -1 keeps torch's default
   {ALLOW_NO_UPDATES}    run even if -n is at most learning_starts (the model would never be updated)
   --checkpoint-every N  checkpoint the run every N updates into <run folder>/checkpoints/
-  --resume-checkpoint PATH  continue the run of a checkpoint (file or folder) exactly (docs/checkpoints.md)
+  --resume-checkpoint PATH  continue the run of a checkpoint (file or folder) exactly
   Ctrl-C                stops at the end of the iteration with a checkpoint, saves the model, prints the
                         command that resumes the run, and exits with status 130 (a second Ctrl-C: at once)
   defaults on the paper's tasks: --eval-freq {PAPER_EVAL_FREQ} --eval-episodes {PAPER_EVAL_EPISODES}, eval episodes
-  of at most Runout steps; before training it prints the run's size and an estimated duration (docs/zoo.md)"""
+  of at most Runout steps; before training it prints the run's size and an estimated duration
+  guides: {docs_page("zoo")}, {docs_page("checkpoints")}"""
 _ENJOY_HELP = f"""
 sb3-ad3-zoo enjoy / record_video, on top of RL-Zoo's options above: --folder logs, {DEFAULT_NUM_THREADS} torch thread
   (enjoy: --num-threads N), episodes of at most Runout steps on the paper's tasks (--env-kwargs max_episode_steps:N)"""
@@ -125,8 +128,14 @@ def main(argv: Sequence[str] | None = None) -> None:
     """``sb3-ad3-zoo COMMAND [RL-Zoo options]`` (``python -m sb3_ad3.zoo`` is the same)."""
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] in ("-h", "--help"):
-        print(sys.modules[__package__].__doc__)  # the package's docstring: its manual
+        print(plain_text(sys.modules[__package__].__doc__ or ""))  # the package's docstring: its manual
         print(f"Commands: {', '.join(_COMMANDS)}; each takes RL-Zoo's options (COMMAND --help).")
+        print("sb3-ad3-zoo --version: the version of sb3-ad3.")
+        return
+    if argv[0] in ("-V", "--version"):
+        from sb3_ad3 import __version__
+
+        print(f"sb3-ad3-zoo {__version__}")
         return
     command, rest = argv[0], argv[1:]
     if command not in _COMMANDS:
@@ -180,8 +189,10 @@ def _train(prog: str, argv: list[str]) -> None:
 def resume_hint(argv: Sequence[str], every: int, checkpoint: Path | None) -> str:
     """What to say after Ctrl-C: the command that resumes the run from ``checkpoint``."""
     if checkpoint is None:
-        return ("Interrupted. The run has no checkpoint to resume from (only off-policy algorithms write them): "
-                "start it again to train it")
+        return (
+            "Interrupted. The run has no checkpoint to resume from (only off-policy algorithms write them): "
+            "start it again to train it"
+        )
     args = [*argv, *([CHECKPOINT_EVERY, str(every)] if every else []), RESUME_CHECKPOINT, str(checkpoint)]
     return f"Interrupted. Resume the run from its checkpoint {checkpoint} with:\n  {train_command(args)}"
 
@@ -211,4 +222,5 @@ def _disable_broken_rliable() -> None:
     except Exception as error:  # a broken install, not a missing one
         warn(f"rliable fails to import ({type(error).__name__}: {error}); plotting without rliable's plots")
         for name in ("rliable", "rliable.library", "rliable.metrics", "rliable.plot_utils"):
-            sys.modules[name] = None  # type: ignore[assignment]  (imports of it now raise ImportError)
+            # None in sys.modules: an import of it raises ImportError (typeshed types the values as modules)
+            sys.modules[name] = None  # type: ignore[assignment]

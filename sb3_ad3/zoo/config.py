@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import inspect
+import re
 import shlex
 import sys
 import sysconfig
@@ -14,13 +15,26 @@ import numpy as np
 from gymnasium import spaces
 
 from sb3_ad3 import AD3, UAD3, UDDPG, UTD3, DecayingNormalActionNoise
+from sb3_ad3.__main__ import DOCS_URL
 from sb3_ad3.common.yaml_entry import HYPERPARAMS_DIR, NOISE_UNITS, decaying_noise, hyperparams_path
 from sb3_ad3.envs import EVAL_MAX_EPISODE_STEPS
 
 __all__ = [
-    "BASELINE_ALGOS", "HYPERPARAMS_DIR", "NOISE_UNITS", "OUR_NOISE_KEYS", "PAPER_ALGOS", "PAPER_ENV_IDS",
-    "PAPER_EVAL_EPISODES", "PAPER_EVAL_FREQ", "NoUpdatesError", "ZooError", "decaying_noise", "describe_noise",
-    "hyperparams_path", "resolve_config", "uses_paper_protocol",
+    "BASELINE_ALGOS",
+    "HYPERPARAMS_DIR",
+    "NOISE_UNITS",
+    "OUR_NOISE_KEYS",
+    "PAPER_ALGOS",
+    "PAPER_ENV_IDS",
+    "PAPER_EVAL_EPISODES",
+    "PAPER_EVAL_FREQ",
+    "NoUpdatesError",
+    "ZooError",
+    "decaying_noise",
+    "describe_noise",
+    "hyperparams_path",
+    "resolve_config",
+    "uses_paper_protocol",
 ]
 
 #: our algorithms, under the names RL-Zoo's ``--algo`` takes
@@ -34,6 +48,26 @@ PAPER_EVAL_FREQ = 500
 PAPER_EVAL_EPISODES = 100
 # Our noise keys, beside RL-Zoo's noise_type and noise_std
 OUR_NOISE_KEYS = ("noise_std_units", "noise_decay", "noise_min_std")
+
+
+def docs_page(name: str) -> str:
+    """The address of the published guide ``docs/<name>.md``."""
+    return f"{DOCS_URL}en/latest/{name}.html"
+
+
+def plain_text(text: str) -> str:
+    """reStructuredText markup of a docstring as plain text for a terminal: ``code`` as code,
+    :role:`target` as target (:role:`~a.b.c` as c, :role:`title <target>` as title)."""
+
+    def role(match: re.Match[str]) -> str:
+        target = match.group(1)
+        titled = re.fullmatch(r"(.+?)\s*<[^>]+>", target)
+        if titled:
+            return titled.group(1)
+        return target.rsplit(".", 1)[-1] if target.startswith("~") else target
+
+    text = re.sub(r":[a-z]+(?::[a-z]+)?:`([^`]+)`", role, text)
+    return re.sub(r"``(.+?)``", r"\1", text, flags=re.DOTALL)
 
 
 class ZooError(ValueError):

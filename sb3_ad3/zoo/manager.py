@@ -6,9 +6,10 @@ Importing this module imports RL-Zoo (the optional ``zoo`` extra); :func:`sb3_ad
 from __future__ import annotations
 
 import contextlib
+import difflib
 import inspect
 import shutil
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -20,7 +21,7 @@ from stable_baselines3.common.callbacks import EvalCallback
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from sb3_ad3.common.checkpoint import Checkpoint, load_checkpoint
-from sb3_ad3.common.yaml_entry import NOISE_KEYS, is_unbiased, model_kwargs
+from sb3_ad3.common.yaml_entry import NOISE_KEYS, RUN_KEYS, is_unbiased, model_kwargs
 from sb3_ad3.envs import EVAL_MAX_EPISODE_STEPS
 from sb3_ad3.zoo import sizing
 from sb3_ad3.zoo.checkpointing import (
@@ -55,6 +56,33 @@ class UnsupportedEnvError(ZooError):
     """An env whose action space the algorithm cannot act in."""
 
 
+class UnknownHyperparameterError(ZooError):
+    """A ``-params`` key that neither the algorithm nor RL-Zoo's entry takes (a typo, most often)."""
+
+
+#: keys of an entry that RL-Zoo or sb3_ad3.common.yaml_entry read, not the algorithm's constructor
+_ENTRY_ONLY_KEYS = frozenset((*RUN_KEYS, *NOISE_KEYS, *_ENTRY_KEYS))
+
+
+def unknown_hyperparameters(algorithm: type, keys: Iterable[str]) -> str | None:
+    """What is wrong with ``keys`` (``-params``) for ``algorithm``: each key it does not take, with the
+    closest one it takes; None when every key is known (or the constructor takes any keyword)."""
+    parameters = inspect.signature(algorithm).parameters
+    if any(parameter.kind is inspect.Parameter.VAR_KEYWORD for parameter in parameters.values()):
+        return None
+    known = sorted({*parameters, *_ENTRY_ONLY_KEYS} - {"self", "env"})
+    problems = []
+    for key in keys:
+        if key in known:
+            continue
+        close = difflib.get_close_matches(key, known, n=1)
+        problems.append(f"{key!r}" + (f" (did you mean {close[0]!r}?)" if close else ""))
+    if not problems:
+        return None
+    shown = ", ".join(key for key in known if not key.startswith("_"))
+    return f"-params: {algorithm.__name__} has no hyperparameter {', '.join(problems)}. It takes: {shown}"
+
+
 class ZooExperimentManager(StudyMixin, ExperimentManager):
     """RL-Zoo's ``ExperimentManager`` with our defaults and preprocessing (see :mod:`sb3_ad3.zoo`)."""
 
@@ -84,12 +112,15 @@ class ZooExperimentManager(StudyMixin, ExperimentManager):
         # Evaluation episodes at most Runout steps, unless the user set the eval env's limit
         user_eval_kwargs = arguments["eval_env_kwargs"] or {}
         self._eval_max_episode_steps = (
-            EVAL_MAX_EPISODE_STEPS[env_id] if self.paper_protocol and "max_episode_steps" not in user_eval_kwargs
+            EVAL_MAX_EPISODE_STEPS[env_id]
+            if self.paper_protocol and "max_episode_steps" not in user_eval_kwargs
             else None
         )
         self._study: Any = None
         self._entry: dict[str, Any] = {}
         self._checkpoint: Checkpoint | None = None
+        self._made_folder = False  # whether setup_experiment made the run folder
+        self._user_params: dict[str, Any] = dict(arguments["hyperparams"] or {})  # -params, as given
         super().__init__(*bound.args[1:], **bound.kwargs)
         self._frequencies = (self.eval_freq, self.save_freq)  # as given (create_callbacks divides them by n_envs)
         # RL-Zoo loads a trial only when ``trial_id`` is truthy: load trial 0 here, with the same
@@ -102,14 +133,20 @@ class ZooExperimentManager(StudyMixin, ExperimentManager):
     @classmethod
     @contextlib.contextmanager
     def front_end_options(
-        cls, allow_no_updates: bool = False, checkpoint_every: int = 0, resume_checkpoint: str | None = None,
+        cls,
+        allow_no_updates: bool = False,
+        checkpoint_every: int = 0,
+        resume_checkpoint: str | None = None,
         command_argv: Sequence[str] | None = None,
     ) -> Iterator[None]:
         """The front end's own options of ``train``, and its arguments as typed (``command_argv``), for the
         runs made while the block is open."""
         saved = cls.allow_no_updates, cls.checkpoint_every, cls.resume_checkpoint, cls.command_argv
         cls.allow_no_updates, cls.checkpoint_every, cls.resume_checkpoint = (
-            allow_no_updates, checkpoint_every, resume_checkpoint)
+            allow_no_updates,
+            checkpoint_every,
+            resume_checkpoint,
+        )
         cls.command_argv = None if command_argv is None else list(command_argv)
         try:
             yield
@@ -119,6 +156,10 @@ class ZooExperimentManager(StudyMixin, ExperimentManager):
     # --- hyperparameters ------------------------------------------------------------------------------
 
     def read_hyperparameters(self) -> tuple[dict[str, Any], dict[str, Any]]:
+        # A typo in -params first: the checks below (and the constructor's TypeError) would hide it
+        unknown = unknown_hyperparameters(ALGOS[self.algo], self._user_params) if self.algo in ALGOS else None
+        if unknown is not None:
+            raise UnknownHyperparameterError(unknown)
         problem = self._unsupported_action_space()  # before RL-Zoo's "Hyperparameters not found" (or "default")
         if problem is not None:
             raise UnsupportedEnvError(problem)
@@ -189,12 +230,22 @@ class ZooExperimentManager(StudyMixin, ExperimentManager):
         self.callbacks[:0] = callbacks  # where RL-Zoo puts the entry's callbacks: before its own
         if noise["noise_type"] is not None:
             noise_type = noise["noise_type"].strip()
-            self._print_noise(describe_noise(noise_type, noise["noise_std"], noise["noise_std_units"] or "scaled",
-                                             env.action_space, noise["noise_decay"], noise["noise_min_std"]))
+            self._print_noise(
+                describe_noise(
+                    noise_type,
+                    noise["noise_std"],
+                    noise["noise_std_units"] or "scaled",
+                    env.action_space,
+                    noise["noise_decay"],
+                    noise["noise_min_std"],
+                )
+            )
             decays = self.algo in _SELF_DECAYING or "NoiseDecayCallback" in str(self.specified_callbacks)
             if noise_type == "decaying-normal" and not decays:
-                warn(f"{self.algo} does not decay a decaying-normal noise by itself: add "
-                     "'callback: sb3_ad3.NoiseDecayCallback' to its hyperparameters")
+                warn(
+                    f"{self.algo} does not decay a decaying-normal noise by itself: add "
+                    "'callback: sb3_ad3.NoiseDecayCallback' to its hyperparameters"
+                )
         return super()._preprocess_action_noise(kwargs, saved_hyperparams, env)  # n_actions, for the samplers
 
     def _print_noise(self, description: str) -> None:
@@ -213,25 +264,40 @@ class ZooExperimentManager(StudyMixin, ExperimentManager):
 
     def setup_experiment(self) -> Any:
         """RL-Zoo's, then with ``--resume-checkpoint`` the checkpoint's model in place of the fresh one. A
-        run that fails here (e.g. a typo in ``-params``) leaves no run folder behind."""
+        run that fails here (e.g. a ``policy_kwargs`` key the policy does not take) leaves no run folder
+        behind (nor one that fails at the start of :meth:`learn`)."""
         folder = Path(self.save_path)
         existed = folder.exists()
+        self._made_folder = False
         try:
             results = super().setup_experiment()
             if results is not None and self.resume_checkpoint is not None:
                 fresh, saved_hyperparams = results
-                fresh.get_env().close()
+                fresh_env = fresh.get_env()
+                if fresh_env is not None:
+                    fresh_env.close()
                 model, self._checkpoint = load_checkpoint(self.resume_checkpoint, device=self.device)
                 check_resume(self._checkpoint, self.n_timesteps, self.callback_options(), list(self._tracked()))
-                print(f"Continuing {self._checkpoint.path} at update {self._checkpoint.n_updates}: "
-                      f"{self._checkpoint.remaining_timesteps} of {self._checkpoint.total_timesteps} timesteps to go")
+                print(
+                    f"Continuing {self._checkpoint.path} at update {self._checkpoint.n_updates}: "
+                    f"{self._checkpoint.remaining_timesteps} of {self._checkpoint.total_timesteps} timesteps to go"
+                )
                 results = model, saved_hyperparams
         except BaseException:
-            if not existed and folder.exists():
-                shutil.rmtree(folder, ignore_errors=True)
-                warn(f"the run failed before training: its folder {folder} is removed")
+            if not existed:
+                self._made_folder = True
+                self._remove_run_folder()
             raise
+        self._made_folder = not existed and folder.exists()
         return results
+
+    def _remove_run_folder(self) -> None:
+        """After a failure before training: remove the run's folder (made by this run), so that ``enjoy``
+        finds the previous run."""
+        folder = Path(self.save_path)
+        if self._made_folder and folder.exists():
+            shutil.rmtree(folder, ignore_errors=True)
+            warn(f"the run failed before training: its folder {folder} is removed")
 
     def callback_options(self) -> dict[str, Any]:
         """The options that decide the run's callbacks; a resumed run must have the checkpoint's."""
@@ -250,22 +316,41 @@ class ZooExperimentManager(StudyMixin, ExperimentManager):
         track: dict[str, Any] = {f"callback{k}": callback for k, callback in enumerate(self.callbacks)}
         if self._checkpoint is None or RUN_RECORD in self._checkpoint.tracked:
             evaluates = any(isinstance(callback, EvalCallback) for callback in self.callbacks)
-            track[RUN_RECORD] = RunRecord(self.callback_options(),
-                                          Path(self.save_path) / "best_model.zip" if evaluates else None)
+            track[RUN_RECORD] = RunRecord(
+                self.callback_options(), Path(self.save_path) / "best_model.zip" if evaluates else None
+            )
         return track
 
     def learn(self, model: Any) -> None:
         """Train ``model`` for ``n_timesteps`` (a resumed run: to the checkpoint's total, its counters and
         schedules continued), checkpointing every ``checkpoint_every`` updates and at a Ctrl-C; after
-        a Ctrl-C the model is saved (as RL-Zoo does) and :class:`RunInterrupted` raised."""
+        a Ctrl-C the model is saved (as RL-Zoo does) and :class:`RunInterrupted` raised.
+
+        A failure before the first timestep (e.g. ``-tb`` without tensorboard installed) removes the run's
+        folder, as a failure in :meth:`setup_experiment` does, and is raised."""
+        timesteps = model.num_timesteps
+        try:
+            self._learn(model)
+        except RunInterrupted:
+            raise
+        except Exception:
+            if model.num_timesteps == timesteps:
+                self._remove_run_folder()
+            raise
+
+    def _learn(self, model: Any) -> None:
         if self.algo == "ars":  # RL-Zoo's own case (asynchronous evaluation); no checkpoints
             self.announce_run(model)
             super().learn(model)
             return
         checkpoint, keeper = self._checkpoint, None
         if self.checkpoint_every or checkpoint is not None or isinstance(model, OffPolicyAlgorithm):
-            keeper = ZooCheckpoints(Path(self.save_path) / "checkpoints", self.checkpoint_every or NEVER,
-                                    track=self._tracked(), resume_from=checkpoint)
+            keeper = ZooCheckpoints(
+                Path(self.save_path) / "checkpoints",
+                self.checkpoint_every or NEVER,
+                track=self._tracked(),
+                resume_from=checkpoint,
+            )
             self.callbacks.append(keeper)
         if checkpoint is not None:
             self.n_timesteps = checkpoint.remaining_timesteps

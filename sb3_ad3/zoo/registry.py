@@ -5,11 +5,14 @@ from __future__ import annotations
 
 import contextlib
 from collections.abc import Iterator
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from sb3_ad3.common.yaml_entry import is_unbiased
 from sb3_ad3.zoo.config import BASELINE_ALGOS, OUR_NOISE_KEYS, PAPER_ALGOS
 from sb3_ad3.zoo.samplers import CONVERTERS, SAMPLERS, print_line, trial_noise_line
+
+if TYPE_CHECKING:
+    from stable_baselines3.common.base_class import BaseAlgorithm
 
 
 def register() -> None:
@@ -63,7 +66,8 @@ def _trial_without_noise_has_no_noise(sample: Any) -> Any:
             hyperparams.setdefault("action_noise", None)
             noise_type = trial.params["noise_type"]
             description = (
-                "none" if noise_type is None
+                "none"
+                if noise_type is None
                 else f"{noise_type}, std {trial.params['noise_std']:.3g} in scaled units (a fraction of the half-range)"
             )
             print_line(trial_noise_line(trial, description))
@@ -78,7 +82,7 @@ class _InferenceLoader:
     """Stands in for an algorithm class in ``ALGOS`` while ``enjoy``/``record_video`` run: ``load``
     with a replay buffer of one transition (RL-Zoo does this only for the algorithms it lists)."""
 
-    def __init__(self, algo_class: type) -> None:
+    def __init__(self, algo_class: type[BaseAlgorithm]) -> None:
         self.algo_class = algo_class
 
     def load(self, path: Any, **kwargs: Any) -> Any:

@@ -145,8 +145,14 @@ def sample_utd3_params(trial: optuna.Trial, n_actions: int, n_envs: int, additio
 
 
 SAMPLERS = {
-    "ad3": sample_ad3_params, "uad3": sample_uad3_params, "uddpg": sample_uddpg_params, "utd3": sample_utd3_params,
+    "ad3": sample_ad3_params,
+    "uad3": sample_uad3_params,
+    "uddpg": sample_uddpg_params,
+    "utd3": sample_utd3_params,
 }
 CONVERTERS = {
-    "ad3": convert_ad3_params, "uad3": convert_uad3_params, "uddpg": convert_uddpg_params, "utd3": convert_utd3_params,
+    "ad3": convert_ad3_params,
+    "uad3": convert_uad3_params,
+    "uddpg": convert_uddpg_params,
+    "utd3": convert_utd3_params,
 }

@@ -9,7 +9,7 @@ import io
 import random
 import time
 from collections.abc import Iterator
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import torch as th
@@ -112,8 +112,17 @@ def run_size(
         n_samples = None
     evaluations = (done_calls + calls) // eval_freq - done_calls // eval_freq if eval_freq > 0 else 0
     return RunSize(
-        n_timesteps, warmup, update_steps, updates, evaluations, eval_episodes, eval_episode_steps,
-        train_episode_steps, n_samples, done, int(getattr(model, "_n_updates", 0)) if done else 0,
+        n_timesteps,
+        warmup,
+        update_steps,
+        updates,
+        evaluations,
+        eval_episodes,
+        eval_episode_steps,
+        train_episode_steps,
+        n_samples,
+        done,
+        int(getattr(model, "_n_updates", 0)) if done else 0,
     )
 
 
@@ -178,7 +187,8 @@ def probe_rates(model: Any, env: Any, eval_env: Any, seconds: float = 2.0) -> Ra
             counted += chunk
         update_step = (time.perf_counter() - start) / (counted // probe.n_samples if virtual else counted)
         start = time.perf_counter()
-        _, lengths = evaluate_policy(probe, eval_env, n_eval_episodes=1, return_episode_rewards=True)
+        episodes = evaluate_policy(probe, eval_env, n_eval_episodes=1, return_episode_rewards=True)
+        lengths = cast("tuple[list[float], list[int]]", episodes)[1]  # return_episode_rewards: the lists
         eval_step = (time.perf_counter() - start) / max(int(sum(lengths)), 1)
     return Rates(warmup_step, update_step, eval_step)
 
