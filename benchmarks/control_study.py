@@ -124,7 +124,11 @@ def control_scores(folder: Path, updates: dict[str, int]) -> pd.DataFrame:
                 flag_first_update=float(data["update"].to_numpy()[reached][0]) if reached.any() else np.nan,
             )
         for prefix, _ in VALUE_SETS:
-            estimate, truth = _final(data, f"{prefix}q_estimate"), _final(data, f"{prefix}q_true")
+            # the estimate at the evaluations that measured its truth (all of them, unless the preset has
+            # truth_every), so that both describe the same states
+            truth_column = f"{prefix}q_true"
+            measured = data[data[truth_column].notna()] if truth_column in data else data
+            estimate, truth = _final(measured, f"{prefix}q_estimate"), _final(measured, truth_column)
             row[f"{prefix}drift"] = _drift(data, f"{prefix}q_estimate")
             row[f"{prefix}error"] = abs(estimate - truth) / max(abs(truth), 1e-12)
         extra.append(row)

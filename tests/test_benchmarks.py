@@ -617,3 +617,52 @@ def test_transitions_per_run_count_what_each_kind_is_given():
     assert transitions_per_run(control, "td3", "Pendulum-v1") == ("env", 21_000)  # 1,000 before learning
     assert transitions_per_run(control, "uad3", "Pendulum-v1") == ("model", 200 * 20_000)
     assert transitions_per_run(PRESETS["cartpole"], "ad3", "AD3/CartPoleContinuous-v0") == ("env", 150_000)
+
+
+def test_cartpole_study_reads_the_same_runs_at_every_budget(tmp_path):
+    """UAD3 leads early and falls behind late, so "UAD3 and AD3 converge faster" (AUC up to the cut) is decided
+    differently at 10,000 and at 100,000 updates from the very same runs; the value estimates settle on their truth,
+    measured every 2,500 updates only; the control column is pending without control runs."""
+    from benchmarks import cartpole_study as study
+    from benchmarks import control_study as cs
+
+    updates = np.arange(500, 100_001, 500)
+    folder = tmp_path / "cartpole" / "AD3_CartPoleContinuous-v0"
+    for algorithm in ("ddpg", "td3", "ad3", "uad3", "uddpg"):
+        for seed in range(3):
+            if algorithm == "uad3":
+                returns = np.where(updates <= 20_000, 900.0, 100.0) + seed
+            else:
+                returns = 300.0 + 0 * updates + seed + (50 if algorithm == "ad3" else 0)
+            truth = np.where(updates % 2_500 == 0, 8.0, np.nan)
+            estimate = 8.0 + 2.0 * 0.9 ** (updates / 500) + 0.01 * seed
+            value = {
+                f"{p}{c}": v
+                for p in ("iid_", "visited_")
+                for c, v in (("q_estimate", estimate), ("q_true", truth), ("bias", estimate - truth))
+            }
+            _control_run(
+                folder,
+                algorithm,
+                cs.CARTPOLE,
+                seed,
+                updates,
+                eval_return_mean=returns,
+                bias=estimate - truth,
+                q_estimate=estimate,
+                q_true=truth,
+                bias_min=0.0,
+                info_average_velocity=0.5 + 0 * updates,
+                info_distance=1.0 + 0 * updates,
+                **value,
+            )
+    table, columns, scores = study.budget_table(tmp_path)
+    assert sorted(set(scores["cut"])) == list(study.CUTS) and (scores.groupby("cut").size() == 15).all()
+    faster = next(r for r in table if r["claim"] == "UAD3 and AD3 converge faster than DDPG and TD3")
+    assert faster["10k (Table 1's runs)"] == "reproduced"  # UAD3 at 900, AD3 50 above the baselines
+    assert faster["100k (Table 1's runs)"] == "contradicted"  # UAD3's AUC over 100k: 0.2 * 900 + 0.8 * 100 = 260
+    assert faster["30k (control: 1,000-transition start)"] == "pending"
+    settle = next(r for r in table if r["claim"].startswith("CartPole's value estimates converge"))
+    assert settle["100k (Table 1's runs)"] == "reproduced"
+    assert study.words_figure(table, tmp_path) == "cartpole_budgets.png"
+    assert (tmp_path / "cartpole_budgets.png").stat().st_size > 0
