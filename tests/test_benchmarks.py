@@ -664,5 +664,6 @@ def test_cartpole_study_reads_the_same_runs_at_every_budget(tmp_path):
     assert faster["30k (control: 1,000-transition start)"] == "pending"
     settle = next(r for r in table if r["claim"].startswith("CartPole's value estimates converge"))
     assert settle["100k (Table 1's runs)"] == "reproduced"
+    assert "30k (control: 1,000-transition start)" in columns  # the control grid's column, judged apart
     assert study.words_figure(table, tmp_path) == "cartpole_budgets.png"
     assert (tmp_path / "cartpole_budgets.png").stat().st_size > 0
