@@ -273,7 +273,8 @@ def test_bias_sets_table_compares_families_on_each_set():
     assert iid[5].startswith("+8.00 [") and iid[6].startswith("-6.00 [")  # 1 - (-7), |1| - |-7|
     assert iid[7] == "1.00 [1.00, 1.00] |"
     assert visited[6].startswith("-2.50 [")  # |-1.5| - |4|
-    assert cells[("IID model states", "all tasks above")][7] == "1.00 [1.00, 1.00] |"
+    # over both tasks, from seeded draws (their Monte-Carlo error beside the interval)
+    assert cells[("IID model states", "all tasks above")][7].startswith("1.00 [1.00, 1.00] (MC +/-")
     assert not any(line.startswith("| UDDPG") for line in lines)  # pairs that did not run have no rows
 
 
