@@ -24,7 +24,7 @@ from stable_baselines3.common.noise import NormalActionNoise
 from sb3_ad3 import AD3, __version__
 
 #: the published documentation (a wheel's user has no docs/ folder); ``sb3-ad3-zoo`` prints it too
-DOCS_URL = "https://sb3-ad3.readthedocs.io/"
+DOCS_URL = "https://github.com/sb3-ad3/sb3-ad3/blob/main/docs"
 
 # RL-Zoo's tuned TD3 settings for Pendulum-v1 (gamma 0.98, Gaussian noise 0.1, lr 1e-3), with
 # learning starting after 1,000 steps instead of 10,000 so that a short run shows learning, and

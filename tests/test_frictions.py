@@ -109,18 +109,18 @@ def test_zoo_help_is_plain_text_with_the_published_guide(capsys):
     run_zoo("--help")
     out = capsys.readouterr().out
     assert "``" not in out and not re.search(r":(class|mod|func):`", out), out
-    assert "docs/zoo.md" not in out and docs_page("zoo") in out
+    assert "See docs/zoo.md" not in out and docs_page("zoo") in out  # an address, not a path of a clone
     assert "--num-threads 1" in out and "sb3_ad3.common.yaml_entry" in out
     with pytest.raises(SystemExit):
         run_zoo("train --help")
     out = capsys.readouterr().out
-    assert "docs/" not in out.split("sb3-ad3-zoo train, on top of")[-1]
+    assert "docs/" not in out.replace(DOCS_URL, "").split("sb3-ad3-zoo train, on top of")[-1]
     assert docs_page("zoo") in out and docs_page("checkpoints") in out
 
 
 def test_published_guides_exist():
     """The addresses printed name pages built from docs/ (``docs/<name>.md``)."""
-    assert DOCS_URL == "https://sb3-ad3.readthedocs.io/"
+    assert DOCS_URL == "https://github.com/sb3-ad3/sb3-ad3/blob/main/docs"
     for name in ("zoo", "checkpoints"):
         assert docs_page(name).startswith(DOCS_URL) and (ROOT / "docs" / f"{name}.md").is_file()
 

@@ -24,7 +24,7 @@ has; this package registers our algorithms, samplers and hyperparameter files, a
   the model is built, or at the start of ``learn``, e.g. ``-tb`` without tensorboard) leaves no run folder
   behind.
 - Checkpoints: ``--checkpoint-every N`` (updates), ``--resume-checkpoint PATH`` continues a run exactly
-  (https://sb3-ad3.readthedocs.io/en/latest/checkpoints.html). Ctrl-C stops at the end of the iteration
+  (https://github.com/sb3-ad3/sb3-ad3/blob/main/docs/checkpoints.md). Ctrl-C stops at the end of the iteration
   with a checkpoint, saves the model, prints the command that resumes the run and exits with status 130.
 - Default hyperparameters: ``hyperparams/<algo>.yml`` of this package (installed as
   ``sb3_ad3/hyperparams/``) for ad3, uad3, uddpg, utd3, and for td3/ddpg when the env is one of the
@@ -45,7 +45,7 @@ has; this package registers our algorithms, samplers and hyperparameter files, a
   reloads; ``--trial-id 0`` loads trial 0 (RL-Zoo skips a falsy id); ``-optimize`` evaluates
   UAD3/UDDPG/UTD3 ``--n-evaluations`` times (their callbacks run once per iteration, not per timestep).
 
-The guide, with tuning studies and checkpoints: https://sb3-ad3.readthedocs.io/en/latest/zoo.html
+The guide, with tuning studies and checkpoints: https://github.com/sb3-ad3/sb3-ad3/blob/main/docs/zoo.md
 """
 
 from __future__ import annotations

@@ -51,8 +51,8 @@ OUR_NOISE_KEYS = ("noise_std_units", "noise_decay", "noise_min_std")
 
 
 def docs_page(name: str) -> str:
-    """The address of the published guide ``docs/<name>.md``."""
-    return f"{DOCS_URL}en/latest/{name}.html"
+    """The address of the guide ``docs/<name>.md`` in the project's repository."""
+    return f"{DOCS_URL}/{name}.md"
 
 
 def plain_text(text: str) -> str:
