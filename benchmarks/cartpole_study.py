@@ -33,7 +33,7 @@ if __package__ in (None, ""):
 
 from benchmarks import control_study, plots, verdicts
 from benchmarks.control_study import CARTPOLE, match_claim, settle_claim
-from benchmarks.presets import PRESETS
+from benchmarks.presets import PRESETS, TRAIN_NUM
 from benchmarks.verdicts import complete, markdown_table
 
 #: the budgets the runs are read at (updates)
@@ -123,6 +123,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     lines = [
         "# CartPole at Table 1's budget: Figs. 4 and 7(a) by budget",
         "",
+        f"At [400, 300], 3 seeds; the cuts are {', '.join(f'{c:,} ({c / TRAIN_NUM[CARTPOLE]:.0%})' for c in CUTS)} "
+        f"of Table 1's Train_num {TRAIN_NUM[CARTPOLE]:,}. "
         f"Runs reaching each cut (of 15): {', '.join(f'{c:,}: {n}' for c, n in runs.items())}. The cartpole "
         "preset's runs learn once the 50,000-transition memory is full; the control column's runs learn from "
         "1,000 transitions (the one setting the two 30,000-update columns differ in).",
