@@ -12,6 +12,9 @@ preset's verdicts at its 30,000 updates. The two 30,000-update columns differ in
 the control runs learn from 1,000 transitions, these from a full memory of 50,000 (so 49,000 more env steps of
 the initial exploration before the first update, and a memory that holds what the first 50,000 steps met).
 
+Beside the words, the divergence counts by budget of every algorithm, by the one measure of
+:mod:`benchmarks.budgets` (the RobotArm6 study's too).
+
 The paper's claims are about the curves of its 100,000 updates: the 100,000 column is the answer at Table 1's
 budget, the shorter cuts say how early each answer is already there.
 """
@@ -22,18 +25,14 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import pandas as pd
 
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from benchmarks import control_study, plots, verdicts
+from benchmarks import budgets, control_study, plots, verdicts
 from benchmarks.control_study import CARTPOLE, match_claim, settle_claim
-from benchmarks.presets import PRESETS, TRAIN_NUM
+from benchmarks.presets import PAPER_ALGORITHMS, PRESETS, TRAIN_NUM
 from benchmarks.verdicts import complete, markdown_table
 
 #: the budgets the runs are read at (updates)
@@ -43,14 +42,6 @@ VALUE_CLAIMS = (
     ("7(a)", "CartPole's value estimates converge (settle)", CARTPOLE, settle_claim),
     ("7(a)", "... to their Monte-Carlo truth (our reading of Lemma 1's converged value)", CARTPOLE, match_claim),
 )
-#: the words' order and colours in the figure
-WORDS = {
-    "reproduced": "tab:green",
-    "partly": "yellowgreen",
-    "not established": "lightgray",
-    "contradicted": "tab:red",
-    "pending": "white",
-}
 
 
 def rows_at(scores: pd.DataFrame, seeds: int) -> list[dict[str, str]]:
@@ -91,35 +82,14 @@ def budget_table(results: Path) -> tuple[list[dict[str, str]], dict[str, list[di
     return table, columns, pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
 
 
-def words_figure(table: list[dict[str, str]], out: Path, name: str = "cartpole_budgets.png") -> str | None:
-    """The words by budget: a row per claim, a column per budget, coloured by word."""
-    if not table:
-        return None
-    labels = [c for c in table[0] if c not in ("figure", "claim")]
-    fig, ax = plt.subplots(figsize=(2.2 * len(labels) + 4.5, 0.42 * len(table) + 1.4))
-    for i, row in enumerate(table):
-        for j, label in enumerate(labels):
-            word = row[label]
-            base = word.replace(" (provisional)", "")
-            ax.add_patch(plt.Rectangle((j, i), 1, 1, color=WORDS.get(base, "white"), ec="k", lw=0.5))
-            ax.text(j + 0.5, i + 0.5, word, ha="center", va="center", fontsize=7)
-    ax.set_xlim(0, len(labels))
-    ax.set_ylim(len(table), 0)
-    ax.set_xticks([j + 0.5 for j in range(len(labels))], labels, fontsize=8)
-    ax.set_yticks([i + 0.5 for i in range(len(table))], [f"{r['figure']} {r['claim']}" for r in table], fontsize=7)
-    ax.xaxis.tick_top()
-    ax.set_title("CartPole: the paper's Fig. 4 and 7(a) claims by budget (3 seeds, [400, 300])", fontsize=9, pad=24)
-    plots.save_figure(fig, out / name)
-    return name
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     results, out = verdicts.study_folders(__doc__, "cartpole", argv)
     table, columns, scores = budget_table(results)
     if not scores.empty:
         scores.to_csv(out / "cartpole_scores.csv", index=False)
     runs = {cut: int((scores["cut"] == cut).sum()) if not scores.empty else 0 for cut in CUTS}
-    figure = words_figure(table, out)
+    title = "CartPole: the paper's Fig. 4 and 7(a) claims by budget (3 seeds, [400, 300])"
+    figure = budgets.words_figure(table, out, "cartpole_budgets.png", title)
     lines = [
         "# CartPole at Table 1's budget: Figs. 4 and 7(a) by budget",
         "",
@@ -142,7 +112,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         lines += [f"Figure: `{figure}`.", ""]
     if plots.finished_runs(results / "cartpole"):
         frame = plots.load_results([results / "cartpole"])
-        made = [*plots.learning_curves(frame, out), control_study.value_figure(frame, out)]
+        lines += budgets.divergence_section(frame, CARTPOLE, CUTS, PAPER_ALGORITHMS)
+        curves = budgets.curves_figure(
+            frame, CARTPOLE, CUTS, out, "cartpole_curves.png", "CartPole (mean over seeds +/- 1 std), the cuts dotted"
+        )
+        made = [curves, *plots.learning_curves(frame, out), control_study.value_figure(frame, out)]
         lines += ["Learning curves and value estimates: " + ", ".join(f"`{f}`" for f in made if f) + ".", ""]
     (out / "budgets.md").write_text("\n".join(lines))
     print(f"wrote budgets.md in {out} ({len(scores)} run-cuts)")

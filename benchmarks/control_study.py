@@ -383,8 +383,8 @@ def value_figure(frame: pd.DataFrame, out: Path, name: str = "fig7c_pendulum.png
     fig, axes = plt.subplots(1, len(VALUE_SETS), figsize=(10.4, 3.8), sharey=True)
     for ax, (prefix, label) in zip(axes, VALUE_SETS, strict=True):
         for algorithm in plots._algorithms(data):
-            plots._band(ax, data, f"{prefix}q_estimate", algorithm)
-            plots._band(ax, data, f"{prefix}q_true", algorithm, linestyle="--", label="")
+            plots.band(ax, data, f"{prefix}q_estimate", algorithm)
+            plots.band(ax, data, f"{prefix}q_true", algorithm, linestyle="--", label="")
         ax.set_title(f"Pendulum-v1, {label}: estimate (solid), Monte-Carlo (dashed)", fontsize=9)
         ax.set_xlabel(f"update periods ({plots.PERIOD} updates)")
         ax.grid(alpha=0.3)
@@ -401,7 +401,7 @@ def flag_figure(frame: pd.DataFrame, out: Path, name: str = "mountaincar_flag.pn
         return None
     fig, ax = plt.subplots(figsize=(5.6, 3.6))
     for algorithm in plots._algorithms(data):
-        plots._band(ax, data, "eval_terminated", algorithm)
+        plots.band(ax, data, "eval_terminated", algorithm)
     ax.set_ylim(-0.05, 1.05)
     ax.set_title("MountainCarContinuous-v0: test episodes that reach the flag", fontsize=9)
     ax.set_xlabel(f"update periods ({plots.PERIOD} updates)")

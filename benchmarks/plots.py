@@ -48,7 +48,7 @@ from benchmarks.presets import PAPER_ALGORITHMS as PAPER
 
 PERIOD = 500  # the paper's update period
 LAST = 3  # evaluations averaged into a run's final score
-ORDER = ["ddpg", "td3", "td3-delay1", "ad3", "uad3", "uddpg", "utd3", "ad3-proof", "tqc"]
+ORDER = ["ddpg", "td3", "td3-delay1", "ad3", "ad3-fixed", "ad3-min", "uad3", "uddpg", "utd3", "ad3-proof", "tqc"]
 COLORS = {
     "ddpg": "tab:blue",
     "td3": "tab:orange",
@@ -58,6 +58,8 @@ COLORS = {
     "utd3": "tab:olive",
     "td3-delay1": "tab:pink",
     "ad3-proof": "tab:brown",
+    "ad3-fixed": "goldenrod",
+    "ad3-min": "tab:cyan",
     "tqc": "tab:gray",
 }
 LABELS = {
@@ -69,6 +71,8 @@ LABELS = {
     "utd3": "UTD3",
     "td3-delay1": "TD3 (policy delay 1)",
     "ad3-proof": "AD3 (proof sign)",
+    "ad3-fixed": "AD3 (lambda fixed at 0.5)",
+    "ad3-min": "AD3 (actor on min(Q1, Q2))",
     "tqc": "TQC (sb3-contrib)",
 }
 FIGURE_TASKS = {
@@ -137,7 +141,7 @@ def save_figure(fig, path: Path, dpi: int = 110, **kwargs) -> str:
     return Path(path).name
 
 
-def _band(
+def band(
     ax,
     frame: pd.DataFrame,
     column: str,
@@ -176,7 +180,7 @@ def _task_grid(
     for ax, task in zip(axes[0], tasks, strict=False):
         data = frame[frame["task"] == task]
         for algorithm in algorithms or _algorithms(data):
-            _band(ax, data, column, algorithm)
+            band(ax, data, column, algorithm)
         optimum = maze_optimal_return(task) if column == "eval_return_mean" else None
         if optimum is not None:
             ax.axhline(optimum, color="k", ls="--", lw=1.0, label=f"optimum ({optimum:.1f})")
@@ -215,7 +219,7 @@ def learning_curves(frame: pd.DataFrame, out: Path) -> list[str]:
         for ax, (column, label) in zip(axes, columns, strict=False):
             if column in data:
                 for algorithm in _algorithms(data):
-                    _band(ax, data, column, algorithm)
+                    band(ax, data, column, algorithm)
             ax.set_title(f"{task}: {label}", fontsize=10)
             ax.set_xlabel(f"update periods ({PERIOD} updates)")
             ax.grid(alpha=0.3)
@@ -232,8 +236,8 @@ def value_and_bias(frame: pd.DataFrame, out: Path) -> list[str]:
     for ax, task in zip(axes[0], tasks, strict=False):
         data = frame[frame["task"] == task]
         for algorithm in _algorithms(data):
-            _band(ax, data, "q_estimate", algorithm)
-            _band(ax, data, "q_true", algorithm, linestyle="--", label="")
+            band(ax, data, "q_estimate", algorithm)
+            band(ax, data, "q_true", algorithm, linestyle="--", label="")
         ax.set_title(f"{task}: value estimate (solid), true return (dashed)", fontsize=9)
         ax.set_xlabel(f"update periods ({PERIOD} updates)")
         ax.grid(alpha=0.3)
@@ -263,7 +267,7 @@ def value_and_bias(frame: pd.DataFrame, out: Path) -> list[str]:
                 ("bias_min", "min(Q1,Q2)", "tab:green"),
                 ("bias", "combined (lambda)", "tab:red"),
             ]:
-                _band(ax, data, column, algorithm, label=label, color=color)
+                band(ax, data, column, algorithm, label=label, color=color)
             ax.axhline(0, color="k", lw=0.6)
             ax.set_title(f"{LABELS.get(algorithm, algorithm)} on {task}", fontsize=9)
             ax.set_xlabel("update periods")
@@ -725,7 +729,7 @@ def sign_rule(frame: pd.DataFrame, out: Path) -> str | None:
     ]
     for ax, (column, label) in zip(axes, panels, strict=False):
         for algorithm in ("ad3", "ad3-proof"):
-            _band(ax, data, column, algorithm, label="AD3, text rule" if algorithm == "ad3" else "AD3, proof rule")
+            band(ax, data, column, algorithm, label="AD3, text rule" if algorithm == "ad3" else "AD3, proof rule")
         ax.set_title(f"{task}: {label}", fontsize=9)
         ax.set_xlabel("update periods")
         ax.grid(alpha=0.3)

@@ -22,13 +22,18 @@ Every run starts from the Table 1 entry of ``hyperparams/<algo>.yml`` for its ta
 - ``cartpole``: the ``paper`` preset's CartPole slice, Table 1 as given (100,000 updates, a full memory before
   learning, Max_EPS 500, Runout 1000, the YAMLs' networks), the five paper algorithms, 3 seeds; the one departure
   (ours) is the Monte-Carlo truth every 2,500 updates instead of at every evaluation.
+- ``arm6``: Fig. 3(c) five times longer: the five paper algorithms on ``AD3/RobotArm6-v1`` to 100,000 updates (12.5% of
+  Train_num), the arm preset's protocol otherwise; read at 20,000, 50,000 and 100,000 updates (``benchmarks.budgets``).
+- ``ablation``: is the adaptive weight worth its cost: AD3, its two ablations (``ad3-fixed``, ``ad3-min``) and TD3 on
+  Acrobot and RobotArm5-v1, the two tasks where AD3 beats TD3 at [400, 300]; the control and arm presets' settings.
 - ``tiny``: a smoke test (tests and trying the runner).
 
 Algorithm labels: ``ddpg``, ``td3`` (SB3's own, with ``NoiseDecayCallback`` from their YAML), ``ad3``,
 ``uad3``, ``uddpg``, ``utd3`` (TD3 on the virtual agents, not one of the paper's five), ``ad3-proof``
 (AD3 with ``sign_rule="proof"``), ``td3-delay1`` (TD3 with the actor and targets updated every update, as our AD3,
-UAD3 and UDDPG do, instead of TD3's own every second), ``tqc`` (sb3-contrib, an outside reference: Table 1's shared
-values from ``td3.yml``, TQC's own entropy-driven exploration).
+UAD3 and UDDPG do, instead of TD3's own every second), ``ad3-fixed`` (AD3 with lambda fixed at 0.5, the weight head not
+trained), ``ad3-min`` (AD3 with the actor on min(Q1, Q2), as TD3's, the weight head not trained), ``tqc``
+(sb3-contrib, an outside reference: Table 1's shared values from ``td3.yml``, TQC's own entropy-driven exploration).
 """
 
 from __future__ import annotations
@@ -52,6 +57,8 @@ ALGORITHMS: dict[str, tuple[str, str, dict[str, Any]]] = {
     "utd3": ("utd3", "sb3_ad3:UTD3", {}),
     "ad3-proof": ("ad3", "sb3_ad3:AD3", {"sign_rule": "proof"}),
     "td3-delay1": ("td3", "stable_baselines3:TD3", {"policy_delay": 1}),
+    "ad3-fixed": ("ad3", "sb3_ad3:AD3", {"actor_objective": "fixed", "fixed_weight": 0.5}),
+    "ad3-min": ("ad3", "sb3_ad3:AD3", {"actor_objective": "min"}),
     "tqc": ("td3", "sb3_contrib:TQC", {}),
 }
 #: the algorithms the paper compares (the aggregate statistics use these)
@@ -174,6 +181,12 @@ CARTPOLE_TRUTH_EVERY = 2_500
 #: the control tasks on which AD3 and UAD3 converged faster than TD3 (its policy delay of 2 the suspect)
 DELAY_TASKS = ("Pendulum-v1", "AD3/AcrobotContinuous-v0", "AD3/Maze1-v1")
 
+#: Fig. 3(c) at a longer horizon: 6 sections, the arm preset's protocol, 100,000 updates
+ARM6 = "AD3/RobotArm6-v1"
+ARM6_UPDATES = 100_000
+#: the ablation preset's tasks: where AD3 beats TD3 outside the interval at [400, 300] (control and arm grids)
+ABLATION_TASKS = ("AD3/AcrobotContinuous-v0", "AD3/RobotArm5-v1")
+
 #: the protocol of the presets shorter than Table 1's budget: the paper's evaluation every 500 updates with 100
 #: test episodes, 2,000 value states, learning from 1,000 transitions (Table 1 waits for a full memory)
 SHORT_PROTOCOL: dict[str, Any] = {"eval_freq": 500, "eval_episodes": 100, "n_states": 2_000, "learning_starts": 1_000}
@@ -274,6 +287,31 @@ PRESETS: dict[str, Preset] = {
         "10,000 states every 500 updates, the YAMLs' [400, 300]. One departure, ours: the Monte-Carlo truth of the "
         "value estimates (not in the paper) every 2,500 updates, not 500. Sized from a measured slice at about "
         "5.5-6.5 h with --jobs 2",
+    ),
+    "arm6": Preset(
+        name="arm6",
+        algorithms=PAPER_ALGORITHMS,
+        tasks=(ARM6,),
+        seeds=(0, 1, 2),
+        updates={ARM6: ARM6_UPDATES},
+        **SHORT_PROTOCOL,
+        net_arch=None,
+        description="Fig. 3(c) five times longer: RobotArm6-v1 to 100k updates (12.5% of Train_num), the arm preset's "
+        "protocol otherwise ([400, 300], learning from 1,000 transitions, 2,000 value states); read at 20k, 50k and "
+        "100k. Sized from the arm grid's RobotArm6 runs (8,963 s for the 15 runs of 20k, both cores busy): about "
+        "6.2 h with --jobs 2; checkpoint every 5,000 updates",
+    ),
+    "ablation": Preset(
+        name="ablation",
+        algorithms=("td3", "ad3", "ad3-fixed", "ad3-min"),
+        tasks=ABLATION_TASKS,
+        seeds=(0, 1, 2),
+        updates={task: WIDE_UPDATES for task in ABLATION_TASKS},
+        **SHORT_PROTOCOL,
+        net_arch=None,
+        description="AD3 against its ablations, lambda fixed at 0.5 (ad3-fixed) and the actor on min(Q1, Q2) "
+        "(ad3-min), and TD3, on Acrobot and RobotArm5-v1, the control and arm presets' settings ([400, 300], 20k "
+        "updates, learning from 1,000 transitions, 2,000 value states), all at one commit",
     ),
     "width": Preset(
         name="width",

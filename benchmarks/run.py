@@ -503,7 +503,7 @@ def execute(
 
 
 #: relative cost of a run per update (AD3's iteration does about twice TD3's work; TQC's quantile critics more)
-RUN_WEIGHT = {"tqc": 3.0, "ad3": 2.0, "ad3-proof": 2.0, "uad3": 2.0}
+RUN_WEIGHT = {"tqc": 3.0, "ad3": 2.0, "ad3-proof": 2.0, "uad3": 2.0, "ad3-fixed": 1.3, "ad3-min": 1.3}
 
 
 def execution_order(

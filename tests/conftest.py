@@ -95,12 +95,19 @@ def q_values(critic, obs, actions):
 
 
 def reference_step(
-    model: AD3, data: ReplayBufferSamples, sign_rule: str, target_noise: th.Tensor | None = None
+    model: AD3,
+    data: ReplayBufferSamples,
+    sign_rule: str,
+    target_noise: th.Tensor | None = None,
+    actor_objective: str = "adaptive",
+    fixed_weight: float = 0.5,
 ) -> dict[str, th.nn.Module]:
     """The paper's iteration, written out: returns the updated copies of all eight networks.
 
     ``target_noise``: TD3's target smoothing (not in the paper), the noise already scaled and clipped,
-    added to the target actor's actions of eqs. 3, 4 before they are clipped to [-1, 1]."""
+    added to the target actor's actions of eqs. 3, 4 before they are clipped to [-1, 1].
+    ``actor_objective``: the ablations of the weight (not in the paper): ``"fixed"``, eq. 6 with lambda' =
+    ``fixed_weight``; ``"min"``, the actor ascends min(Q1, Q2); in both, no step of the weight head (eqs. 7, 8)."""
     actor, actor_t = copy.deepcopy(model.actor), copy.deepcopy(model.actor_target)
     critic, critic_t = copy.deepcopy(model.critic), copy.deepcopy(model.critic_target)
     weight, weight_t = copy.deepcopy(model.weight), copy.deepcopy(model.weight_target)
@@ -137,9 +144,12 @@ def reference_step(
 
     # Eq. 6: the actor ascends the combined value with the target weight lambda'.
     with th.no_grad():
-        lam_t = lam(weight_t, s)
+        lam_t = lam(weight_t, s) if actor_objective == "adaptive" else th.full((s.shape[0], 1), fixed_weight)
     q1p, q2p = q_values(critic, s, actor.mu(s))
-    j_theta = ((1 - lam_t) * q1p + lam_t * q2p).mean()
+    if actor_objective == "min":
+        j_theta = th.min(q1p, q2p).mean()
+    else:
+        j_theta = ((1 - lam_t) * q1p + lam_t * q2p).mean()
     sgd_step(actor, j_theta, LR, ascend=True)
 
     # Eq. 8: sign from min(Q1, Q2) at the new policy against the old combined value.
@@ -151,10 +161,11 @@ def reference_step(
     else:
         sign = 1.0 if x >= 0 else -1.0
 
-    # Eq. 7: lambda minimises Sign * combined value at the new policy.
-    lam_now = lam(weight, s)
-    j_lambda = ((1 - lam_now) * q1n + lam_now * q2n).mean() * sign
-    sgd_step(weight, j_lambda, LR)
+    # Eq. 7: lambda minimises Sign * combined value at the new policy (the ablations learn no weight).
+    if actor_objective == "adaptive":
+        lam_now = lam(weight, s)
+        j_lambda = ((1 - lam_now) * q1n + lam_now * q2n).mean() * sign
+        sgd_step(weight, j_lambda, LR)
 
     # Eq. 10: soft updates of the four targets.
     with th.no_grad():

@@ -153,3 +153,86 @@ def test_sign_functions():
     x = th.tensor([-1.0, 0.0, 2.0])
     np.testing.assert_array_equal(ad3_module.sign_of(x, "text").numpy(), [1.0, -1.0, -1.0])
     np.testing.assert_array_equal(ad3_module.sign_of(x, "proof").numpy(), [-1.0, 1.0, 1.0])
+
+
+@pytest.mark.parametrize("actor_objective", ["fixed", "min"])
+def test_ablations_of_the_weight_match_their_equations(
+    actor_objective, make_model, make_batch, reference_step, assert_networks_equal
+):
+    """lambda' fixed (eq. 6 with a constant), or the actor on min(Q1, Q2): the same critic step (eqs. 3, 4) and
+    soft updates (eq. 10) as AD3, the actor's step its own, the weight head untouched."""
+    model = make_model("text")
+    model.actor_objective = actor_objective
+    data = make_batch(4)  # (in batch 3 lambda' is 0 everywhere, and min(Q1, Q2) picks Q1 everywhere: as AD3's)
+    expected = reference_step(model, data, "text", actor_objective=actor_objective)
+    before = copy.deepcopy(model.policy)
+    model.update(data)
+    assert_networks_equal(model, expected)
+    for p, q in zip(model.weight.parameters(), before.weight.parameters(), strict=True):
+        assert th.equal(p, q)  # eqs. 7, 8 skipped
+    # the one departure from AD3 is the actor's objective: after the same step the critics are AD3's, the actor is not
+    ad3 = make_model("text")
+    ad3.update(data)
+    for name in ("critic", "critic_target"):
+        for p, q in zip(getattr(model, name).parameters(), getattr(ad3, name).parameters(), strict=True):
+            assert th.equal(p, q), name
+    actors = zip(model.actor.parameters(), ad3.actor.parameters(), strict=True)
+    assert not all(th.allclose(p, q, atol=1e-5) for p, q in actors)
+
+
+def test_fixed_weight_is_the_constant_of_eq_6(make_model, make_batch, reference_step, assert_networks_equal):
+    """lambda' = 0 is the actor on Q1 alone, 1 on Q2 alone: the constant reaches the actor's step."""
+    data = make_batch()
+    results = []
+    for weight in (0.0, 1.0):
+        model = make_model("text")
+        model.actor_objective, model.fixed_weight = "fixed", weight
+        expected = reference_step(model, data, "text", actor_objective="fixed", fixed_weight=weight)
+        model.update(data)
+        assert_networks_equal(model, expected)
+        results.append([p.clone() for p in model.actor.parameters()])
+    assert not all(th.allclose(p, q) for p, q in zip(*results, strict=True))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        (dict(actor_objective="mean"), "actor_objective"),
+        (dict(actor_objective="fixed", fixed_weight=1.5), "fixed_weight"),
+        (dict(actor_objective="fixed", fixed_weight=float("nan")), "fixed_weight"),
+        (dict(fixed_weight=0.3), 'actor_objective="fixed"'),
+    ],
+)
+def test_ablation_options_are_checked(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        AD3("MlpPolicy", "Pendulum-v1", device="cpu", **kwargs)
+
+
+@pytest.mark.parametrize("actor_objective", ["fixed", "min"])
+def test_ablations_learn_save_and_load(actor_objective, tmp_path):
+    model = AD3(
+        "MlpPolicy",
+        "Pendulum-v1",
+        learning_starts=20,
+        batch_size=8,
+        policy_kwargs=dict(net_arch=[8]),
+        actor_objective=actor_objective,
+        seed=0,
+        device="cpu",
+    )
+    weight = [p.clone() for p in model.weight.parameters()]
+    model.learn(60)
+    assert all(th.equal(p, q) for p, q in zip(model.weight.parameters(), weight, strict=True))
+    assert "train/weight_loss" not in model.logger.name_to_value and "train/actor_loss" in model.logger.name_to_value
+    obs = th.zeros(4, 3)
+    estimates = model.value_estimates(obs, th.zeros(4, 1))
+    q1, q2 = model.critic(obs, th.zeros(4, 1))
+    if actor_objective == "min":
+        assert set(estimates) == {"estimate"}
+        th.testing.assert_close(estimates["estimate"], th.min(q1, q2).reshape(-1))
+    else:
+        th.testing.assert_close(estimates["estimate"], ((q1 + q2) / 2).reshape(-1))
+        assert th.all(estimates["lambda"] == 0.5)
+    model.save(tmp_path / "m.zip")
+    loaded = AD3.load(tmp_path / "m.zip", device="cpu")
+    assert loaded.actor_objective == actor_objective and loaded.fixed_weight == 0.5

@@ -11,7 +11,7 @@ import torch as th
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from benchmarks import plots, run
-from benchmarks.presets import PRESETS, run_settings
+from benchmarks.presets import PAPER_ALGORITHMS, PRESETS, run_settings
 
 th.set_num_threads(1)
 
@@ -387,6 +387,36 @@ def test_delay_preset_is_td3_at_delay_1_with_the_control_settings():
     assert type(model).__name__ == "TD3" and model.policy_delay == 1
 
 
+def test_ablation_preset_departs_from_ad3_in_the_actor_objective_only():
+    ablation = PRESETS["ablation"]
+    source = {"AD3/AcrobotContinuous-v0": PRESETS["control"], "AD3/RobotArm5-v1": PRESETS["arm"]}
+    assert set(ablation.tasks) == set(source) and len(ablation.grid()) == 24
+    for task, preset in source.items():
+        assert ablation.updates[task] == preset.updates[task]
+        for label in ("td3", "ad3"):  # rerun at the ablations' commit, with their own grids' settings
+            assert run_settings(ablation, label, task) == run_settings(preset, label, task)
+        own = run_settings(preset, "ad3", task)
+        fixed, minimum = run_settings(ablation, "ad3-fixed", task), run_settings(ablation, "ad3-min", task)
+        assert (fixed.pop("actor_objective"), fixed.pop("fixed_weight")) == ("fixed", 0.5)  # the one difference
+        assert minimum.pop("actor_objective") == "min"
+        assert fixed == own and minimum == own
+    settings = run_settings(ablation, "ad3-min", "AD3/AcrobotContinuous-v0")
+    model, _ = run.build_model("ad3-min", "AD3/AcrobotContinuous-v0", settings, seed=0)
+    assert type(model).__name__ == "AD3" and model.actor_objective == "min"
+
+
+def test_arm6_preset_is_the_arm_preset_five_times_longer():
+    arm6, arm = PRESETS["arm6"], PRESETS["arm"]
+    assert arm6.grid() == [(a, "AD3/RobotArm6-v1", seed) for a in PAPER_ALGORITHMS for seed in (0, 1, 2)]
+    assert arm6.updates["AD3/RobotArm6-v1"] == 5 * arm.updates["AD3/RobotArm6-v1"] == 100_000
+    for label in PAPER_ALGORITHMS:
+        long, short = run_settings(arm6, label, "AD3/RobotArm6-v1"), run_settings(arm, label, "AD3/RobotArm6-v1")
+        for key in ("n_timesteps", "updates"):
+            long.pop(key), short.pop(key)
+        assert long == short
+    assert (arm6.eval_freq, arm6.eval_episodes, arm6.n_states) == (arm.eval_freq, arm.eval_episodes, arm.n_states)
+
+
 def test_control_study_judges_faster_than_td3_against_td3_at_delay_1():
     """Hand-made scores: on Pendulum TD3 at delay 1 learns as fast as AD3 and UAD3 (so their lead over TD3 is the
     delay's), on Acrobot as slowly as TD3; Maze1 has no delay runs yet."""
@@ -666,5 +696,62 @@ def test_cartpole_study_reads_the_same_runs_at_every_budget(tmp_path):
     settle = next(r for r in table if r["claim"].startswith("CartPole's value estimates converge"))
     assert settle["100k (Table 1's runs)"] == "reproduced"
     assert "30k (control: 1,000-transition start)" in columns  # the control grid's column, judged apart
-    assert study.words_figure(table, tmp_path) == "cartpole_budgets.png"
+    from benchmarks import budgets
+
+    assert budgets.words_figure(table, tmp_path, "cartpole_budgets.png", "title") == "cartpole_budgets.png"
     assert (tmp_path / "cartpole_budgets.png").stat().st_size > 0
+
+
+def test_divergence_measure_is_the_drop_from_the_best_as_a_share_of_the_climb():
+    from benchmarks import budgets
+
+    assert plots.LAST == 3  # the final return below: the mean of the last three evaluations
+    held = budgets.run_divergence([0.0, 10.0, 9.0, 10.0, 9.5])
+    assert (held["best"], held["final"]) == (10.0, pytest.approx(9.5)) and not held["diverged"]
+    assert held["drop"] == pytest.approx(0.05)
+    fell = budgets.run_divergence([-100.0, -20.0, -40.0, -50.0, -60.0])
+    assert fell["drop"] == pytest.approx(30.0 / 80.0) and fell["diverged"]
+    edge = budgets.run_divergence([0.0, 8.0, 6.0, 6.0, 6.0])  # exactly a quarter of the climb: not diverged
+    assert edge["drop"] == pytest.approx(0.25) and not edge["diverged"]
+    flat = budgets.run_divergence([5.0, 5.0, 5.0])
+    assert np.isnan(flat["drop"]) and not flat["diverged"]
+    with pytest.raises(ValueError, match="no evaluation"):
+        budgets.run_divergence([])
+
+
+def test_arm6_study_reads_the_long_runs_at_every_budget(tmp_path):
+    """TD3 climbs to 50,000 updates and falls after: "TD3 diverges" is "not established at this budget" at 20,000
+    and 50,000, and reproduced at 100,000, where its runs count as diverged by the measure; the arm grid's column
+    is judged from its own folder (pending here)."""
+    from benchmarks import arm6_study as study
+    from benchmarks import budgets
+
+    updates = np.arange(500, 100_001, 500)
+    folder = tmp_path / "arm6" / "AD3_RobotArm6-v1"
+    levels = {"ddpg": -30.0, "ad3": 10.0, "uad3": 40.0, "uddpg": 0.0}
+    for algorithm in PAPER_ALGORITHMS:
+        for seed in range(3):
+            if algorithm == "td3":
+                returns = np.where(updates <= 50_000, -80.0 + updates / 500, 20.0 - (updates - 50_000) / 250) + seed
+            else:
+                returns = levels[algorithm] + 0 * updates + seed + np.where(updates <= 1_000, -60.0, 0.0)
+            _control_run(folder, algorithm, "AD3/RobotArm6-v1", seed, updates, eval_return_mean=returns)
+    table, columns, scores = study.budget_table(tmp_path)
+    assert sorted(set(scores["cut"])) == list(study.CUTS) and (scores.groupby("cut").size() == 15).all()
+    diverges = next(r for r in table if r["claim"] == "TD3 diverges")
+    assert diverges["20k (arm6 runs)"] == diverges["50k (arm6 runs)"] == "not established at this budget"
+    assert diverges["100k (arm6 runs)"] == "reproduced"
+    assert diverges[study.ARM_COLUMN] == "pending"
+    numbers = {r["claim"]: r["numbers"] for r in columns["100k (arm6 runs)"]}["TD3 diverges"]
+    assert "TD3's late slope -40.00" in numbers  # -1 per 250 updates: -40 per 10,000
+    best = next(r for r in table if r["claim"] == "UAD3 best")
+    assert best["100k (arm6 runs)"] == "reproduced"  # 40 above every other algorithm's level
+    above = next(r for r in table if r["claim"] == "AD3 above zero and above DDPG")
+    assert above["50k (arm6 runs)"] == "reproduced"
+    frame = plots.load_results([tmp_path / "arm6"])
+    divergence = budgets.divergence_rows(frame, "AD3/RobotArm6-v1", study.CUTS, PAPER_ALGORITHMS)
+    rows = {r["algorithm"]: r for r in divergence}
+    assert rows["TD3"]["100k"].startswith("3 of 3") and rows["TD3"]["50k"].startswith("0 of 3")
+    assert rows["AD3"]["100k"].startswith("0 of 3")
+    assert study.main(["--results", str(tmp_path), "--out", str(tmp_path / "out")]) == 0
+    assert "TD3 diverges" in (tmp_path / "out" / "budgets.md").read_text()

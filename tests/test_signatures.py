@@ -32,7 +32,13 @@ def test_positional_parameters_are_a_prefix_of_the_hosts(ours, host):
 
 def test_ad3_takes_all_of_td3s_positional_parameters_and_its_own_by_keyword():
     assert positional(AD3) == positional(TD3)
-    assert keyword_only(AD3) == ["weight_learning_rate", "sign_rule", "precision"]
+    assert keyword_only(AD3) == [
+        "weight_learning_rate",
+        "sign_rule",
+        "precision",
+        "actor_objective",
+        "fixed_weight",
+    ]
     # the unbiased algorithms: everything after the learning rate (TD3's next is buffer_size, which they lack)
     for cls in (UAD3, UTD3, UDDPG):
         assert positional(cls) == ["policy", "env", "learning_rate"]

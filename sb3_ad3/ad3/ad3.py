@@ -26,6 +26,8 @@ SelfAD3 = TypeVar("SelfAD3", bound="AD3")
 
 SignRule = Literal["text", "proof"]
 SIGN_RULES: tuple[str, ...] = ("text", "proof")
+ActorObjective = Literal["adaptive", "fixed", "min"]
+ACTOR_OBJECTIVES: tuple[str, ...] = ("adaptive", "fixed", "min")
 
 
 def sign_of(x: th.Tensor, rule: SignRule) -> th.Tensor:
@@ -40,6 +42,19 @@ def sign_of(x: th.Tensor, rule: SignRule) -> th.Tensor:
     if rule == "text":
         return 1.0 - 2.0 * non_negative
     return 2.0 * non_negative - 1.0
+
+
+def check_actor_objective(actor_objective: str, fixed_weight: float) -> None:
+    """Raise a ``ValueError`` naming an unknown ``actor_objective``, or a ``fixed_weight`` outside [0, 1] (or
+    given with an objective that does not read it)."""
+    if actor_objective not in ACTOR_OBJECTIVES:
+        raise ValueError(f"actor_objective must be one of {ACTOR_OBJECTIVES}, got {actor_objective!r}")
+    if not (isinstance(fixed_weight, (int, float)) and 0.0 <= fixed_weight <= 1.0):
+        raise ValueError(f"fixed_weight must lie in [0, 1], got {fixed_weight!r}")
+    if actor_objective != "fixed" and fixed_weight != 0.5:
+        raise ValueError(
+            f'fixed_weight={fixed_weight} is read only with actor_objective="fixed", not {actor_objective!r}'
+        )
 
 
 class AD3Stats(NamedTuple):
@@ -78,7 +93,8 @@ class AD3(OffPolicyAlgorithm):
     files ``hyperparams/ad3.yml``.
 
     The parameters are TD3's, in TD3's order (a positional argument means what it means to ``TD3``),
-    then AD3's own, keyword-only: ``weight_learning_rate``, ``sign_rule``, ``precision``.
+    then AD3's own, keyword-only: ``weight_learning_rate``, ``sign_rule``, ``precision``, and the two
+    ablations of the adaptive weight, ``actor_objective`` and ``fixed_weight``.
 
     :param policy: The policy model to use (MlpPolicy, CnnPolicy, MultiInputPolicy)
     :param env: The environment to learn from (if registered in Gym, can be str)
@@ -123,6 +139,13 @@ class AD3(OffPolicyAlgorithm):
         networks on CPUs with AMX (measured); on GPUs with bf16 it is expected to help too, but the CUDA path
         has not been run yet. A device without native bf16 warns once and runs fp32. Its effect on
         learning is measured in ``benchmarks/results/BF16.md``.
+    :param actor_objective: what the actor ascends (step 2). ``"adaptive"`` (default) is the paper's eq. 6,
+        the combined value with the learned target weight lambda'(s). The other two are ablations, not the
+        paper's algorithm: ``"fixed"``, eq. 6 with lambda' = ``fixed_weight`` everywhere; ``"min"``, TD3's
+        min(Q1, Q2). In both the weight head is not trained (steps 3 and 4 of the update, eqs. 7 and 8, are
+        skipped: nothing reads lambda), and everything else is AD3's: two critics against their own targets,
+        the actor every iteration, no target smoothing. See "Ablations of the weight" in ``docs/algorithms.md``.
+    :param fixed_weight: lambda of ``actor_objective="fixed"``, in [0, 1]; 0.5 ascends the mean of the critics
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
@@ -170,6 +193,8 @@ class AD3(OffPolicyAlgorithm):
         weight_learning_rate: float | Schedule | None = None,
         sign_rule: SignRule = "text",
         precision: Precision = "fp32",
+        actor_objective: ActorObjective = "adaptive",
+        fixed_weight: float = 0.5,
     ):
         check_hyperparameters(
             learning_rate=learning_rate,
@@ -186,6 +211,7 @@ class AD3(OffPolicyAlgorithm):
         if sign_rule not in SIGN_RULES:
             raise ValueError(f"sign_rule must be one of {SIGN_RULES}, got {sign_rule!r}")
         check_precision(precision)
+        check_actor_objective(actor_objective, fixed_weight)
         with continuous_actions_only(type(self).__name__):
             super().__init__(
                 policy,
@@ -219,6 +245,8 @@ class AD3(OffPolicyAlgorithm):
         self.target_noise_clip = target_noise_clip
         self.sign_rule = sign_rule
         self.precision = precision
+        self.actor_objective = actor_objective
+        self.fixed_weight = float(fixed_weight)
         #: the class that built the model, saved with it and checked when a file is loaded
         self.algorithm_name = type(self).__name__
 
@@ -293,7 +321,9 @@ class AD3(OffPolicyAlgorithm):
         (:func:`sb3_ad3.common.callbacks.q_estimates`): ``estimate``, the combined value the actor
         ascends, ``(1 - lambda(s)) Q1 + lambda(s) Q2`` (eq. 9) with the online weight head, and ``lambda``."""
         q1, q2 = self.critic(obs, actions)
-        weight = self.weight(obs)
+        if self.actor_objective == "min":  # the ablation's actor ascends TD3's min(Q1, Q2); lambda is unused
+            return {"estimate": th.min(q1, q2).reshape(-1)}
+        weight = self.weight(obs) if self.actor_objective == "adaptive" else th.full_like(q1, self.fixed_weight)
         return {"estimate": th.lerp(q1, q2, weight).reshape(-1), "lambda": weight.reshape(-1)}
 
     def _sample_batch(self, batch_size: int) -> ReplayBufferSamples:
@@ -340,7 +370,8 @@ class AD3(OffPolicyAlgorithm):
         obs, actions, next_obs = data.observations, data.actions, data.next_observations
         discounts = data.discounts if data.discounts is not None else self.gamma
 
-        if update_policy:
+        adaptive = self.actor_objective == "adaptive"
+        if update_policy and adaptive:
             # Step 0 (eqs. 8, 9): the old combined value, with the actor, critics and lambda of
             # iteration i-1. The actor and the weight head do not change before steps 2 and 4,
             # so their outputs here are kept (with their graphs) for those steps.
@@ -378,13 +409,22 @@ class AD3(OffPolicyAlgorithm):
 
         # Step 2 (eq. 6): the actor ascends the combined value with the TARGET weight lambda'.
         # The critics only pass gradients to their input actions here, not to their parameters.
+        # (The ablations: lambda' fixed, or TD3's min(Q1, Q2); see ``actor_objective``.)
+        if not adaptive:
+            pi_actions = self.actor(obs)
         with th.no_grad():
-            weight_target = self.weight_target(obs)
+            if adaptive:
+                weight_target = self.weight_target(obs)
+            else:
+                weight_target = th.full((obs.shape[0], 1), self.fixed_weight, device=obs.device)
         for param in self._critic_params:
             param.requires_grad_(False)
         try:
             q1_pi, q2_pi = self.critic(obs, pi_actions)
-            actor_loss = -th.lerp(q1_pi, q2_pi, weight_target).mean()
+            if self.actor_objective == "min":
+                actor_loss = -th.min(q1_pi, q2_pi).mean()
+            else:
+                actor_loss = -th.lerp(q1_pi, q2_pi, weight_target).mean()
             self.actor.optimizer.zero_grad(set_to_none=True)
             actor_loss.backward()
         finally:
@@ -394,17 +434,21 @@ class AD3(OffPolicyAlgorithm):
         if casts is not None:
             casts.forget(self.actor)
 
-        # Step 3 (eq. 8): the sign, from the pessimistic value of the new policy under the new
-        # critics (min over lambda of eq. 9 = min of the two critics) against the old combined value.
-        with th.no_grad():
-            q1_new, q2_new = self.critic(obs, self.actor(obs))
-            sign = sign_of(th.min(q1_new, q2_new).mean() - old_combined, self.sign_rule)
+        if adaptive:  # (the ablations learn no weight: steps 3 and 4 are skipped)
+            # Step 3 (eq. 8): the sign, from the pessimistic value of the new policy under the new
+            # critics (min over lambda of eq. 9 = min of the two critics) against the old combined value.
+            with th.no_grad():
+                q1_new, q2_new = self.critic(obs, self.actor(obs))
+                sign = sign_of(th.min(q1_new, q2_new).mean() - old_combined, self.sign_rule)
 
-        # Step 4 (eq. 7): lambda minimises Sign * combined value at the new policy (Q detached).
-        weight_loss = sign * th.lerp(q1_new, q2_new, weight).mean()
-        self.weight.optimizer.zero_grad(set_to_none=True)
-        weight_loss.backward()
-        self.weight.optimizer.step()
+            # Step 4 (eq. 7): lambda minimises Sign * combined value at the new policy (Q detached).
+            weight_loss = sign * th.lerp(q1_new, q2_new, weight).mean()
+            self.weight.optimizer.zero_grad(set_to_none=True)
+            weight_loss.backward()
+            self.weight.optimizer.step()
+        else:
+            weight_old = weight_target
+            weight_loss = sign = th.zeros((), device=obs.device)
 
         # Step 5 (eq. 10): soft updates of omega', Omega', theta' and lambda'.
         with th.no_grad():
@@ -440,6 +484,9 @@ class AD3(OffPolicyAlgorithm):
             rows = th.stack([th.stack(list(s[4:])) for s in full_stats]).tolist()
             actor_loss, weight_loss = (float(np.mean([row[k] for row in rows])) for k in (0, 1))
             self.logger.record("train/actor_loss", actor_loss)
+            if self.actor_objective != "adaptive":  # an ablation: no weight is learned
+                record_noise_std(self.logger, self.action_noise, self.action_space)
+                return
             self.logger.record("train/weight_loss", weight_loss)
             # Averaged over all updates since the last dump (not just the last train() call), so that
             # with train_freq=1 the sign's frequency is a frequency, not the last update's 0 or 1: SB3's

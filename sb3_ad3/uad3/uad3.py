@@ -5,7 +5,7 @@ from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, Schedule
 
-from sb3_ad3.ad3.ad3 import AD3, SignRule
+from sb3_ad3.ad3.ad3 import AD3, ActorObjective, SignRule
 from sb3_ad3.common.precision import Precision
 from sb3_ad3.common.virtual_agents import VirtualAgentsMixin
 from sb3_ad3.uad3.policies import AD3Policy, CnnPolicy, MlpPolicy, MultiInputPolicy
@@ -51,6 +51,8 @@ class UAD3(VirtualAgentsMixin, AD3):
     :param target_noise_clip: see AD3
     :param sign_rule: see AD3
     :param precision: ``"fp32"`` or ``"bf16"`` network passes in the update; see AD3
+    :param actor_objective: ``"adaptive"`` (the paper), or the ablations ``"fixed"`` and ``"min"``; see AD3
+    :param fixed_weight: lambda of ``actor_objective="fixed"``; see AD3
     :param stats_window_size: Window size for the rollout logging
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
     :param policy_kwargs: additional arguments to be passed to the policy on creation
@@ -90,6 +92,8 @@ class UAD3(VirtualAgentsMixin, AD3):
         weight_learning_rate: float | Schedule | None = None,
         sign_rule: SignRule = "text",
         precision: Precision = "fp32",
+        actor_objective: ActorObjective = "adaptive",
+        fixed_weight: float = 0.5,
     ):
         # TD3's positional slots keep TD3's meaning: after the learning rate (TD3's third) comes TD3's buffer_size,
         # which the virtual agents do not have, so everything else is keyword-only
@@ -114,4 +118,6 @@ class UAD3(VirtualAgentsMixin, AD3):
             weight_learning_rate=weight_learning_rate,
             sign_rule=sign_rule,
             precision=precision,
+            actor_objective=actor_objective,
+            fixed_weight=fixed_weight,
         )

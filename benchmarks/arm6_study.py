@@ -1,0 +1,99 @@
+"""Fig. 3(c) five times longer: RobotArm6-v1 to 100,000 updates, its claims read at every budget from the same runs.
+
+    python -m benchmarks.arm6_study          # budgets.md, arm6_budgets.png, arm6_curves.png in results/arm6/figures
+
+The ``arm6`` preset's 15 runs (the five paper algorithms, 3 seeds, the ``arm`` preset's protocol at 100,000
+updates) are cut at 20,000, 50,000 and 100,000 updates (:data:`CUTS`): at each cut a run's AUC is its mean test
+return up to the cut, its final return the mean of its last evaluations up to it, its late slope that of the
+second half before it (:func:`benchmarks.arm_study.arm_scores`). The paper's claims at 6 sections (UAD3 best; AD3
+above zero and above DDPG; TD3 diverges) are judged at each cut with the arm study's rules, beside the ``arm``
+grid's verdicts at its 20,000 updates. The two 20,000-update columns share every setting; only the runs' lengths
+(and the code's commit) differ, so they should agree.
+
+"TD3 diverges" is a claim about 800,000 updates: below that, any word but "reproduced" is "not established at
+this budget" (:func:`benchmarks.verdicts.at_budget`). Beside it, the divergence counts of every algorithm by one
+measure, defined before these runs were read (:mod:`benchmarks.budgets`).
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import pandas as pd
+
+if __package__ in (None, ""):
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from benchmarks import arm_study, budgets, plots
+from benchmarks.presets import ARM6, PAPER_ALGORITHMS, PRESETS, TRAIN_NUM, WIDE_UPDATES
+from benchmarks.verdicts import markdown_table, study_folders
+
+#: the budgets the runs are read at (updates)
+CUTS = (20_000, 50_000, 100_000)
+#: the arm grid's column: its own 20,000-update runs of the same task
+ARM_COLUMN = f"{WIDE_UPDATES // 1000}k (arm grid)"
+
+
+def column(cut: int) -> str:
+    return f"{budgets.cut_label(cut)} (arm6 runs)"
+
+
+def budget_table(results: Path) -> tuple[list[dict[str, str]], dict[str, list[dict[str, str]]], pd.DataFrame]:
+    """The verdict of every 6-section claim at each cut of the arm6 runs and in the arm grid: one row per claim
+    (``claim``, a column per budget), the rows with numbers per budget, and the scores at each cut."""
+    columns: dict[str, list[dict[str, str]]] = {}
+    frames = []
+    for cut in CUTS:
+        scores = arm_study.arm_scores(results / "arm6", [ARM6], updates=cut)
+        if not scores.empty:
+            frames.append(scores.assign(cut=cut))
+        columns[column(cut)] = [r for r in arm_study.verdict_rows(scores, cut) if r["sections"] == "6"]
+    arm = arm_study.arm_scores(results / "arm", [ARM6], updates=WIDE_UPDATES)
+    columns[ARM_COLUMN] = [r for r in arm_study.verdict_rows(arm, WIDE_UPDATES) if r["sections"] == "6"]
+    first = next(iter(columns.values()))
+    table = [
+        {"claim": row["claim"], **{label: rows[k]["verdict"] for label, rows in columns.items()}}
+        for k, row in enumerate(first)
+    ]
+    return table, columns, pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    results, out = study_folders(__doc__, "arm6", argv)
+    preset = PRESETS["arm6"]
+    table, columns, scores = budget_table(results)
+    if not scores.empty:
+        scores.to_csv(out / "arm6_scores.csv", index=False)
+    runs = {cut: int((scores["cut"] == cut).sum()) if not scores.empty else 0 for cut in CUTS}
+    title = "RobotArm6-v1: the paper's Fig. 3(c) claims by budget (3 seeds, [400, 300])"
+    words = budgets.words_figure(table, out, "arm6_budgets.png", title)
+    lines = [
+        "# RobotArm6-v1 to 100,000 updates: Fig. 3(c) by budget",
+        "",
+        f"At [400, 300], 3 seeds, the arm preset's protocol; the cuts are "
+        f"{', '.join(f'{c:,} ({c / TRAIN_NUM[ARM6]:.1%})' for c in CUTS)} of Table 1's Train_num "
+        f"{TRAIN_NUM[ARM6]:,}. Runs reaching each cut (of {len(preset.grid())}): "
+        f"{', '.join(f'{c:,}: {n}' for c, n in runs.items())}. The arm grid's column is its own runs of "
+        f"{WIDE_UPDATES:,} updates, every setting the same.",
+        "",
+        *markdown_table(table, list(table[0])),
+        "",
+    ]
+    for label, rows in columns.items():
+        lines += [f"## {label}", "", *markdown_table(rows, ["claim", "verdict", "numbers"]), ""]
+    frame = plots.load_results([results / "arm6"]) if plots.finished_runs(results / "arm6") else pd.DataFrame()
+    lines += budgets.divergence_section(frame, ARM6, CUTS, PAPER_ALGORITHMS)
+    if not frame.empty:
+        curves = budgets.curves_figure(
+            frame, ARM6, CUTS, out, "arm6_curves.png", "RobotArm6-v1 (mean over seeds +/- 1 std), the cuts dotted"
+        )
+        lines += [f"Figures: `{words}`, `{curves}`.", ""]
+    (out / "budgets.md").write_text("\n".join(lines))
+    print(f"wrote budgets.md in {out} ({len(scores)} run-cuts)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
