@@ -12,6 +12,9 @@
    (``AD3-bf16(delay=2)``: the actor, lambda and targets every 2nd update).
 3. One UAD3 iteration (N virtual agents: sampling, actions, batched step, one AD3 update)
    against one AD3 update at batch N, and UDDPG against SB3's DDPG likewise.
+4. The ablations of the weight (``--only-ablations``): AD3 against AD3 with lambda fixed (``AD3-fixed``) and with
+   the actor on min(Q1, Q2) (``AD3-min``), neither training the weight head, and against TD3: what the adaptive
+   weight costs per update.
 
 Repeats are interleaved (A, B, A, B, ...) so that load from other processes hits both alike;
 the ratio of medians is reported (``--clock cpu``: rates per CPU-second of this process), with the
@@ -22,6 +25,7 @@ to a text file; ``--out`` appends the rows to a CSV (its columns widened if they
     python benchmarks/speed.py --arch 256,256 --batch 100 --updates 500 --repeats 5
     python benchmarks/speed.py --out benchmarks/results/speed.csv --txt benchmarks/results/speed.txt
     python benchmarks/speed.py --arch 400,300 --only-bf16                 # the bf16 comparison alone
+    python benchmarks/speed.py --arch 400,300 --batch 200 --only-ablations  # the weight's cost per update
 """
 
 from __future__ import annotations
@@ -31,8 +35,10 @@ import csv
 import os
 import platform
 import statistics
+import sys
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import gymnasium as gym
 import torch as th
@@ -40,6 +46,11 @@ from stable_baselines3 import DDPG, TD3
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from sb3_ad3 import AD3, UAD3, UDDPG
+
+if __package__ in (None, ""):  # python benchmarks/speed.py
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from benchmarks.run import git_commit
 
 
 def under_autocast(cls: type[OffPolicyAlgorithm]) -> type[OffPolicyAlgorithm]:
@@ -63,7 +74,10 @@ ALGOS: dict[str, Callable[..., OffPolicyAlgorithm]] = {
     "AD3-bf16(delay=2)": lambda *a, **k: AD3(*a, precision="bf16", policy_delay=2, **k),
     "TD3-autocast": under_autocast(TD3),
     "AD3-autocast": under_autocast(AD3),
+    "AD3-fixed": lambda *a, **k: AD3(*a, actor_objective="fixed", **k),
+    "AD3-min": lambda *a, **k: AD3(*a, actor_objective="min", **k),
 }
+ABLATIONS = ["TD3", "AD3", "AD3-fixed", "AD3-min"]
 #: the clock of the timings: wall time (``--clock wall``) or this process's CPU time (``--clock cpu``)
 CLOCK = [time.perf_counter]
 BF16 = ["TD3", "TD3-autocast", "AD3", "AD3-autocast", "AD3-bf16", "AD3-bf16(delay=2)"]
@@ -137,6 +151,7 @@ def main() -> None:
         "machine; both count the same work)",
     )
     parser.add_argument("--only-bf16", action="store_true", help="only the bfloat16 comparison (2.)")
+    parser.add_argument("--only-ablations", action="store_true", help="only the ablations of the weight (4.)")
     parser.add_argument("--out", help="optional CSV file to append the results to")
     parser.add_argument("--txt", help="optional text file to write the printed table to")
     args = parser.parse_args()
@@ -155,7 +170,7 @@ def main() -> None:
         return "load average " + ", ".join(f"{x:.2f}" for x in os.getloadavg()) + " (1, 5, 15 min)"
 
     say(f"torch {th.__version__}, {args.threads} thread(s), {platform.processor() or 'cpu'}, {os.cpu_count()} cpus")
-    say(f"start: {load()}; clock: {args.clock} time")
+    say(f"start: {load()}; clock: {args.clock} time; commit {git_commit()}")
     header = ("comparison", "net_arch", "batch", "mode", "A upd/s", "B upd/s", "A/B")
     say(" | ".join(f"{h:>{w}}" for h, w in zip(header, (26, 10, 5, 5, 8, 8, 5), strict=True)))
 
@@ -180,6 +195,13 @@ def main() -> None:
             )
         )
 
+    if args.only_ablations:
+        for arch in archs:
+            for mode in ("train", "learn"):
+                rates = compare(ABLATIONS, mode, arch, args, args.batch)
+                for a, b in (("AD3", "AD3-fixed"), ("AD3", "AD3-min"), ("AD3-fixed", "TD3"), ("AD3", "TD3")):
+                    report(a, b, arch, args.batch, mode, rates)
+        args.only_bf16, args.skip_unbiased, archs = True, True, []  # nothing else
     for arch in archs if not args.only_bf16 else []:
         for mode in ("train", "learn"):
             rates = compare(["TD3", "AD3", "AD3(delay=2)"], mode, arch, args, args.batch)
