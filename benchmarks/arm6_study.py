@@ -74,7 +74,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "",
         f"At [400, 300], 3 seeds, the arm preset's protocol; the cuts are "
         f"{', '.join(f'{c:,} ({c / TRAIN_NUM[ARM6]:.1%})' for c in CUTS)} of Table 1's Train_num "
-        f"{TRAIN_NUM[ARM6]:,}. Runs reaching each cut (of {len(preset.grid())}): "
+        f"{TRAIN_NUM[ARM6]:,}. Finished runs read at each cut (of {len(preset.grid())}): "
         f"{', '.join(f'{c:,}: {n}' for c, n in runs.items())}. The arm grid's column is its own runs of "
         f"{WIDE_UPDATES:,} updates, every setting the same.",
         "",
@@ -89,7 +89,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         curves = budgets.curves_figure(
             frame, ARM6, CUTS, out, "arm6_curves.png", "RobotArm6-v1 (mean over seeds +/- 1 std), the cuts dotted"
         )
-        lines += [f"Figures: `{words}`, `{curves}`.", ""]
+        lines += ["Figures: " + ", ".join(f"`{f}`" for f in (words, curves) if f) + ".", ""]
     (out / "budgets.md").write_text("\n".join(lines))
     print(f"wrote budgets.md in {out} ({len(scores)} run-cuts)")
     return 0

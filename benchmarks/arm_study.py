@@ -38,7 +38,7 @@ import pandas as pd
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from benchmarks import plots
+from benchmarks import budgets, plots
 from benchmarks.presets import ARM_TASKS, PAPER_ALGORITHMS, TRAIN_NUM, WIDE_UPDATES
 from benchmarks.verdicts import (
     at_budget,
@@ -77,7 +77,7 @@ def arm_scores(folder: Path, tasks: Sequence[str], updates: int = WIDE_UPDATES) 
     rows = []
     for (algorithm, task, seed), data in frame.groupby(["algorithm", "task", "seed"]):
         data = data.sort_values("update")
-        if int(data["update"].max()) != updates:
+        if not budgets.reaches(data, updates):  # evaluated at the budget (a cut of a longer run, or its end)
             continue
         x, y = data["update"].to_numpy(dtype=float), data["eval_return_mean"].to_numpy()
         late = x >= updates / 2

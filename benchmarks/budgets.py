@@ -4,13 +4,15 @@ Shared by the studies that cut long runs (:mod:`benchmarks.cartpole_study`, :mod
 that their budget tables read the same way: a row per claim, a column per budget, each cell the word of
 :mod:`benchmarks.verdicts` judged from the runs cut at that update (AUC up to the cut, final return at the cut).
 
-**Divergence, one measure for every algorithm** (defined before the long runs were read; our choice, the paper
-gives none): a run has *diverged by a cut* when its final return at the cut (the mean of its last
-``plots.LAST`` evaluations up to it) lies below its best evaluation up to the cut by more than
-:data:`DIVERGENCE_DROP` of its climb, the best minus its first evaluation. A run that never climbed (best = first)
-cannot diverge by it. The fraction is ours: a quarter of the climb is far above the evaluation noise of a run
-that holds a plateau (the best of 200 noisy evaluations sits a few of their standard deviations above the mean,
-not a quarter of the way back to the start), and well below a fall back to where the run began.
+**Divergence, one measure for every algorithm** (our choice, the paper gives none): a run has *diverged by a
+cut* when its final return at the cut (the mean of its last ``plots.LAST`` evaluations up to it) lies below its
+best evaluation up to the cut by more than :data:`DIVERGENCE_DROP` of its climb, the best minus its start (the
+mean of its first ``plots.LAST`` evaluations). A run whose climb is within the noise of its evaluations (at most
+:data:`CLIMB_NOISE` times their standard deviation, estimated from successive differences, which a trend does not
+inflate: 1.4826 x the median absolute difference / sqrt(2)) has never climbed, and cannot diverge by it. The
+constants are ours: a quarter of the climb is far above the evaluation noise of a run that holds a plateau, and
+well below a fall back to where the run began; five noise deviations are more than the best of a few hundred
+evaluations of a flat run rises above its start.
 """
 
 from __future__ import annotations
@@ -39,23 +41,47 @@ WORDS = {
 }
 #: a run has diverged when its final return is below its best evaluation by more than this share of its climb
 DIVERGENCE_DROP = 0.25
+#: a climb of at most this many noise standard deviations of the evaluations is no climb
+CLIMB_NOISE = 5.0
 
 
 def cut_label(cut: int) -> str:
     return f"{cut // 1000}k"
 
 
+def evaluation_noise(values: np.ndarray) -> float:
+    """The standard deviation of a run's evaluations about their trend, from successive differences (robust: 1.4826
+    x their median absolute value, over sqrt(2) for the difference of two draws)."""
+    if values.size < 2:
+        return 0.0
+    return float(1.4826 * np.median(np.abs(np.diff(values))) / np.sqrt(2.0))
+
+
 def run_divergence(returns: Sequence[float]) -> dict[str, float | bool]:
-    """The divergence measure of one run's test returns up to a cut, in update order: ``first``, ``best``,
-    ``final``, ``drop`` (best - final, as a share of the climb best - first; NaN when it never climbed) and
-    ``diverged``."""
+    """The divergence measure of one run's test returns up to a cut, in update order: ``start``, ``best``,
+    ``final``, ``noise``, ``drop`` (best - final, as a share of the climb best - start; NaN when it never climbed)
+    and ``diverged``."""
     values = np.asarray(returns, dtype=float)
     if values.size == 0:
         raise ValueError("a run with no evaluation up to the cut")
-    first, best, final = float(values[0]), float(values.max()), float(values[-plots.LAST :].mean())
-    climb = best - first
-    drop = (best - final) / climb if climb > 0 else float("nan")
-    return {"first": first, "best": best, "final": final, "drop": drop, "diverged": bool(drop > DIVERGENCE_DROP)}
+    start, best = float(values[: plots.LAST].mean()), float(values.max())
+    final, noise = float(values[-plots.LAST :].mean()), evaluation_noise(values)
+    climb = best - start
+    drop = (best - final) / climb if climb > CLIMB_NOISE * noise and climb > 0 else float("nan")
+    return {
+        "start": start,
+        "best": best,
+        "final": final,
+        "noise": noise,
+        "drop": drop,
+        "diverged": bool(drop > DIVERGENCE_DROP),
+    }
+
+
+def reaches(run: pd.DataFrame, cut: int) -> bool:
+    """Whether a run has an evaluation at the cut (the rule of every budget study: a run is read at a cut only if
+    it was evaluated there)."""
+    return bool((run["update"] == cut).any())
 
 
 def divergence_rows(frame: pd.DataFrame, task: str, cuts: Sequence[int], algorithms: Sequence[str]) -> list[dict]:
@@ -69,7 +95,7 @@ def divergence_rows(frame: pd.DataFrame, task: str, cuts: Sequence[int], algorit
             measures = []
             for _, run in runs.groupby("seed"):
                 run = run.sort_values("update")
-                if int(run["update"].max()) < cut:
+                if not reaches(run, cut):
                     continue
                 measures.append(run_divergence(run.loc[run["update"] <= cut, "eval_return_mean"].to_numpy()))
             if not measures:
@@ -87,8 +113,9 @@ def divergence_section(frame: pd.DataFrame, task: str, cuts: Sequence[int], algo
         "## Divergence by budget",
         "",
         f"Runs whose final return at the cut is more than {DIVERGENCE_DROP:.0%} of their climb (best evaluation "
-        "minus first) below their best evaluation up to the cut; in brackets each run's drop as a share of its climb "
-        "(`benchmarks.budgets`).",
+        f"minus the mean of the first {plots.LAST}) below their best evaluation up to the cut; in brackets each run's "
+        f'drop as a share of its climb, or "never climbed" (a climb within {CLIMB_NOISE:g} noise deviations of '
+        "its evaluations) (`benchmarks.budgets`).",
         "",
     ]
     if frame.empty:

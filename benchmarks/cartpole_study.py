@@ -95,7 +95,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "",
         f"At [400, 300], 3 seeds; the cuts are {', '.join(f'{c:,} ({c / TRAIN_NUM[CARTPOLE]:.0%})' for c in CUTS)} "
         f"of Table 1's Train_num {TRAIN_NUM[CARTPOLE]:,}. "
-        f"Runs reaching each cut (of 15): {', '.join(f'{c:,}: {n}' for c, n in runs.items())}. The cartpole "
+        f"Finished runs read at each cut (of 15): {', '.join(f'{c:,}: {n}' for c, n in runs.items())}. The cartpole "
         "preset's runs learn once the 50,000-transition memory is full; the control column's runs learn from "
         "1,000 transitions (the one setting the two 30,000-update columns differ in).",
         "",

@@ -186,6 +186,9 @@ ARM6 = "AD3/RobotArm6-v1"
 ARM6_UPDATES = 100_000
 #: the ablation preset's tasks: where AD3 beats TD3 outside the interval at [400, 300] (control and arm grids)
 ABLATION_TASKS = ("AD3/AcrobotContinuous-v0", "AD3/RobotArm5-v1")
+#: fresh seeds (our choice): the tasks were chosen for what seeds 0-2 did there, so the same seeds would meet the
+#: differences they were chosen for again (same initial networks and env draws); 3-5 replicate them independently
+ABLATION_SEEDS = (3, 4, 5)
 
 #: the protocol of the presets shorter than Table 1's budget: the paper's evaluation every 500 updates with 100
 #: test episodes, 2,000 value states, learning from 1,000 transitions (Table 1 waits for a full memory)
@@ -299,19 +302,20 @@ PRESETS: dict[str, Preset] = {
         description="Fig. 3(c) five times longer: RobotArm6-v1 to 100k updates (12.5% of Train_num), the arm preset's "
         "protocol otherwise ([400, 300], learning from 1,000 transitions, 2,000 value states); read at 20k, 50k and "
         "100k. Sized from the arm grid's RobotArm6 runs (8,963 s for the 15 runs of 20k, both cores busy): about "
-        "6.2 h with --jobs 2; checkpoint every 5,000 updates",
+        "6.2 h with --jobs 2; run with --checkpoint-every 5000 (each run lasts hours)",
     ),
     "ablation": Preset(
         name="ablation",
         algorithms=("td3", "ad3", "ad3-fixed", "ad3-min"),
         tasks=ABLATION_TASKS,
-        seeds=(0, 1, 2),
+        seeds=ABLATION_SEEDS,
         updates={task: WIDE_UPDATES for task in ABLATION_TASKS},
         **SHORT_PROTOCOL,
         net_arch=None,
         description="AD3 against its ablations, lambda fixed at 0.5 (ad3-fixed) and the actor on min(Q1, Q2) "
         "(ad3-min), and TD3, on Acrobot and RobotArm5-v1, the control and arm presets' settings ([400, 300], 20k "
-        "updates, learning from 1,000 transitions, 2,000 value states), all at one commit",
+        "updates, learning from 1,000 transitions, 2,000 value states), all at one commit; seeds 3-5, not the 0-2 that "
+        "chose the tasks",
     ),
     "width": Preset(
         name="width",

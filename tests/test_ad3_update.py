@@ -161,9 +161,11 @@ def test_ablations_of_the_weight_match_their_equations(
 ):
     """lambda' fixed (eq. 6 with a constant), or the actor on min(Q1, Q2): the same critic step (eqs. 3, 4) and
     soft updates (eq. 10) as AD3, the actor's step its own, the weight head untouched."""
-    model = make_model("text")
+    # the scalar weight: AD3's lambda' is 0.62, inside (0, 1), so that neither ablation's actor objective coincides
+    # with AD3's (with the state weight of the fixture lambda' is clipped to 0 in nearly every state)
+    model = make_model("text", "scalar")
     model.actor_objective = actor_objective
-    data = make_batch(4)  # (in batch 3 lambda' is 0 everywhere, and min(Q1, Q2) picks Q1 everywhere: as AD3's)
+    data = make_batch(4)
     expected = reference_step(model, data, "text", actor_objective=actor_objective)
     before = copy.deepcopy(model.policy)
     model.update(data)
@@ -171,7 +173,7 @@ def test_ablations_of_the_weight_match_their_equations(
     for p, q in zip(model.weight.parameters(), before.weight.parameters(), strict=True):
         assert th.equal(p, q)  # eqs. 7, 8 skipped
     # the one departure from AD3 is the actor's objective: after the same step the critics are AD3's, the actor is not
-    ad3 = make_model("text")
+    ad3 = make_model("text", "scalar")
     ad3.update(data)
     for name in ("critic", "critic_target"):
         for p, q in zip(getattr(model, name).parameters(), getattr(ad3, name).parameters(), strict=True):
@@ -201,6 +203,7 @@ def test_fixed_weight_is_the_constant_of_eq_6(make_model, make_batch, reference_
         (dict(actor_objective="fixed", fixed_weight=1.5), "fixed_weight"),
         (dict(actor_objective="fixed", fixed_weight=float("nan")), "fixed_weight"),
         (dict(fixed_weight=0.3), 'actor_objective="fixed"'),
+        (dict(actor_objective="fixed", fixed_weight=True), "a number"),
     ],
 )
 def test_ablation_options_are_checked(kwargs, match):
@@ -210,6 +213,7 @@ def test_ablation_options_are_checked(kwargs, match):
 
 @pytest.mark.parametrize("actor_objective", ["fixed", "min"])
 def test_ablations_learn_save_and_load(actor_objective, tmp_path):
+    fixed = dict(fixed_weight=0.3) if actor_objective == "fixed" else {}
     model = AD3(
         "MlpPolicy",
         "Pendulum-v1",
@@ -219,6 +223,7 @@ def test_ablations_learn_save_and_load(actor_objective, tmp_path):
         actor_objective=actor_objective,
         seed=0,
         device="cpu",
+        **fixed,
     )
     weight = [p.clone() for p in model.weight.parameters()]
     model.learn(60)
@@ -231,8 +236,20 @@ def test_ablations_learn_save_and_load(actor_objective, tmp_path):
         assert set(estimates) == {"estimate"}
         th.testing.assert_close(estimates["estimate"], th.min(q1, q2).reshape(-1))
     else:
-        th.testing.assert_close(estimates["estimate"], ((q1 + q2) / 2).reshape(-1))
-        assert th.all(estimates["lambda"] == 0.5)
+        th.testing.assert_close(estimates["estimate"], (0.7 * q1 + 0.3 * q2).reshape(-1))
+        assert th.all(estimates["lambda"] == 0.3)
+    assert "train/weight_learning_rate" not in model.logger.name_to_value
     model.save(tmp_path / "m.zip")
     loaded = AD3.load(tmp_path / "m.zip", device="cpu")
-    assert loaded.actor_objective == actor_objective and loaded.fixed_weight == 0.5
+    assert loaded.actor_objective == actor_objective
+    assert loaded.fixed_weight == (0.3 if actor_objective == "fixed" else 0.5)
+
+
+def test_uad3_takes_the_ablations():
+    from sb3_ad3 import UAD3
+
+    model = UAD3("MlpPolicy", "Pendulum-v1", n_samples=8, actor_objective="fixed", fixed_weight=0.2, device="cpu")
+    assert (model.actor_objective, model.fixed_weight) == ("fixed", 0.2)
+    assert AD3("MlpPolicy", "Pendulum-v1", actor_objective="fixed", fixed_weight=np.float32(0.25)).fixed_weight == 0.25
+    with pytest.raises(ValueError, match="actor_objective"):
+        UAD3("MlpPolicy", "Pendulum-v1", n_samples=8, actor_objective="median", device="cpu")

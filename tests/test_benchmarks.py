@@ -391,6 +391,7 @@ def test_ablation_preset_departs_from_ad3_in_the_actor_objective_only():
     ablation = PRESETS["ablation"]
     source = {"AD3/AcrobotContinuous-v0": PRESETS["control"], "AD3/RobotArm5-v1": PRESETS["arm"]}
     assert set(ablation.tasks) == set(source) and len(ablation.grid()) == 24
+    assert not set(ablation.seeds) & set(PRESETS["control"].seeds)  # fresh seeds: not those that chose the tasks
     for task, preset in source.items():
         assert ablation.updates[task] == preset.updates[task]
         for label in ("td3", "ad3"):  # rerun at the ablations' commit, with their own grids' settings
@@ -705,18 +706,43 @@ def test_cartpole_study_reads_the_same_runs_at_every_budget(tmp_path):
 def test_divergence_measure_is_the_drop_from_the_best_as_a_share_of_the_climb():
     from benchmarks import budgets
 
-    assert plots.LAST == 3  # the final return below: the mean of the last three evaluations
-    held = budgets.run_divergence([0.0, 10.0, 9.0, 10.0, 9.5])
-    assert (held["best"], held["final"]) == (10.0, pytest.approx(9.5)) and not held["diverged"]
+    assert plots.LAST == 3  # start and final below: the means of the first and the last three evaluations
+    held = budgets.run_divergence([0, 0, 0, 6, 10, 9, 10, 9, 10, 9.5])
+    assert (held["start"], held["best"], held["final"]) == (0.0, 10.0, pytest.approx(9.5)) and not held["diverged"]
     assert held["drop"] == pytest.approx(0.05)
-    fell = budgets.run_divergence([-100.0, -20.0, -40.0, -50.0, -60.0])
-    assert fell["drop"] == pytest.approx(30.0 / 80.0) and fell["diverged"]
-    edge = budgets.run_divergence([0.0, 8.0, 6.0, 6.0, 6.0])  # exactly a quarter of the climb: not diverged
+    # successive differences 0, 0, 40, 40, 10, 10, 10, 10, 5: noise 1.4826 * 10 / sqrt(2), five of them below 80
+    fell = budgets.run_divergence([-100, -100, -100, -60, -20, -30, -40, -50, -60, -55])
+    assert fell["noise"] == pytest.approx(1.4826 * 10 / np.sqrt(2))
+    assert fell["drop"] == pytest.approx(35.0 / 80.0) and fell["diverged"]
+    edge = budgets.run_divergence([0, 0, 0, 4, 8, 7, 6, 6, 6, 6])  # exactly a quarter of the climb: not diverged
     assert edge["drop"] == pytest.approx(0.25) and not edge["diverged"]
     flat = budgets.run_divergence([5.0, 5.0, 5.0])
     assert np.isnan(flat["drop"]) and not flat["diverged"]
+    # a flat run of 200 noisy evaluations: its best is a noise spike above its start, not a climb (without the noise
+    # floor its "drop" would be more than all of its "climb")
+    noisy = budgets.run_divergence(np.random.default_rng(0).normal(-30.0, 2.0, 200))
+    assert noisy["best"] - noisy["final"] > noisy["best"] - noisy["start"] > 0
+    assert np.isnan(noisy["drop"]) and not noisy["diverged"]
     with pytest.raises(ValueError, match="no evaluation"):
         budgets.run_divergence([])
+
+
+def test_divergence_rows_read_a_run_only_at_cuts_it_was_evaluated_at():
+    from benchmarks import budgets
+
+    def run(seed, last):
+        updates = np.arange(500, last + 1, 500)
+        returns = np.where(updates <= 5_000, updates / 50.0, 100.0 - (updates - 5_000) / 100.0)  # up to 100, then down
+        columns = {"algorithm": "td3", "task": "T", "seed": seed, "update": updates, "eval_return_mean": returns}
+        return pd.DataFrame(columns)
+
+    frame = pd.concat([run(0, 10_000), run(1, 6_000)])
+    rows = budgets.divergence_rows(frame, "T", (5_000, 10_000), ["td3", "ad3"])
+    td3, ad3 = rows
+    assert td3["5k"].startswith("0 of 2") and td3["10k"].startswith("1 of 1")  # seed 1 stops before 10,000
+    assert "(56%)" in td3["10k"]  # best 100 at 5,000 from a start of 20, final (60 + 55 + 50) / 3: 45 / 80 of the climb
+    assert ad3 == {"algorithm": "AD3", "5k": "no runs", "10k": "no runs"}
+    assert budgets.reaches(run(0, 10_000), 10_000) and not budgets.reaches(run(0, 10_000), 10_250)
 
 
 def test_arm6_study_reads_the_long_runs_at_every_budget(tmp_path):

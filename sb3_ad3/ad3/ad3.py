@@ -1,3 +1,4 @@
+import numbers
 import pickle
 import zipfile
 from typing import Any, ClassVar, Literal, NamedTuple, TypeVar
@@ -49,7 +50,9 @@ def check_actor_objective(actor_objective: str, fixed_weight: float) -> None:
     given with an objective that does not read it)."""
     if actor_objective not in ACTOR_OBJECTIVES:
         raise ValueError(f"actor_objective must be one of {ACTOR_OBJECTIVES}, got {actor_objective!r}")
-    if not (isinstance(fixed_weight, (int, float)) and 0.0 <= fixed_weight <= 1.0):
+    if isinstance(fixed_weight, bool) or not isinstance(fixed_weight, numbers.Real):
+        raise ValueError(f"fixed_weight must be a number in [0, 1], got {fixed_weight!r}")
+    if not 0.0 <= float(fixed_weight) <= 1.0:
         raise ValueError(f"fixed_weight must lie in [0, 1], got {fixed_weight!r}")
     if actor_objective != "fixed" and fixed_weight != 0.5:
         raise ValueError(
@@ -319,7 +322,9 @@ class AD3(OffPolicyAlgorithm):
     def value_estimates(self, obs: th.Tensor, actions: th.Tensor) -> dict[str, th.Tensor]:
         """Per-state value estimates of ``actions`` for measuring overestimation
         (:func:`sb3_ad3.common.callbacks.q_estimates`): ``estimate``, the combined value the actor
-        ascends, ``(1 - lambda(s)) Q1 + lambda(s) Q2`` (eq. 9) with the online weight head, and ``lambda``."""
+        ascends, ``(1 - lambda(s)) Q1 + lambda(s) Q2`` (eq. 9) with the online weight head, and ``lambda``.
+        The ablations report theirs: with ``actor_objective="fixed"`` the combination at ``fixed_weight`` (and
+        that constant as ``lambda``), with ``"min"`` min(Q1, Q2) (and no ``lambda``)."""
         q1, q2 = self.critic(obs, actions)
         if self.actor_objective == "min":  # the ablation's actor ascends TD3's min(Q1, Q2); lambda is unused
             return {"estimate": th.min(q1, q2).reshape(-1)}
@@ -337,7 +342,8 @@ class AD3(OffPolicyAlgorithm):
         self._update_learning_rate([self.actor.optimizer, self.critic.optimizer])
         weight_lr = self.weight_lr_schedule(self._current_progress_remaining)
         update_learning_rate(self.weight.optimizer, weight_lr)
-        self.logger.record("train/weight_learning_rate", weight_lr)
+        if self.actor_objective == "adaptive":  # (the ablations train no weight)
+            self.logger.record("train/weight_learning_rate", weight_lr)
 
         critic_stats: list[th.Tensor] = []
         full_stats: list[AD3Stats] = []
