@@ -71,8 +71,8 @@ LABELS = {
     "utd3": "UTD3",
     "td3-delay1": "TD3 (policy delay 1)",
     "ad3-proof": "AD3 (proof sign)",
-    "ad3-fixed": "AD3 (lambda fixed at 0.5)",
-    "ad3-min": "AD3 (actor on min(Q1, Q2))",
+    "ad3-fixed": "AD3-fixed",
+    "ad3-min": "AD3-min",
     "tqc": "TQC (sb3-contrib)",
 }
 FIGURE_TASKS = {

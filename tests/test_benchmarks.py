@@ -781,3 +781,57 @@ def test_arm6_study_reads_the_long_runs_at_every_budget(tmp_path):
     assert rows["AD3"]["100k"].startswith("0 of 3")
     assert study.main(["--results", str(tmp_path), "--out", str(tmp_path / "out")]) == 0
     assert "TD3 diverges" in (tmp_path / "out" / "budgets.md").read_text()
+
+
+def test_ablation_study_judges_ad3_against_its_ablations_on_hand_made_runs(tmp_path):
+    """Acrobot: AD3 above both ablations, which are level with TD3; AD3's IID bias closer to 0 than lambda-fixed's
+    (0.5 against 3.0), level with the min actor's (|-0.8|, |-0.5|, |-0.2|); RobotArm5: one seed of the min ablation
+    missing (pending)."""
+    from benchmarks import ablation_study as study
+
+    preset = PRESETS["ablation"]
+    updates = np.arange(500, 20_001, 500)
+    levels = {"td3": -450.0, "ad3": -150.0, "ad3-fixed": -450.0, "ad3-min": -445.0}
+    iid = {"td3": 2.0, "ad3": 0.5, "ad3-fixed": 3.0, "ad3-min": -0.5}
+    for task in preset.tasks:
+        folder = tmp_path / "ablation" / task.replace("/", "_")
+        for algorithm, level in levels.items():
+            for seed in preset.seeds:
+                if task == "AD3/RobotArm5-v1" and algorithm == "ad3-min" and seed != 3:
+                    continue
+                _control_run(
+                    folder,
+                    algorithm,
+                    task,
+                    seed,
+                    updates,
+                    eval_return_mean=level + (20 * (seed - 4) if algorithm in study.ABLATIONS else seed) + 0 * updates,
+                    iid_bias=iid[algorithm]
+                    + (0.3 * (seed - 4) if algorithm == "ad3-min" else 0.01 * seed)
+                    + 0 * updates,
+                    visited_bias=1.0 + 0.01 * seed + 0 * updates,
+                    bias=0.0 * updates,
+                    q_estimate=0.0 * updates,
+                    q_true=0.0 * updates,
+                    bias_min=0.0 * updates,
+                    lambda_mean=(0.5 if algorithm == "ad3" else np.nan) + 0 * updates,
+                    wall_s=updates / (40.0 if algorithm == "ad3" else 60.0),
+                )
+    scores = study.ablation_scores(tmp_path / "ablation", preset.updates)
+    assert len(scores) == 4 * 3 + 3 * 3 + 1
+    rows = {(r["task"], r["question"]): r for r in study.verdict_rows(scores, preset.tasks)}
+    acrobot = "AD3/AcrobotContinuous-v0"
+    fixed, minimum = plots.LABELS["ad3-fixed"], plots.LABELS["ad3-min"]
+    assert rows[(acrobot, f"AD3 above {fixed} (final)")]["verdict"] == "reproduced"
+    assert rows[(acrobot, f"AD3 above {minimum} (AUC)")]["verdict"] == "reproduced"
+    assert rows[(acrobot, f"{fixed} above TD3 (final)")]["verdict"] == "not established"  # level, seeds 20 apart
+    assert rows[(acrobot, f"AD3's bias closer to 0 than {fixed}'s (IID states)")]["verdict"] == "reproduced"
+    assert rows[(acrobot, f"AD3's bias closer to 0 than {minimum}'s (IID states)")]["verdict"] == "not established"
+    assert rows[(acrobot, f"AD3's bias closer to 0 than {minimum}'s (visited states)")]["verdict"] == "not established"
+    assert rows[(acrobot, "AD3 above TD3 (final; fresh seeds)")]["verdict"] == "reproduced"
+    assert rows[("AD3/RobotArm5-v1", f"AD3 above {fixed} (final)")]["verdict"] == "pending"
+    cost = {(r["task"], r["algorithm"]): r for r in study.cost_rows(scores, preset.tasks)}
+    assert cost[(acrobot, "AD3")]["wall s"] == "500" and cost[(acrobot, "AD3")]["lambda"] == "0.50"
+    assert cost[(acrobot, fixed)]["wall s"] == "333" and cost[("AD3/RobotArm5-v1", minimum)]["runs"] == "1"
+    assert study.main(["--results", str(tmp_path), "--out", str(tmp_path / "out")]) == 0
+    assert "lambda fixed at 0.5" in (tmp_path / "out" / "verdicts.md").read_text()
