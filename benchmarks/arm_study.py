@@ -2,9 +2,12 @@
 
     python -m benchmarks.arm_study            # figures and tables in benchmarks/results/arm/figures
 
-- **Box study** (RobotArm2): the wide preset's runs at ``AD3/RobotArm2-v0`` (box side 0.1) beside the arm preset's
-  at ``AD3/RobotArm2-v1`` (side 0.2, the robot-arm tutorial's), the five paper algorithms; every other setting is
-  the same ([400, 300], 20,000 updates, seeds 0-2, the same protocol). ``box_study.png``, ``box_study.md``.
+- **Box study** (RobotArm2): runs at ``AD3/RobotArm2-v0`` (box side 0.1) beside the arm preset's at
+  ``AD3/RobotArm2-v1`` (side 0.2, the robot-arm tutorial's), the five paper algorithms; every other setting is the
+  same ([400, 300], 20,000 updates, seeds 0-2, the same protocol). The v0 runs are those made again at the v1
+  runs' code on the v1 runs' CPU (``results/box_v0``); the wide grid's v0 runs, made earlier at another commit on
+  another CPU, stand beside them as a measure of what the commit and the CPU alone move. Each run's commit and
+  CPU are read from its JSON. ``box_study.png``, ``box_study.md``.
 - **Fig. 3 by sections** (v1): final return against the number of sections, a line per algorithm
   (``fig3_sections.png``), and the paper's four claims per number of sections with their intervals
   (``fig3_verdicts.md``):
@@ -24,6 +27,7 @@ which all five algorithms have at least two finished runs are judged; the others
 
 from __future__ import annotations
 
+import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -38,7 +42,7 @@ import pandas as pd
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from benchmarks import budgets, plots
+from benchmarks import budgets, plots, run
 from benchmarks.presets import ARM_TASKS, PAPER_ALGORITHMS, TRAIN_NUM, WIDE_UPDATES
 from benchmarks.verdicts import (
     at_budget,
@@ -47,6 +51,7 @@ from benchmarks.verdicts import (
     fmt,
     markdown_table,
     mean_interval,
+    resampled,
     side,
     study_folders,
     word,
@@ -54,7 +59,9 @@ from benchmarks.verdicts import (
 from benchmarks.verdicts import values as _values
 
 #: the box study's two ends: label -> (preset folder, task)
-BOXES = {"v0 (side 0.1)": ("wide", "AD3/RobotArm2-v0"), "v1 (side 0.2)": ("arm", "AD3/RobotArm2-v1")}
+BOXES = {"v0 (side 0.1)": ("box_v0/wide", "AD3/RobotArm2-v0"), "v1 (side 0.2)": ("arm", "AD3/RobotArm2-v1")}
+#: the v0 runs of the wide grid, made before the v1 runs' code (same settings): the rerun's reference
+BOX_V0_EARLIER = ("wide", "AD3/RobotArm2-v0")
 #: updates per 10,000: the unit of the late slope
 SLOPE_UNIT = 10_000
 #: the horizon of Fig. 3's claims: curves "run for 800 thousand iterations" (Table 1's Train_num of the arm)
@@ -188,6 +195,46 @@ def sections_figure(scores: pd.DataFrame, out: Path, name: str = "fig3_sections.
     return name
 
 
+def provenance(folder: Path, task: str) -> str:
+    """The commits and CPUs of the finished runs of ``task`` under ``folder`` (from their JSONs), with counts."""
+    commits: dict[str, int] = {}
+    cpus: dict[str, int] = {}
+    for csv in plots.finished_runs(folder / run.task_slug(task)):
+        meta = json.loads(csv.with_suffix(".json").read_text()) if csv.with_suffix(".json").exists() else {}
+        commit = (meta.get("git_commit") or "unknown")[:7] + (" + diff" if meta.get("diff") else "")
+        cpu = (meta.get("machine") or {}).get("cpu", "unknown CPU")
+        commits[commit] = commits.get(commit, 0) + 1
+        cpus[cpu] = cpus.get(cpu, 0) + 1
+    if not commits:
+        return "no finished runs"
+
+    def counted(items: dict[str, int]) -> str:
+        return ", ".join(f"`{k}` ({n})" if len(items) > 1 else f"`{k}`" for k, n in items.items())
+
+    return f"{counted(commits)} on {counted(cpus)}"
+
+
+def rerun_rows(earlier: pd.DataFrame, again: pd.DataFrame) -> list[dict[str, str]]:
+    """Per algorithm, the final return of the same settings' runs made twice, and again - earlier with its
+    interval: what a change of commit and CPU alone moves."""
+    rows = []
+    for algorithm in PAPER_ALGORITHMS:
+        a, b = _values(again, algorithm, "final_return"), _values(earlier, algorithm, "final_return")
+        if a.size < 2 or b.size < 2:
+            continue
+        shift = resampled([a, b], "difference")
+        rows.append(
+            {
+                "algorithm": plots.LABELS[algorithm],
+                "earlier": f"{b.mean():.1f} +/- {b.std(ddof=1):.1f}",
+                "again": f"{a.mean():.1f} +/- {a.std(ddof=1):.1f}",
+                "again - earlier": fmt(shift),
+                "word": "moved" if side(shift) else "not established",
+            }
+        )
+    return rows
+
+
 def box_study(results: Path, out: Path) -> list[str]:
     """The box study's figure and table; returns its Markdown lines."""
     parts = []
@@ -205,9 +252,11 @@ def box_study(results: Path, out: Path) -> list[str]:
     lines = [
         "## The goal box: RobotArm2 at v0 (side 0.1) and v1 (side 0.2)",
         "",
-        f"[400, 300], {WIDE_UPDATES:,} updates, seeds 0-2, the same protocol; v0 from the wide preset, v1 from "
-        "the arm preset. Final return (mean of the last evaluations) per algorithm, and differences with "
-        "their 95% bootstrap intervals." + (f" Figure: `{figure}`." if figure else ""),
+        f"[400, 300], {WIDE_UPDATES:,} updates, seeds 0-2, the same protocol. Final return (mean of the last "
+        "evaluations) per algorithm, and differences with their 95% intervals over seeds."
+        + (f" Figure: `{figure}`." if figure else ""),
+        "",
+        *[f"- {label}: `{preset}`, {provenance(results / preset, task)}" for label, (preset, task) in BOXES.items()],
         "",
         *plots.width_table(scores, labels, pairs=pairs, by="box"),
         "",
@@ -223,7 +272,23 @@ def box_study(results: Path, out: Path) -> list[str]:
         for claim, _, judge in CLAIMS[:2]:
             verdict, numbers = judge(data)
             rows.append({"box": label, "claim": claim, "verdict": verdict, "numbers": numbers})
-    return [*lines, *markdown_table(rows, ["box", "claim", "verdict", "numbers"]), ""]
+    lines += [*markdown_table(rows, ["box", "claim", "verdict", "numbers"]), ""]
+    preset, task = BOX_V0_EARLIER
+    earlier = arm_scores(results / preset, [task])
+    again = scores[scores["box"] == next(iter(BOXES))]
+    shifts = rerun_rows(earlier, again)
+    if shifts:
+        lines += [
+            "## The v0 runs made twice",
+            "",
+            f"The same settings and seeds at v0: earlier `{preset}`, {provenance(results / preset, task)}; again "
+            f"`{BOXES[next(iter(BOXES))][0]}`, {provenance(results / BOXES[next(iter(BOXES))][0], task)}. What the "
+            "commit and the CPU alone move, beside which the box's effect is read.",
+            "",
+            *markdown_table(shifts, ["algorithm", "earlier", "again", "again - earlier", "word"]),
+            "",
+        ]
+    return lines
 
 
 def main(argv: Sequence[str] | None = None) -> int:

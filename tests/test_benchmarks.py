@@ -494,6 +494,39 @@ def test_arm_study_scores_and_verdict_words(tmp_path):
     assert arm_study.claim_uad3_best(flipped)[0] == "contradicted"
 
 
+def test_box_study_reads_provenance_and_measures_the_rerun(tmp_path):
+    """Hand-made RobotArm2 runs: v0 made twice (the rerun 2 above the earlier runs for DDPG only, at another
+    commit and CPU) and v1; the study names each side's commit and CPU and finds the one shift."""
+    import json
+
+    from benchmarks import arm_study
+
+    updates = list(range(500, 20_001, 500))
+    sides = {
+        ("wide", "AD3/RobotArm2-v0"): ("a" * 40, "CPU one", 0.0),
+        ("box_v0/wide", "AD3/RobotArm2-v0"): ("b" * 40, "CPU two", 2.0),
+        ("arm", "AD3/RobotArm2-v1"): ("b" * 40, "CPU two", 10.0),
+    }
+    for (preset, task), (commit, cpu, lift) in sides.items():
+        folder = tmp_path / preset / run.task_slug(task)
+        folder.mkdir(parents=True)
+        for algorithm in PAPER_ALGORITHMS:
+            for seed in range(3):
+                level = 50.0 + seed + (lift if algorithm == "ddpg" or preset == "arm" else 0.0)
+                pd.DataFrame(
+                    {"algorithm": algorithm, "task": task, "seed": seed, "update": updates, "eval_return_mean": level}
+                ).to_csv(folder / f"{algorithm}__seed{seed}.csv", index=False)
+                meta = {"git_commit": commit, "diff": None, "machine": {"cpu": cpu}}
+                (folder / f"{algorithm}__seed{seed}.json").write_text(json.dumps(meta))
+    text = "\n".join(arm_study.box_study(tmp_path, tmp_path))
+    assert "`box_v0/wide`, `bbbbbbb` on `CPU two`" in text and "earlier `wide`, `aaaaaaa` on `CPU one`" in text
+    shifts = {line.split(" | ")[0].strip("| "): line for line in text.splitlines() if line.startswith("| ")}
+    # seeds 50, 51, 52 on both sides: the shift of 2 is outside +/-1.3 (resampled seeds), 0 is not
+    assert "| +2.0 [+0.7, +3.3] | moved |" in shifts["DDPG"]
+    assert "| +0.0 [-1.3, +1.3] | not established |" in shifts["TD3"]
+    assert "v1 (side 0.2)" in text and (tmp_path / "box_scores.csv").exists()
+
+
 def test_the_smoke_test_preset_writes_outside_the_repository(monkeypatch, tmp_path, capsys):
     monkeypatch.setattr(run, "SCRATCH_OUT", tmp_path / "scratch")
     assert run.main(["--preset", "tiny", "--list"]) == 0
