@@ -143,7 +143,7 @@ def words_figure(table: list[dict[str, str]], out: Path, name: str, title: str) 
     ax.set_yticks([i + 0.5 for i in range(len(table))], names, fontsize=7)
     ax.xaxis.tick_top()
     ax.set_title(title, fontsize=9, pad=24)
-    plots.save_figure(fig, out / name)
+    plots.save_figure(fig, out / name, bbox_inches="tight")  # the claims are longer than the figure is wide
     return name
 
 
