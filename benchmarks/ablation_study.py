@@ -7,7 +7,7 @@ min(Q1, Q2) (``ad3-min``) and TD3, 3 fresh seeds, on Acrobot and RobotArm5-v1, a
 depart from AD3 in the actor's objective alone (and so train no weight head); see ``docs/algorithms.md``. Per task:
 
 - does AD3 beat each ablation in final return and in AUC (the mean test return over the run)?
-- does each ablation still beat TD3 (final, AUC)? And, on these fresh seeds, AD3 itself?
+- does each ablation still beat TD3 (final, AUC)? And, on these fresh seeds, AD3 itself, in return and in bias?
 - is AD3's value bias closer to 0 than each ablation's? |bias| at the last evaluations, against the Monte-Carlo
   truth of the same policy, on the IID states shared by every algorithm and on the states the greedy policy
   visits; each algorithm's bias is that of the value its actor ascends (``value_estimates``).
@@ -104,6 +104,13 @@ def verdict_rows(scores: pd.DataFrame, tasks: Sequence[str]) -> list[dict[str, s
         questions += [
             ("AD3 above TD3 (final; fresh seeds)", lambda d: _higher(d, "ad3", "td3", "final_return", "final")),
             ("AD3 above TD3 (AUC; fresh seeds)", lambda d: _higher(d, "ad3", "td3", "auc_return", "AUC")),
+        ]
+        questions += [
+            (
+                f"AD3's bias closer to 0 than TD3's ({label}; fresh seeds)",
+                lambda d, c=column: _closer(d, "ad3", "td3", c),
+            )
+            for label, column in BIAS_SETS.items()
         ]
         for question, judge in questions:
             if data.empty or not complete(data, ALGORITHMS):

@@ -862,6 +862,11 @@ def test_ablation_study_judges_ad3_against_its_ablations_on_hand_made_runs(tmp_p
     assert rows[(acrobot, f"AD3's bias closer to 0 than {minimum}'s (IID states)")]["verdict"] == "not established"
     assert rows[(acrobot, f"AD3's bias closer to 0 than {minimum}'s (visited states)")]["verdict"] == "not established"
     assert rows[(acrobot, "AD3 above TD3 (final; fresh seeds)")]["verdict"] == "reproduced"
+    assert rows[(acrobot, "AD3's bias closer to 0 than TD3's (IID states; fresh seeds)")]["verdict"] == "reproduced"
+    assert (
+        rows[(acrobot, "AD3's bias closer to 0 than TD3's (visited states; fresh seeds)")]["verdict"]
+        == "not established"
+    )
     assert rows[("AD3/RobotArm5-v1", f"AD3 above {fixed} (final)")]["verdict"] == "pending"
     cost = {(r["task"], r["algorithm"]): r for r in study.cost_rows(scores, preset.tasks)}
     assert cost[(acrobot, "AD3")]["wall s"] == "500" and cost[(acrobot, "AD3")]["lambda"] == "0.50"
