@@ -44,10 +44,10 @@ import pandas as pd
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from benchmarks.presets import LAST
 from benchmarks.presets import PAPER_ALGORITHMS as PAPER
 
 PERIOD = 500  # the paper's update period
-LAST = 3  # evaluations averaged into a run's final score
 ORDER = ["ddpg", "td3", "td3-delay1", "ad3", "ad3-fixed", "ad3-min", "uad3", "uddpg", "utd3", "ad3-proof", "tqc"]
 COLORS = {
     "ddpg": "tab:blue",

@@ -63,6 +63,8 @@ ALGORITHMS: dict[str, tuple[str, str, dict[str, Any]]] = {
 }
 #: the algorithms the paper compares (the aggregate statistics use these)
 PAPER_ALGORITHMS = ("ddpg", "td3", "ad3", "uad3", "uddpg")
+#: evaluations averaged into a run's final return (the studies' and the runner's)
+LAST = 3
 #: algorithms trained on IID virtual agents (one iteration = n_samples timesteps): those of our classes that
 #: are (SB3's and sb3-contrib's never are, and are not imported here)
 UNBIASED = tuple(

@@ -66,7 +66,7 @@ from typing import Any
 if __package__ in (None, ""):  # python benchmarks/run.py
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from benchmarks.presets import INFO_KEYS, PRESETS, UNBIASED, Preset, run_settings
+from benchmarks.presets import INFO_KEYS, LAST, PRESETS, UNBIASED, Preset, run_settings
 from sb3_ad3.common.utils import load_class, write_csv_atomically
 
 REPO = Path(__file__).resolve().parent.parent
@@ -491,7 +491,8 @@ def execute(
     if partial.exists():
         partial.unlink()
     shutil.rmtree(checkpoints, ignore_errors=True)
-    final = rows[-1]["eval_return_mean"] if rows else math.nan
+    # the studies' final return: the mean of the last LAST evaluations
+    final = sum(r["eval_return_mean"] for r in rows[-LAST:]) / len(rows[-LAST:]) if rows else math.nan
     return {
         "algorithm": algorithm,
         "task": task,
@@ -609,7 +610,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         elapsed = time.time() - started
         print(
             f"[{k}/{len(todo)}] {result['algorithm']} {result['task']} seed {result['seed']}: "
-            f"final return {result['final']:.2f}, {result['wall_s']:.0f} s (elapsed {elapsed / 60:.1f} min)",
+            f"final return (last {LAST} evaluations) {result['final']:.2f}, {result['wall_s']:.0f} s "
+            f"(elapsed {elapsed / 60:.1f} min)",
             flush=True,
         )
 

@@ -39,6 +39,16 @@ def test_runner_writes_a_tidy_csv(results):
     assert not path.with_suffix(".partial.csv").exists()
 
 
+def test_runner_reports_the_studies_final_return(tmp_path):
+    """The runner's final return is the studies' one: the mean of the last plots.LAST evaluations, not the last."""
+    overrides = {"updates": {"Pendulum-v1": 500}}
+    result = run.execute("tiny", "td3", "Pendulum-v1", 0, str(tmp_path), overrides=overrides, allow_dirty=True)
+    returns = pd.read_csv(run.run_path(tmp_path, "tiny", "td3", "Pendulum-v1", 0))["eval_return_mean"]
+    assert len(returns) == 5 and plots.LAST == 3
+    assert result["final"] == pytest.approx(returns.iloc[-3:].mean())
+    assert result["final"] != pytest.approx(returns.iloc[-1])
+
+
 def test_runner_counts_the_training_episodes_that_terminate(tmp_path):
     """CartPole's pole falls within a few dozen steps of the first policies: every training episode terminates
     (none reaches the 1,000-step time limit in 300 steps); the virtual-agent algorithms have no episodes."""
