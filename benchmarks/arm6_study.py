@@ -28,12 +28,19 @@ if __package__ in (None, ""):
 
 from benchmarks import arm_study, budgets, plots
 from benchmarks.presets import ARM6, PAPER_ALGORITHMS, PRESETS, TRAIN_NUM, WIDE_UPDATES
+from benchmarks.run import task_slug
 from benchmarks.verdicts import markdown_table, study_folders
 
 #: the budgets the runs are read at (updates)
 CUTS = (20_000, 50_000, 100_000)
 #: the arm grid's column: its own 20,000-update runs of the same task
 ARM_COLUMN = f"{WIDE_UPDATES // 1000}k (arm grid)"
+#: the columns two runs of the same settings may differ in: the clock and the provenance
+UNSHARED = ("wall_s", "preset", "sb3_ad3_version", "git_commit")
+#: how a run that ends at an update counts its timesteps there: its last evaluation comes when training ends, after
+#: the last update, the others from the callback of the next collection step (one env step; for the virtual-agent
+#: algorithms one batch of n_samples), so a 20,000-update run records one collection step fewer at 20,000
+ENDS_THERE = "timesteps at 1 evaluation(s): " + f"{WIDE_UPDATES:,}"
 
 
 def column(cut: int) -> str:
@@ -60,6 +67,51 @@ def budget_table(results: Path) -> tuple[list[dict[str, str]], dict[str, list[di
     return table, columns, pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
 
 
+def differences(a: pd.DataFrame, b: pd.DataFrame, columns: Sequence[str]) -> list[str]:
+    """Where two runs' evaluations (the same updates, row by row) differ: per column, the updates and a - b."""
+    found = []
+    for c in columns:
+        if a[c].equals(b[c]):
+            continue
+        rows = a.index[~((a[c] == b[c]) | (a[c].isna() & b[c].isna()))]
+        numeric = pd.api.types.is_numeric_dtype(a[c]) and pd.api.types.is_numeric_dtype(b[c])
+        at = ", ".join(
+            f"{a.at[k, 'update']:,}" + (f" ({a.at[k, c] - b.at[k, c]:+.3g})" if numeric else "") for k in rows[:3]
+        )
+        found.append(f"{c} at {len(rows)} evaluation(s): {at}" + (", ..." if len(rows) > 3 else ""))
+    return found
+
+
+def arm_grid_agreement(results: Path) -> tuple[list[dict[str, str]], list[str]]:
+    """Per finished arm6 run, whether its evaluations up to the arm grid's budget equal the arm grid's run of the
+    same algorithm and seed in every column the two share but :data:`UNSHARED` (the two 20,000-update columns then
+    read the same numbers), or the largest difference and its column; and the columns only one of them has."""
+    rows, unmatched = [], set()
+    for path in plots.finished_runs(results / "arm6" / task_slug(ARM6)):
+        long = pd.read_csv(path)
+        long = long[long["update"] <= WIDE_UPDATES].reset_index(drop=True)
+        algorithm, seed = path.stem.split("__seed")
+        row = {"algorithm": algorithm.upper(), "seed": seed, "evaluations": str(len(long))}
+        twin = results / "arm" / task_slug(ARM6) / path.name
+        if not twin.exists():
+            rows.append({**row, "the same as the arm grid's run": "no arm-grid run"})
+            continue
+        short = pd.read_csv(twin)
+        unmatched |= set(long.columns) ^ set(short.columns)
+        shared = [c for c in long.columns if c in short.columns and c not in UNSHARED]
+        if len(short) != len(long):
+            verdict = f"differs: {len(short)} evaluations"
+        elif long[shared].equals(short[shared]):
+            verdict = "identical"
+        else:
+            found = differences(long, short, shared)
+            verdict = "differs in " + "; ".join(found)
+            if len(found) == 1 and found[0].startswith(ENDS_THERE + " ("):
+                verdict = "the same numbers (the timesteps count at the arm grid's end)"
+        rows.append({**row, "the same as the arm grid's run": verdict})
+    return rows, sorted(unmatched)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     results, out = study_folders(__doc__, "arm6", argv)
     preset = PRESETS["arm6"]
@@ -84,6 +136,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     for label, rows in columns.items():
         lines += [f"## {label}", "", *markdown_table(rows, ["claim", "verdict", "numbers"]), ""]
     frame = plots.load_results([results / "arm6"]) if plots.finished_runs(results / "arm6") else pd.DataFrame()
+    agreement, unmatched = arm_grid_agreement(results)
+    same = sum(r["the same as the arm grid's run"].startswith(("identical", "the same")) for r in agreement)
+    lines += [
+        f"## The {WIDE_UPDATES:,}-update cut against the arm grid's runs",
+        "",
+        f"{same} of {len(agreement)} finished runs equal the arm grid's run of the same algorithm and seed up to "
+        f"{WIDE_UPDATES:,} updates in every column the two share but {', '.join(UNSHARED)}"
+        + (f" (only one of them has {', '.join(unmatched)})" if unmatched else "")
+        + f", save the timesteps count at {WIDE_UPDATES:,}, where the arm grid's runs end: a run's last evaluation "
+        "comes after its last update, the others one collection step later (one env step; for UAD3 and UDDPG one "
+        "batch of virtual agents). The policies evaluated are the same.",
+        "",
+        *(markdown_table(agreement, list(agreement[0])) if agreement else []),
+        "",
+    ]
     lines += budgets.divergence_section(frame, ARM6, CUTS, PAPER_ALGORITHMS)
     if not frame.empty:
         curves = budgets.curves_figure(

@@ -826,6 +826,49 @@ def test_arm6_study_reads_the_long_runs_at_every_budget(tmp_path):
     assert "TD3 diverges" in (tmp_path / "out" / "budgets.md").read_text()
 
 
+def test_arm6_study_checks_the_20k_cut_against_the_arm_grids_runs(tmp_path):
+    """The arm grid's TD3 run is the arm6 run cut at 20,000 updates, but for the timesteps count at its end (one
+    collection step fewer): the same numbers; its DDPG run differs in one return at 1,000 updates; no UAD3 twin."""
+    from benchmarks import arm6_study as study
+
+    updates = np.arange(500, 100_001, 500)
+    long, short = tmp_path / "arm6" / "AD3_RobotArm6-v1", tmp_path / "arm" / "AD3_RobotArm6-v1"
+    for algorithm in ("td3", "ddpg", "uad3"):
+        returns = np.sin(updates / 3_000.0) + 0.1 * len(algorithm)
+        _control_run(
+            long,
+            algorithm,
+            "AD3/RobotArm6-v1",
+            0,
+            updates,
+            eval_return_mean=returns,
+            timesteps=updates + 1_001,
+            wall_s=updates / 10.0,
+        )
+        cut = updates <= 20_000
+        twin_returns = returns[cut] + np.where(updates[cut] == 1_000, 0.5 * (algorithm == "ddpg"), 0.0)
+        timesteps = np.where(updates[cut] == 20_000, 21_000, updates[cut] + 1_001)
+        if algorithm != "uad3":
+            _control_run(
+                short,
+                algorithm,
+                "AD3/RobotArm6-v1",
+                0,
+                updates[cut],
+                eval_return_mean=twin_returns,
+                timesteps=timesteps,
+                wall_s=updates[cut] / 7.0,
+            )
+    rows, unmatched = study.arm_grid_agreement(tmp_path)
+    verdict = {r["algorithm"]: r["the same as the arm grid's run"] for r in rows}
+    assert verdict["TD3"].startswith("the same numbers")
+    assert verdict["DDPG"] == (
+        "differs in eval_return_mean at 1 evaluation(s): 1,000 (-0.5); timesteps at 1 evaluation(s): 20,000 (+1)"
+    )
+    assert verdict["UAD3"] == "no arm-grid run"
+    assert {r["evaluations"] for r in rows} == {"40"} and unmatched == []
+
+
 def test_ablation_study_judges_ad3_against_its_ablations_on_hand_made_runs(tmp_path):
     """Acrobot: AD3 above both ablations, which are level with TD3; AD3's IID bias closer to 0 than lambda-fixed's
     (0.5 against 3.0), level with the min actor's (|-0.8|, |-0.5|, |-0.2|); RobotArm5: one seed of the min ablation
