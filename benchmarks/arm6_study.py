@@ -17,6 +17,7 @@ measure, defined before these runs were read (:mod:`benchmarks.budgets`).
 
 from __future__ import annotations
 
+import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -82,6 +83,12 @@ def differences(a: pd.DataFrame, b: pd.DataFrame, columns: Sequence[str]) -> lis
     return found
 
 
+def commit(csv: Path) -> str:
+    """The short commit a run's JSON records ("?" without one)."""
+    meta = csv.with_suffix(".json")
+    return str(json.loads(meta.read_text()).get("git_commit", "?"))[:7] if meta.exists() else "?"
+
+
 def arm_grid_agreement(results: Path) -> tuple[list[dict[str, str]], list[str]]:
     """Per finished arm6 run, whether its evaluations up to the arm grid's budget equal the arm grid's run of the
     same algorithm and seed in every column the two share but :data:`UNSHARED` (the two 20,000-update columns then
@@ -94,8 +101,15 @@ def arm_grid_agreement(results: Path) -> tuple[list[dict[str, str]], list[str]]:
         row = {"algorithm": algorithm.upper(), "seed": seed, "evaluations": str(len(long))}
         twin = results / "arm" / task_slug(ARM6) / path.name
         if not twin.exists():
-            rows.append({**row, "the same as the arm grid's run": "no arm-grid run"})
+            rows.append(
+                {
+                    **row,
+                    "commits (arm6, arm)": f"{commit(path)}, -",
+                    "the same as the arm grid's run": "no arm-grid run",
+                }
+            )
             continue
+        row["commits (arm6, arm)"] = f"{commit(path)}, {commit(twin)}"
         short = pd.read_csv(twin)
         unmatched |= set(long.columns) ^ set(short.columns)
         shared = [c for c in long.columns if c in short.columns and c not in UNSHARED]
@@ -106,6 +120,14 @@ def arm_grid_agreement(results: Path) -> tuple[list[dict[str, str]], list[str]]:
         else:
             found = differences(long, short, shared)
             verdict = "differs in " + "; ".join(found)
+            if len(found) > 2:  # a different run: say where it starts and how far the returns are apart
+                apart = (long[shared] != short[shared]) & ~(long[shared].isna() & short[shared].isna())
+                first = apart.any(axis=1).idxmax()
+                gap = (long["eval_return_mean"] - short["eval_return_mean"]).abs()
+                verdict = (
+                    f"differs in {len(found)} columns from {long.at[first, 'update']:,} updates on (returns at "
+                    f"{int((gap > 0).sum())} of {len(gap)} evaluations, by up to {gap.max():.3g})"
+                )
             if len(found) == 1 and found[0].startswith(ENDS_THERE + " ("):
                 verdict = "the same numbers (the timesteps count at the arm grid's end)"
         rows.append({**row, "the same as the arm grid's run": verdict})
@@ -146,7 +168,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         + (f" (only one of them has {', '.join(unmatched)})" if unmatched else "")
         + f", save the timesteps count at {WIDE_UPDATES:,}, where the arm grid's runs end: a run's last evaluation "
         "comes after its last update, the others one collection step later (one env step; for UAD3 and UDDPG one "
-        "batch of virtual agents). The policies evaluated are the same.",
+        "batch of virtual agents; the policy evaluated there is the same).",
         "",
         *(markdown_table(agreement, list(agreement[0])) if agreement else []),
         "",

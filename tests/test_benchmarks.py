@@ -828,12 +828,13 @@ def test_arm6_study_reads_the_long_runs_at_every_budget(tmp_path):
 
 def test_arm6_study_checks_the_20k_cut_against_the_arm_grids_runs(tmp_path):
     """The arm grid's TD3 run is the arm6 run cut at 20,000 updates, but for the timesteps count at its end (one
-    collection step fewer): the same numbers; its DDPG run differs in one return at 1,000 updates; no UAD3 twin."""
+    collection step fewer): the same numbers; its DDPG run differs in one return at 1,000 updates; its AD3 run is
+    another run; no UAD3 twin."""
     from benchmarks import arm6_study as study
 
     updates = np.arange(500, 100_001, 500)
     long, short = tmp_path / "arm6" / "AD3_RobotArm6-v1", tmp_path / "arm" / "AD3_RobotArm6-v1"
-    for algorithm in ("td3", "ddpg", "uad3"):
+    for algorithm in ("td3", "ddpg", "uad3", "ad3"):
         returns = np.sin(updates / 3_000.0) + 0.1 * len(algorithm)
         _control_run(
             long,
@@ -842,11 +843,13 @@ def test_arm6_study_checks_the_20k_cut_against_the_arm_grids_runs(tmp_path):
             0,
             updates,
             eval_return_mean=returns,
+            q_estimate=returns / 2,
             timesteps=updates + 1_001,
             wall_s=updates / 10.0,
         )
         cut = updates <= 20_000
         twin_returns = returns[cut] + np.where(updates[cut] == 1_000, 0.5 * (algorithm == "ddpg"), 0.0)
+        twin_returns = twin_returns + 2.0 * (algorithm == "ad3")  # another run: every return apart
         timesteps = np.where(updates[cut] == 20_000, 21_000, updates[cut] + 1_001)
         if algorithm != "uad3":
             _control_run(
@@ -856,6 +859,7 @@ def test_arm6_study_checks_the_20k_cut_against_the_arm_grids_runs(tmp_path):
                 0,
                 updates[cut],
                 eval_return_mean=twin_returns,
+                q_estimate=returns[cut] / 2 + 1.0 * (algorithm == "ad3"),
                 timesteps=timesteps,
                 wall_s=updates[cut] / 7.0,
             )
@@ -866,6 +870,8 @@ def test_arm6_study_checks_the_20k_cut_against_the_arm_grids_runs(tmp_path):
         "differs in eval_return_mean at 1 evaluation(s): 1,000 (-0.5); timesteps at 1 evaluation(s): 20,000 (+1)"
     )
     assert verdict["UAD3"] == "no arm-grid run"
+    # a different run (three columns apart) is summed up: where it starts and how far its returns are
+    assert verdict["AD3"] == "differs in 3 columns from 500 updates on (returns at 40 of 40 evaluations, by up to 2)"
     assert {r["evaluations"] for r in rows} == {"40"} and unmatched == []
 
 
