@@ -92,7 +92,8 @@ def commit(csv: Path) -> str:
 def arm_grid_agreement(results: Path) -> tuple[list[dict[str, str]], list[str]]:
     """Per finished arm6 run, whether its evaluations up to the arm grid's budget equal the arm grid's run of the
     same algorithm and seed in every column the two share but :data:`UNSHARED` (the two 20,000-update columns then
-    read the same numbers), or the largest difference and its column; and the columns only one of them has."""
+    read the same numbers), or where they differ (:func:`differences`; a run apart in more than two columns summed
+    up by where it starts and how far its returns are); and the columns only one of them has."""
     rows, unmatched = [], set()
     for path in plots.finished_runs(results / "arm6" / task_slug(ARM6)):
         long = pd.read_csv(path)
