@@ -8,7 +8,9 @@ return up to the cut, its final return the mean of its last evaluations up to it
 second half before it (:func:`benchmarks.arm_study.arm_scores`). The paper's claims at 6 sections (UAD3 best; AD3
 above zero and above DDPG; TD3 diverges) are judged at each cut with the arm study's rules, beside the ``arm``
 grid's verdicts at its 20,000 updates. The two 20,000-update columns share every setting; only the runs' lengths
-(and the code's commit) differ, so they should agree.
+and the code's commit differ. Each run is compared with the arm grid's run of the same seed up to 20,000 updates
+(:func:`arm_grid_agreement`): where the two are the same numbers, the two columns read the same runs; where they
+are not, the words of the two columns may differ by the seeds' draws alone.
 
 "TD3 diverges" is a claim about 800,000 updates: below that, any word but "reproduced" is "not established at
 this budget" (:func:`benchmarks.verdicts.at_budget`). Beside it, the divergence counts of every algorithm by one
@@ -66,6 +68,42 @@ def budget_table(results: Path) -> tuple[list[dict[str, str]], dict[str, list[di
         for k, row in enumerate(first)
     ]
     return table, columns, pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+
+
+def final_returns(scores: pd.DataFrame, arm: pd.DataFrame) -> list[str]:
+    """Per algorithm, the final return at every cut of the arm6 runs and in the arm grid, mean +/- std over seeds
+    (with the number of seeds where fewer than 3 are in)."""
+    frames = {column(cut): scores[scores["cut"] == cut] if not scores.empty else scores for cut in CUTS}
+    frames[ARM_COLUMN] = arm
+    rows = []
+    for algorithm in PAPER_ALGORITHMS:
+        row = {"algorithm": plots.LABELS[algorithm]}
+        for label, data in frames.items():
+            values = data.loc[data["algorithm"] == algorithm, "final_return"] if not data.empty else data
+            row[label] = (
+                "-"
+                if len(values) == 0
+                else f"{values.mean():.1f} +/- {values.std(ddof=0) if len(values) == 1 else values.std():.1f}"
+                + ("" if len(values) >= 3 else f" ({len(values)} seed{'s' if len(values) > 1 else ''})")
+            )
+        rows.append(row)
+    return markdown_table(rows, list(rows[0]))
+
+
+def same_words(table: list[dict[str, str]]) -> str:
+    """Whether the two 20,000-update columns give each claim the same word."""
+    ours = column(WIDE_UPDATES)
+    if any(row[label] == "pending" for row in table for label in (ours, ARM_COLUMN)):
+        return f"The two {WIDE_UPDATES:,}-update columns are compared once both are in."
+    apart = [
+        f"{row['claim']} ({row[ours]} here, {row[ARM_COLUMN]} in the arm grid)"
+        for row in table
+        if row[ours] != row[ARM_COLUMN]
+    ]
+    return (
+        f"The two {WIDE_UPDATES:,}-update columns give the same word for {len(table) - len(apart)} of {len(table)} "
+        "claims" + (f"; they differ for {'; '.join(apart)}." if apart else ".")
+    )
 
 
 def differences(a: pd.DataFrame, b: pd.DataFrame, columns: Sequence[str]) -> list[str]:
@@ -172,6 +210,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         "batch of virtual agents; the policy evaluated there is the same).",
         "",
         *(markdown_table(agreement, list(agreement[0])) if agreement else []),
+        "",
+        same_words(table),
+        "",
+    ]
+    lines += [
+        "## Final return by budget, mean +/- std over seeds",
+        "",
+        *final_returns(scores, arm_study.arm_scores(results / "arm", [ARM6], updates=WIDE_UPDATES)),
         "",
     ]
     lines += budgets.divergence_section(frame, ARM6, CUTS, PAPER_ALGORITHMS)

@@ -823,7 +823,26 @@ def test_arm6_study_reads_the_long_runs_at_every_budget(tmp_path):
     assert rows["TD3"]["100k"].startswith("3 of 3") and rows["TD3"]["50k"].startswith("0 of 3")
     assert rows["AD3"]["100k"].startswith("0 of 3")
     assert study.main(["--results", str(tmp_path), "--out", str(tmp_path / "out")]) == 0
-    assert "TD3 diverges" in (tmp_path / "out" / "budgets.md").read_text()
+    text = (tmp_path / "out" / "budgets.md").read_text()
+    assert "TD3 diverges" in text
+    # UAD3's finals are 40, 41, 42 at every cut; no arm-grid runs, so its column is empty and not compared
+    assert "| UAD3 | 41.0 +/- 1.0 | 41.0 +/- 1.0 | 41.0 +/- 1.0 | - |" in text
+    assert "The two 20,000-update columns are compared once both are in." in text
+
+
+def test_arm6_study_says_which_claims_the_two_20k_columns_word_differently():
+    from benchmarks import arm6_study as study
+
+    ours, arm = study.column(20_000), study.ARM_COLUMN
+    table = [
+        {"claim": "UAD3 best", ours: "partly", arm: "partly"},
+        {"claim": "AD3 above zero and above DDPG", ours: "reproduced", arm: "partly"},
+    ]
+    assert study.same_words(table) == (
+        "The two 20,000-update columns give the same word for 1 of 2 claims; they differ for AD3 above zero and "
+        "above DDPG (reproduced here, partly in the arm grid)."
+    )
+    assert study.same_words(table[:1]).endswith("for 1 of 1 claims.")
 
 
 def test_arm6_study_checks_the_20k_cut_against_the_arm_grids_runs(tmp_path):
