@@ -304,7 +304,8 @@ PRESETS: dict[str, Preset] = {
         description="Fig. 3(c) five times longer: RobotArm6-v1 to 100k updates (12.5% of Train_num), the arm preset's "
         "protocol otherwise ([400, 300], learning from 1,000 transitions, 2,000 value states); read at 20k, 50k and "
         "100k. Sized from the arm grid's RobotArm6 runs (8,963 s for the 15 runs of 20k, both cores busy): about "
-        "6.2 h with --jobs 2; run with --checkpoint-every 5000 (each run lasts hours)",
+        "6.2 h with --jobs 2 (measured: 41,183 run-seconds, about 5.7 h); run with --checkpoint-every 5000 (each run "
+        "lasts hours)",
     ),
     "ablation": Preset(
         name="ablation",
