@@ -83,7 +83,7 @@ def final_returns(scores: pd.DataFrame, arm: pd.DataFrame) -> list[str]:
             row[label] = (
                 "-"
                 if len(values) == 0
-                else f"{values.mean():.1f} +/- {values.std(ddof=0) if len(values) == 1 else values.std():.1f}"
+                else f"{values.mean():.1f} +/- {values.std() if len(values) > 1 else 0.0:.1f}"
                 + ("" if len(values) >= 3 else f" ({len(values)} seed{'s' if len(values) > 1 else ''})")
             )
         rows.append(row)
