@@ -67,6 +67,7 @@ if __package__ in (None, ""):  # python benchmarks/run.py
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from benchmarks.presets import INFO_KEYS, LAST, PRESETS, UNBIASED, Preset, run_settings
+from sb3_ad3.common.callbacks import LAMBDA_FIELDS
 from sb3_ad3.common.utils import load_class, write_csv_atomically
 
 REPO = Path(__file__).resolve().parent.parent
@@ -95,6 +96,7 @@ COLUMNS = [
     "q_min",
     "bias_min",
     "lambda_mean",
+    *LAMBDA_FIELDS,
     "value_states",
     "value_states_source",
     "iid_q_estimate",
@@ -418,6 +420,7 @@ def execute(
                 "q_min": value["q_min"],
                 "bias_min": value["bias_min"],
                 "lambda_mean": value.get("lambda_mean", ""),
+                **{key: value.get(key, "") for key in LAMBDA_FIELDS},
                 "value_states": int(value["n_states"]),
                 "value_states_source": "model" if algorithm in UNBIASED else "buffer",
                 **same_states_bias("iid_", iid_observations(batched, preset.n_states, seed + 777, updates), 1, updates),

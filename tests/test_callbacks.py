@@ -11,6 +11,7 @@ from stable_baselines3 import TD3
 
 from sb3_ad3 import AD3, UAD3
 from sb3_ad3.common.callbacks import (
+    LAMBDA_FIELDS,
     OverestimationCallback,
     ParallelEvalCallback,
     discount_horizon,
@@ -110,6 +111,22 @@ def test_estimate_of_ad3_is_the_combined_value(ad3):
     np.testing.assert_allclose(values["estimate"], combined.numpy().ravel(), rtol=1e-5, atol=1e-6)
     np.testing.assert_allclose(values["lambda"], lam.numpy().ravel(), rtol=1e-6)
     np.testing.assert_allclose(values["q1"], q1.numpy().ravel(), rtol=1e-5)
+
+
+def test_lambda_distribution_over_the_value_states(ad3):
+    """The quantiles and the shares near 0 and 1 are those of lambda(s) over the same states, by hand."""
+    obs = get_batched_model(ad3.env).sample_observations(60, np.random.default_rng(1))
+    result = measure_overestimation(ad3, get_batched_model(ad3.env), observations=obs, truth=False)
+    with th.no_grad():
+        lam = ad3.weight(th.as_tensor(obs)).numpy().ravel().astype(float)
+    assert result["lambda_mean"] == pytest.approx(lam.mean(), rel=1e-6)
+    assert result["lambda_q05"] == pytest.approx(np.quantile(lam, 0.05), rel=1e-6)
+    assert result["lambda_q50"] == pytest.approx(np.median(lam), rel=1e-6)
+    assert result["lambda_q95"] == pytest.approx(np.quantile(lam, 0.95), rel=1e-6)
+    assert result["lambda_q05"] <= result["lambda_q25"] <= result["lambda_q75"] <= result["lambda_q95"]
+    assert result["lambda_below_0_1"] == pytest.approx((lam < 0.1).mean())
+    assert result["lambda_above_0_9"] == pytest.approx((lam > 0.9).mean())
+    assert set(LAMBDA_FIELDS) <= set(result)
 
 
 def test_estimate_of_tqc_is_the_mean_of_its_quantiles():

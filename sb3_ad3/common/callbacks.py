@@ -279,6 +279,15 @@ def sample_states(
     return flat[index].astype(np.float32), "buffer"
 
 
+#: the quantiles of lambda(s) over the value states that :func:`measure_overestimation` reports
+LAMBDA_QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95)
+LAMBDA_FIELDS = (
+    *(f"lambda_q{round(100 * q):02d}" for q in LAMBDA_QUANTILES),
+    "lambda_below_0_1",
+    "lambda_above_0_9",
+)
+
+
 def measure_overestimation(
     model: BaseAlgorithm,
     batched: BatchedModel,
@@ -298,7 +307,9 @@ def measure_overestimation(
     The states: ``observations`` if given (up to ``n_states`` of them, drawn uniformly without
     replacement when there are more), else those of :func:`sample_states` with ``source``.
     Keys: ``estimate``, ``true_return``, ``bias`` (= estimate - true_return), ``q1``..., ``q_min``,
-    ``q_mean``, ``bias_min`` (= q_min - true_return), ``lambda_mean`` (AD3/UAD3), ``n_states``.
+    ``q_mean``, ``bias_min`` (= q_min - true_return), ``n_states``; for AD3/UAD3 also ``lambda_mean``, the
+    quantiles ``lambda_q05`` ... ``lambda_q95`` of :data:`LAMBDA_QUANTILES`, and the shares of states with
+    lambda(s) below 0.1 (``lambda_below_0_1``) and above 0.9 (``lambda_above_0_9``).
     """
     rng = np.random.default_rng() if rng is None else rng
     if observations is None:
@@ -312,7 +323,14 @@ def measure_overestimation(
     estimates = q_estimates(model, obs)
     result: dict[str, float] = {key: float(value.mean()) for key, value in estimates.items() if key != "lambda"}
     if "lambda" in estimates:
-        result["lambda_mean"] = float(estimates["lambda"].mean())
+        # lambda(s)'s distribution over the states, not its mean alone: the two critics are exchangeable, so a
+        # mean near 0.5 can hide a weight that picks one critic (near 0 or 1) state by state
+        weight = np.asarray(estimates["lambda"], dtype=float).ravel()
+        result["lambda_mean"] = float(weight.mean())
+        for q in LAMBDA_QUANTILES:
+            result[f"lambda_q{round(100 * q):02d}"] = float(np.quantile(weight, q))
+        result["lambda_below_0_1"] = float((weight < 0.1).mean())
+        result["lambda_above_0_9"] = float((weight > 0.9).mean())
     if truth:
         true = monte_carlo_returns(
             model,
