@@ -92,6 +92,20 @@ INFO_KEYS: dict[str, tuple[str, ...]] = {"AD3/CartPoleContinuous-v0": ("distance
 
 
 @dataclass(frozen=True)
+class Borrowed:
+    """Runs a preset takes from another preset's results folder instead of running them: the same settings, run
+    at an earlier commit (the preset that borrows says which and what changed in between)."""
+
+    preset: str
+    algorithms: tuple[str, ...]
+    tasks: tuple[str, ...]
+    seeds: tuple[int, ...]
+
+    def holds(self, run: tuple[str, str, int]) -> bool:
+        return run[0] in self.algorithms and run[1] in self.tasks and run[2] in self.seeds
+
+
+@dataclass(frozen=True)
 class Preset:
     """A grid and its budgets. ``updates`` is per task (Table 1's Train_num for ``paper``)."""
 
@@ -115,6 +129,15 @@ class Preset:
     description: str = ""
     #: a smoke test: its results go to a temporary folder unless ``--out`` is given (``benchmarks.run``)
     scratch: bool = False
+    #: runs of the grid taken from other presets' results (never run by this preset)
+    borrowed: tuple[Borrowed, ...] = ()
+
+    def source(self, run: tuple[str, str, int]) -> str:
+        """The preset whose results folder holds ``run``: the lender of a borrowed run, else this preset."""
+        for lender in self.borrowed:
+            if lender.holds(run):
+                return lender.preset
+        return self.name
 
     def grid(self) -> list[tuple[str, str, int]]:
         """Every ``(algorithm, task, seed)`` of the preset, in a fixed order."""
@@ -195,6 +218,30 @@ ABLATION_SEEDS = (3, 4, 5)
 #: the protocol of the presets shorter than Table 1's budget: the paper's evaluation every 500 updates with 100
 #: test episodes, 2,000 value states, learning from 1,000 transitions (Table 1 waits for a full memory)
 SHORT_PROTOCOL: dict[str, Any] = {"eval_freq": 500, "eval_episodes": 100, "n_states": 2_000, "learning_starts": 1_000}
+
+#: the decisive grid (registered in benchmarks/results/decisive/PLAN.md before its first run): the paper's own
+#: contrasts at 5 seeds on the arm and control presets' 11 tasks, at their settings
+DECISIVE_TASKS = (
+    "Pendulum-v1",
+    "AD3/RobotArm2-v1",
+    "AD3/AcrobotContinuous-v0",
+    "AD3/RobotArm5-v1",
+    "MountainCarContinuous-v0",
+    "AD3/RobotArm3-v1",
+    "AD3/Maze1-v1",
+    "AD3/RobotArm6-v1",
+    "AD3/CartPoleContinuous-v0",
+    "AD3/RobotArm4-v1",
+    "AD3/RobotArm7-v1",
+)
+DECISIVE_ALGORITHMS = ("td3", "ad3", "ad3-fixed", "uddpg", "utd3", "uad3")
+#: seeds 0-2 of the four algorithms the arm and control grids ran, and the ablation grid's seeds 3-4 of TD3, AD3 and
+#: AD3-fixed on its two tasks (its seed 5 is outside the plan's 0-4)
+DECISIVE_BORROWED = (
+    Borrowed("arm", ("td3", "ad3", "uddpg", "uad3"), ARM_TASKS, (0, 1, 2)),
+    Borrowed("control", ("td3", "ad3", "uddpg", "uad3"), CONTROL_TASKS, (0, 1, 2)),
+    Borrowed("ablation", ("td3", "ad3", "ad3-fixed"), ABLATION_TASKS, (3, 4)),
+)
 
 PRESETS: dict[str, Preset] = {
     "quick": Preset(
@@ -319,6 +366,21 @@ PRESETS: dict[str, Preset] = {
         "(ad3-min), and TD3, on Acrobot and RobotArm5-v1, the control and arm presets' settings ([400, 300], 20k "
         "updates, learning from 1,000 transitions, 2,000 value states), all at one commit; seeds 3-5, not the 0-2 that "
         "chose the tasks",
+    ),
+    "decisive": Preset(
+        name="decisive",
+        algorithms=DECISIVE_ALGORITHMS,
+        tasks=DECISIVE_TASKS,
+        seeds=(0, 1, 2, 3, 4),
+        updates={**{task: WIDE_UPDATES for task in ARM_TASKS}, **CONTROL_UPDATES},
+        **SHORT_PROTOCOL,
+        net_arch=None,
+        borrowed=DECISIVE_BORROWED,
+        description="the paper's contrasts at 5 seeds (registered in results/decisive/PLAN.md): TD3, AD3, AD3-fixed, "
+        "UDDPG, UTD3 and UAD3 on the arm and control presets' 11 tasks at their settings ([400, 300], 20k updates, "
+        "2.5% of Train_num; CartPole 30k, 30%; learning from 1,000 transitions, 2,000 value states); seeds 0-2 of "
+        "TD3, AD3, UDDPG and UAD3 from the arm and control grids, seeds 3-4 of TD3, AD3 and AD3-fixed on Acrobot and "
+        "RobotArm5-v1 from the ablation grid",
     ),
     "width": Preset(
         name="width",

@@ -590,18 +590,31 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError as error:
         parser.error(str(error))
     out = Path(args.out) if args.out else SCRATCH_OUT if preset.scratch else DEFAULT_OUT
-    todo = [run for run in runs if not run_path(out, preset.name, *run).exists()]
+    # a borrowed run (another preset's results) is never run here; one that is missing there is named
+    borrowed = [run for run in runs if preset.source(run) != preset.name]
+    missing = [run for run in borrowed if not run_path(out, preset.source(run), *run).exists()]
+    todo = [run for run in runs if run not in borrowed and not run_path(out, preset.name, *run).exists()]
     if args.list:
         for run in runs:
-            print(("done  " if run not in todo else "todo  ") + " ".join(map(str, run)))
+            state = "missing" if run in missing else "todo" if run in todo else "done"
+            lender = preset.source(run)
+            print(f"{state}  " + " ".join(map(str, run)) + (f"  (from {lender})" if lender != preset.name else ""))
         return 0
+    if missing:
+        print(
+            f"preset {preset.name}: {len(missing)} borrowed runs are missing from their presets' folders: "
+            + ", ".join(f"{preset.source(run)}/{' '.join(map(str, run))}" for run in missing[:5])
+            + (" ..." if len(missing) > 5 else ""),
+            flush=True,
+        )
     if todo:
         try:
             check_clean(out, git_commit(), args.allow_dirty)
         except DirtyTreeError as error:
             parser.error(str(error))
     print(
-        f"preset {preset.name}: {len(runs)} runs in this slice, {len(runs) - len(todo)} done, {len(todo)} to run "
+        f"preset {preset.name}: {len(runs)} runs in this slice ({len(borrowed)} borrowed from other presets), "
+        f"{len(runs) - len(todo)} done, {len(todo)} to run "
         f"(results in {out})",
         flush=True,
     )
