@@ -299,6 +299,7 @@ def execute(
         measure_overestimation,
     )
     from sb3_ad3.common.checkpoint import TrainingCheckpointCallback, find_checkpoints, load_checkpoint
+    from sb3_ad3.common.precision import fp32_matmul_route
     from sb3_ad3.envs import get_batched_model, make_eval_env
 
     th.set_num_threads(1)
@@ -457,10 +458,11 @@ def execute(
     bias.init_callback(model)
     evaluator.init_callback(model)
     callback = CallbackList([*callbacks, recorder, *keeper])
-    if checkpoint is None:
-        model.learn(total_timesteps=int(settings["n_timesteps"]), callback=callback)
-    else:
-        model.learn(total_timesteps=checkpoint.remaining_timesteps, callback=callback, reset_num_timesteps=False)
+    with fp32_matmul_route(model):  # the fastest fp32-exact kernel for every algorithm of the grid, SB3's included
+        if checkpoint is None:
+            model.learn(total_timesteps=int(settings["n_timesteps"]), callback=callback)
+        else:
+            model.learn(total_timesteps=checkpoint.remaining_timesteps, callback=callback, reset_num_timesteps=False)
     if hasattr(model, "weight") and task.startswith("AD3/Maze"):
         _maze_lambda_grid(model, task, path.with_name(path.stem + "__lambda.csv"))
     metadata = {

@@ -13,7 +13,6 @@ doubles it), an order of magnitude above that.
 """
 
 import copy
-import pickle
 import warnings
 
 import gymnasium as gym
@@ -25,7 +24,7 @@ from stable_baselines3.common.type_aliases import ReplayBufferSamples
 import sb3_ad3.ad3.ad3 as ad3_module
 import sb3_ad3.common.precision as precision_module
 from sb3_ad3 import AD3, UAD3, UDDPG
-from sb3_ad3.common.precision import LowPrecisionCasts, mlp_forward, resolve_dtype
+from sb3_ad3.common.precision import resolve_dtype
 
 U = 2.0**-8  # bf16's unit roundoff (8 significant bits)
 ROUNDINGS = 16  # 2 x the 8 roundings of the longest path
@@ -71,8 +70,7 @@ def assert_changes_close(model: AD3, before: dict, expected: dict, names=NETWORK
                 strict=True,
             )
         ]
-        # the same layer of the twin critics (qf0.2.bias, qf1.2.bias) is one tensor of the fused pass: its scale is
-        # the largest change over both
+        # the same layer of the twin critics (qf0.2.bias, qf1.2.bias): its scale is the largest change over both
         layer = {pname: re.sub(r"^qf\d+\.", "qf*.", pname) for pname, _, _ in triples}
         scale: dict[str, float] = {}
         for pname, _, reference_change in triples:
@@ -148,13 +146,13 @@ def test_bf16_tolerance_catches_lambda_instead_of_the_target_lambda(
 
 @needs_bf16
 def test_bf16_tolerance_catches_stale_weight_copies(monkeypatch, make_batch, reference_step, bf16_model):
-    """The bf16 copies must be dropped after each step (what torch.autocast's own cache does not do):
-    with stale copies, steps 2-4 see the critic and actor of before their updates."""
+    """The autocast region of an update runs with its weight cache off: with the cache on, the passes after an
+    optimizer step (steps 2-4) would see the bf16 copies of the critic and actor of before their steps."""
     model = bf16_model()
     data = make_batch()
     expected = reference_step(model, data, "text")
     before = snapshot(model)
-    monkeypatch.setattr(LowPrecisionCasts, "forget", lambda self, *modules: None)
+    monkeypatch.setattr(ad3_module, "autocast", lambda precision, device: th.autocast(device.type, dtype=th.bfloat16))
     model.update(data)
     with pytest.raises(AssertionError):
         assert_changes_close(model, before, expected)
@@ -182,41 +180,34 @@ def test_two_bf16_updates_use_the_updated_networks(make_batch, reference_step, b
 
 
 @needs_bf16
-def test_bf16_outputs_and_masters_stay_fp32(make_batch, bf16_model):
+def test_bf16_masters_and_eq_8s_sign_stay_fp32(monkeypatch, make_batch, bf16_model, q_values):
+    """The passes run in bf16, the master weights and optimizer states stay fp32, and eq. 8's x is computed from
+    fp32 passes: it is what the networks give in fp32, to fp32's precision (bf16 passes are off by about 1e-2)."""
     model = bf16_model()
     data = make_batch()
-    with precision_module.low_precision(model._networks, th.bfloat16):
-        q1, q2 = model.critic(data.observations, data.actions)
-        assert q1.dtype == q2.dtype == model.actor(data.observations).dtype == model.weight(data.observations).dtype
-        assert q1.dtype == th.float32
-    model.update(data)
+    with precision_module.autocast("bf16", model.device):
+        assert model.critic(data.observations, data.actions)[0].dtype == th.bfloat16
+    s = data.observations
+    with th.no_grad():
+        q1o, q2o = q_values(model.critic, s, model.actor.mu(s))
+        lam = model.weight(s)
+        old = ((1 - lam) * q1o + lam * q2o).mean()
+    seen = []
+    original = ad3_module.sign_of
+    monkeypatch.setattr(ad3_module, "sign_of", lambda x, rule: seen.append(x) or original(x, rule))
+    stats = model.update(data)
+    with th.no_grad():  # the networks after the update: critic and actor as they were at step 3
+        q1n, q2n = q_values(model.critic, s, model.actor.mu(s))
+        x = th.min(q1n, q2n).mean() - old
+    assert seen[0].dtype == th.float32
+    th.testing.assert_close(seen[0], x, rtol=1e-5, atol=1e-6)
     for name in NETWORKS:
         assert all(p.dtype == th.float32 for p in getattr(model, name).parameters()), name
     for optimizer in (model.actor.optimizer, model.critic.optimizer, model.weight.optimizer):
         for state in optimizer.state.values():
             assert all(v.dtype == th.float32 for k, v in state.items() if k != "step")
-    assert all(net.low_precision is None for net in model._networks)  # only inside the update
-
-
-def test_low_precision_casts_once_until_forgotten():
-    layer = th.nn.Linear(3, 2)
-    casts = LowPrecisionCasts(th.bfloat16)
-    with th.no_grad():
-        first, again = casts(layer.weight), casts(layer.weight)
-    assert first.dtype == th.bfloat16 and first.data_ptr() == again.data_ptr()
-    with th.no_grad():
-        layer.weight.add_(1.0)
-    with th.no_grad():
-        assert casts(layer.weight).data_ptr() == first.data_ptr()  # stale until told
-    casts.forget(layer)
-    with th.no_grad():
-        th.testing.assert_close(casts(layer.weight).float(), layer.weight.detach(), rtol=U, atol=0)
-    assert copy.deepcopy(casts)._copies == {} and pickle.loads(pickle.dumps(casts))._copies == {}
-    # gradients reach the fp32 master
-    out = mlp_forward(th.nn.Sequential(layer, th.nn.ReLU(), th.nn.Linear(2, 1)), th.ones(4, 3), casts)
-    assert out.dtype == th.float32
-    out.sum().backward()
-    assert layer.weight.grad is not None and layer.weight.grad.dtype == th.float32
+    assert stats.sign_positive.dtype == stats.weight_mean.dtype == th.float32
+    assert not th.is_autocast_enabled("cpu")  # only inside the update
 
 
 def golden_fp32_run() -> float:
@@ -270,7 +261,7 @@ def test_fp32_update_never_leaves_fp32():
     with DtypesSeen() as seen:
         model.update(data)
     assert seen.dtypes == {th.float32}
-    with DtypesSeen() as seen, precision_module.low_precision(model._networks, th.bfloat16):
+    with DtypesSeen() as seen, precision_module.autocast("bf16", model.device):
         model.critic(obs, data.actions)
     assert th.bfloat16 in seen.dtypes  # the recorder sees a cast where there is one
 
@@ -279,8 +270,11 @@ def test_fp32_is_the_code_before_the_option():
     """The default path computes what it computed when the checksum of three updates was recorded, to within a
     tolerance for another CPU's fp32 kernels. First recorded before ``precision`` existed; recorded again (on an
     AMD EPYC, AVX2) when the critics became SB3's ``ContinuousCritic`` (their initial weights are drawn in SB3's
-    order since, so every parameter starts elsewhere) and the default optimizer public ``torch.optim.Adam``; the
-    hand-checked update (``test_ad3_update.py``) passed on that code.
+    order since, so every parameter starts elsewhere) and the default optimizer public ``torch.optim.Adam``; and
+    again (on an AMD EPYC, Zen 5) when the critic became SB3's ``ContinuousCritic`` itself, the optimizer TD3's
+    (``torch.optim.Adam`` without ``fused``), the soft update SB3's ``polyak_update`` and eq. 9 the paper's
+    ``(1 - lambda) Q1 + lambda Q2``: the checksum moved by 1.2e-6 (rounding: the same code with ``fused=True``
+    gives the same checksum to 1e-8). The hand-checked update (``test_ad3_update.py``) passed on each.
 
     Tolerance: other CPUs sum the matrix products in another order (vector width, FMA), which moves each
     parameter by a few fp32 ulps (2**-24 relative); on an AMD EPYC (AVX2) the checksum moved by 5e-9.
@@ -289,7 +283,7 @@ def test_fp32_is_the_code_before_the_option():
     assert golden_fp32_run() == pytest.approx(float.fromhex(GOLDEN_FP32), abs=1e-6, rel=0)
 
 
-GOLDEN_FP32 = "-0x1.6d44829885800p+4"  # AMD EPYC (AVX2), SB3's critic layout and torch.optim.Adam(fused=True)
+GOLDEN_FP32 = "-0x1.6d4483cff5200p+4"  # AMD EPYC (Zen 5), SB3's ContinuousCritic, torch.optim.Adam, polyak_update
 
 
 def test_precision_is_validated():
@@ -336,7 +330,7 @@ def test_save_load_keeps_bf16(tmp_path):
     model.learn(40)
     model.save(tmp_path / "model.zip")
     loaded = AD3.load(tmp_path / "model.zip", device="cpu")
-    assert loaded.precision == "bf16" and loaded._update_dtype == ("bf16", th.bfloat16)
+    assert loaded.precision == "bf16"
     for p, q in zip(model.policy.parameters(), loaded.policy.parameters(), strict=True):
         assert th.equal(p, q)
     # the loaded model's update is the bf16 one: identical to the original's on the same batch
@@ -348,7 +342,7 @@ def test_save_load_keeps_bf16(tmp_path):
     obs = np.zeros((1, 3), dtype=np.float32)
     assert np.array_equal(model.predict(obs, deterministic=True)[0], loaded.predict(obs, deterministic=True)[0])
     fp32 = AD3.load(tmp_path / "model.zip", device="cpu", custom_objects={"precision": "fp32"})
-    assert fp32._update_dtype == ("fp32", None)
+    assert fp32.precision == "fp32"
 
 
 def make_batch_for(model: AD3):
@@ -368,7 +362,7 @@ def test_uad3_and_uddpg_take_the_option(tmp_path):
         device="cpu",
     )
     uad3.learn(16 * 3)
-    assert uad3._update_dtype == ("bf16", th.bfloat16) and uad3._n_updates == 3
+    assert uad3.precision == "bf16" and uad3._n_updates == 3
     uddpg = UDDPG(
         "MlpPolicy",
         "Pendulum-v1",
@@ -389,31 +383,9 @@ def test_uad3_and_uddpg_take_the_option(tmp_path):
     )
 
 
-@needs_bf16
-def test_update_drops_the_copies_of_each_network_it_steps(monkeypatch, make_batch, bf16_model):
-    """After the critics' step (eq. 3, 4) and the actor's (eq. 6), the next passes (eqs. 6-8) must use
-    fresh copies. (A stale actor copy is below what the equations' tolerance sees: one step moves the
-    actor's hidden weights by ~0.2%, less than bf16's resolution.)"""
-    model = bf16_model()
-    forgotten: list[str] = []
-    names = {id(getattr(model, name)): name for name in NETWORKS}
-    original = LowPrecisionCasts.forget
-
-    def recording(self, *modules):
-        forgotten.extend(names[id(module)] for module in modules)
-        original(self, *modules)
-
-    monkeypatch.setattr(LowPrecisionCasts, "forget", recording)
-    model.update(make_batch())
-    assert forgotten == ["critic", "actor"]
-    forgotten.clear()
-    model.update(make_batch(), update_policy=False)
-    assert forgotten == ["critic"]
-
-
 @pytest.mark.skipif(not th.cuda.is_available(), reason="no CUDA device")
 def test_bf16_runs_on_cuda():
-    """The same path on a GPU: casts, autocast device type and the fp32 outputs follow the model's device."""
+    """The same path on a GPU: the autocast device type follows the model's device."""
     model = AD3(
         "MlpPolicy",
         "Pendulum-v1",
@@ -424,8 +396,7 @@ def test_bf16_runs_on_cuda():
         seed=0,
         device="cuda",
     )
-    expected = th.bfloat16 if th.cuda.is_bf16_supported() else None
-    assert model._update_dtype == ("bf16", expected)
+    assert resolve_dtype(model.precision, model.device) == (th.bfloat16 if th.cuda.is_bf16_supported() else None)
     model.learn(40)
     assert all(th.isfinite(p).all() and p.dtype == th.float32 for p in model.policy.parameters())
     uddpg = UDDPG(

@@ -75,7 +75,6 @@ def test_the_api_pages_document_the_policies_envs_and_callbacks(html):
             "sb3_ad3.ad3.policies.AD3Policy",
             "sb3_ad3.ad3.policies.MlpPolicy",
             "sb3_ad3.ad3.policies.WeightNetwork",
-            "sb3_ad3.ad3.policies.FusedContinuousCritic",
         ),
         "envs": (
             "sb3_ad3.envs.RobotArmEnv",
@@ -98,8 +97,7 @@ def test_the_api_pages_document_the_policies_envs_and_callbacks(html):
             "sb3_ad3.DecayingNormalActionNoise",
         ),
         "hyperparams": ("sb3_ad3.paper_hyperparams",),
-        "precision": ("sb3_ad3.common.precision.LowPrecisionCasts",),
-        "optim": ("sb3_ad3.common.optim.FastAdam",),
+        "precision": ("sb3_ad3.common.precision.fast_fp32_matmul", "sb3_ad3.common.precision.autocast"),
     }
     for name, objects in expected.items():
         page = (html / "api" / f"{name}.html").read_text(encoding="utf-8")

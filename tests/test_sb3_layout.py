@@ -1,7 +1,9 @@
 """AD3's networks in SB3's layout: TD3 tooling written against SB3 works unchanged, and the default update calls
 public torch only."""
 
+import re
 import sys
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -9,7 +11,9 @@ import pytest
 import torch as th
 from stable_baselines3 import TD3
 from stable_baselines3.common.policies import ContinuousCritic
+from stable_baselines3.td3.policies import Actor
 
+import sb3_ad3
 from sb3_ad3 import AD3, UAD3
 
 ARCH = dict(net_arch=[32, 16])
@@ -25,21 +29,54 @@ def pair():
 
 def test_the_critic_is_sb3s(pair):
     ad3, td3 = pair
-    assert isinstance(ad3.critic, ContinuousCritic) and isinstance(ad3.critic_target, ContinuousCritic)
+    assert type(ad3.critic) is ContinuousCritic and type(ad3.critic_target) is ContinuousCritic
+    assert type(ad3.actor) is Actor and type(ad3.actor_target) is Actor
     assert len(ad3.critic.q_networks) == 2 and ad3.critic.q_networks[0] is ad3.critic.qf0
     assert list(ad3.critic.state_dict()) == list(td3.critic.state_dict())
     assert "critic.qf0.0.weight" in ad3.policy.state_dict() and "critic.qf1.4.bias" in ad3.policy.state_dict()
 
 
-def test_the_fused_forward_is_sb3s_forward(pair):
-    """The batched matmul over both critics gives what SB3's own forward gives, critic by critic."""
-    ad3, _ = pair
+def _modules_q(critic: ContinuousCritic, obs: th.Tensor, actions: th.Tensor) -> list[th.Tensor]:
+    """Each Q-network module called on its own, as the modules hold it now."""
+    x = th.cat([obs, actions], dim=1)
+    return [q_net(x) for q_net in critic.q_networks]
+
+
+def _assert_q_is_the_modules(model: AD3) -> None:
     obs, actions = th.randn(7, 3), th.rand(7, 1) * 2 - 1
-    fused = ad3.critic(obs, actions)
-    sb3 = ContinuousCritic.forward(ad3.critic, obs, actions)
-    for mine, theirs in zip(fused, sb3, strict=True):
-        th.testing.assert_close(mine, theirs, rtol=1e-5, atol=1e-6)
-    th.testing.assert_close(ad3.critic.q1_forward(obs, actions), sb3[0])
+    for mine, theirs in zip(model.critic(obs, actions), _modules_q(model.critic, obs, actions), strict=True):
+        assert th.equal(mine, theirs)
+    assert th.equal(model.critic.q1_forward(obs, actions), _modules_q(model.critic, obs, actions)[0])
+
+
+def test_q_is_the_modules_q_with_layer_norm():
+    """A LayerNorm, from SB3's own ``net_arch`` options or inserted after construction, is in the Q values."""
+    model = AD3("MlpPolicy", "Pendulum-v1", policy_kwargs=ARCH, seed=0, device="cpu")
+    before = model.critic(th.ones(2, 3), th.zeros(2, 1))[0]
+    for q_net in (*model.critic.q_networks, *model.critic_target.q_networks):
+        q_net.insert(1, th.nn.LayerNorm(32))
+    _assert_q_is_the_modules(model)
+    assert not th.allclose(model.critic(th.ones(2, 3), th.zeros(2, 1))[0], before)
+    model.critic.optimizer = th.optim.Adam(model.critic.parameters())
+    model.learn(model.learning_starts + 20)  # and it trains, the LayerNorm's parameters too
+    assert not th.equal(model.critic.qf0[1].weight, th.ones(32))
+    _assert_q_is_the_modules(model)
+
+
+def test_q_is_the_modules_q_with_softmax():
+    model = AD3("MlpPolicy", "Pendulum-v1", policy_kwargs=dict(**ARCH, activation_fn=th.nn.Softmax), device="cpu")
+    assert isinstance(model.critic.qf0[1], th.nn.Softmax)
+    _assert_q_is_the_modules(model)
+
+
+def test_q_is_the_modules_q_with_a_replaced_layer():
+    model = AD3("MlpPolicy", "Pendulum-v1", policy_kwargs=ARCH, seed=0, device="cpu")
+    model.critic.qf0[0] = th.nn.Linear(4, 32, bias=False)
+    _assert_q_is_the_modules(model)
+    hooked = []
+    model.critic.qf1[2].register_forward_hook(lambda module, args, out: hooked.append(out.shape))
+    _assert_q_is_the_modules(model)
+    assert hooked  # a forward hook on a layer runs
 
 
 def test_td3_critic_weights_load_into_ad3_and_back(pair):
@@ -69,17 +106,31 @@ def test_set_parameters_moves_the_critics_between_td3_and_ad3(pair, tmp_path):
         th.testing.assert_close(value, head[key])
 
 
-def test_a_non_plain_critic_runs_sb3s_forward():
-    """Critics that are not plain Linear/activation stacks (here a LayerNorm) fall back to SB3's forward."""
-    model = AD3("MlpPolicy", "Pendulum-v1", policy_kwargs=ARCH, seed=0, device="cpu")
-    critic = model.critic
-    critic.qf0.insert(1, th.nn.LayerNorm(32))
-    critic.qf1.insert(1, th.nn.LayerNorm(32))
-    critic._fused_layers = critic._plain_layers()
-    assert critic._fused_layers is None
-    obs, actions = th.randn(4, 3), th.zeros(4, 1)
-    x = th.cat([obs, actions], 1)
-    th.testing.assert_close(critic(obs, actions)[1], critic.qf1(x))
+#: a call of a private torch name: ``torch._x`` or ``th._x`` (``torch._C`` included), or an underscored op of
+#: ``torch.ops`` (``torch.ops.mkldnn._linear_pointwise``)
+PRIVATE_TORCH = re.compile(r"\b(?:torch|th)\s*\.\s*_[A-Za-z]|\btorch\s*\.\s*ops\s*\.\s*\w+\s*\.\s*_")
+
+
+def test_the_package_source_calls_no_private_torch_name():
+    package = Path(sb3_ad3.__file__).resolve().parent
+    sources = sorted({*package.rglob("*.py"), *(package / "envs").resolve().rglob("*.py")})
+    assert len(sources) > 20
+    found = [
+        f"{path.name}:{number}: {line.strip()}"
+        for path in sources
+        for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1)
+        if PRIVATE_TORCH.search(line)
+    ]
+    assert found == []
+    # the pattern has teeth
+    for line in (
+        "th._foreach_lerp_(a, t)",
+        "torch._fused_adam_(p)",
+        "th._C._cpu",
+        "torch.ops.mkldnn._linear_pointwise",
+    ):
+        assert PRIVATE_TORCH.search(line), line
+    assert not PRIVATE_TORCH.search("th.backends.mkldnn.matmul.fp32_precision")
 
 
 def _record_private_torch_calls(monkeypatch) -> list[str]:
@@ -107,22 +158,17 @@ def test_the_default_update_calls_no_private_torch_op(algorithm, monkeypatch):
     model.learn(150 if algorithm is AD3 else 16 * 20)
     assert model._n_updates > 0
     assert calls == []
-    # the recorder does see such calls: FastAdam (the opt-in) makes them
-    from sb3_ad3.common.optim import FastAdam, has_fused_adam
-
-    if has_fused_adam():
-        net = th.nn.Linear(3, 1)
-        opt = FastAdam(net.parameters())
-        for _ in range(2):
-            net(th.ones(2, 3)).sum().backward()
-            opt.step()
-        assert any("_fused_adam_" in call for call in calls)
 
 
-def test_the_default_optimizer_is_torch_adam():
-    model = AD3("MlpPolicy", "Pendulum-v1", policy_kwargs=ARCH, device="cpu")
-    for optimizer in (model.actor.optimizer, model.critic.optimizer, model.weight.optimizer):
+def test_the_default_optimizer_is_built_as_td3s(pair):
+    ad3, td3 = pair
+    assert ad3.policy.optimizer_class is td3.policy.optimizer_class is th.optim.Adam
+    assert ad3.policy.optimizer_kwargs == td3.policy.optimizer_kwargs == {}
+    for optimizer in (ad3.actor.optimizer, ad3.critic.optimizer, ad3.weight.optimizer):
         assert type(optimizer) is th.optim.Adam
+        assert optimizer.defaults == td3.critic.optimizer.defaults
+    fused = AD3("MlpPolicy", "Pendulum-v1", device="cpu", policy_kwargs=dict(**ARCH, optimizer_kwargs=dict(fused=True)))
+    assert fused.critic.optimizer.defaults["fused"] and fused.weight.optimizer.defaults["fused"]  # an option named
     custom = AD3(
         "MlpPolicy",
         "Pendulum-v1",

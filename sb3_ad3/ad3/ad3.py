@@ -16,11 +16,18 @@ from stable_baselines3.common.utils import FloatSchedule, get_parameters_by_name
 from stable_baselines3.td3.policies import Actor
 from torch.nn import functional as F
 
+from sb3_ad3.ad3 import ablations
 from sb3_ad3.ad3.policies import AD3Policy, CnnPolicy, MlpPolicy, MultiInputPolicy, WeightNetwork
 from sb3_ad3.common.checks import check_hyperparameters, check_saved_by, continuous_actions_only
 from sb3_ad3.common.noise import bind_noise, record_noise_std, set_noise_num_updates
-from sb3_ad3.common.optim import polyak_lerp_
-from sb3_ad3.common.precision import Precision, check_precision, low_precision, resolve_dtype
+from sb3_ad3.common.precision import (
+    MatmulRouteMixin,
+    Precision,
+    autocast,
+    check_precision,
+    fp32_passes,
+    resolve_dtype,
+)
 from sb3_ad3.common.virtual_agents import VirtualAgentBatch, VirtualAgentsMixin
 
 SelfAD3 = TypeVar("SelfAD3", bound="AD3")
@@ -74,7 +81,7 @@ class AD3Stats(NamedTuple):
     sign_positive: th.Tensor
 
 
-class AD3(OffPolicyAlgorithm):
+class AD3(MatmulRouteMixin, OffPolicyAlgorithm):
     """
     Adaptive Delayed Deep Deterministic Policy Gradient (AD3).
 
@@ -268,17 +275,9 @@ class AD3(OffPolicyAlgorithm):
                 "was this model saved by another algorithm? Load it with that algorithm's class."
             )
         super()._setup_model()
+        resolve_dtype(self.precision, self.device)  # a device without native bf16 warns here, at the user's line
         bind_noise(self.action_noise, self.action_space)
         self._create_aliases()
-        self._update_dtype = (self.precision, resolve_dtype(self.precision, self.device))
-        self._networks = [
-            self.actor,
-            self.actor_target,
-            self.critic,
-            self.critic_target,
-            self.weight,
-            self.weight_target,
-        ]
         self.weight_lr_schedule = FloatSchedule(self.weight_learning_rate)
         update_learning_rate(self.weight.optimizer, self.weight_lr_schedule(1.0))
         # Running mean and running var (batch norm), copied to the targets as in SB3's TD3
@@ -292,8 +291,8 @@ class AD3(OffPolicyAlgorithm):
             + get_parameters_by_name(self.critic_target, ["running_"])
             + get_parameters_by_name(self.weight_target, ["running_"])
         )
-        # Flat lists for one fused Polyak update of all four targets (eq. 10)
-        # (each parameter once: with share_features_extractor the actor's extractor is also the critic's)
+        # The parameters of the four networks and of their targets, for the soft updates of eq. 10: each once (with
+        # share_features_extractor the actor's features extractor is also the critic's)
         pairs = dict(
             zip(
                 (*self.critic.parameters(), *self.actor.parameters(), *self.weight.parameters()),
@@ -301,15 +300,7 @@ class AD3(OffPolicyAlgorithm):
                 strict=True,
             )
         )
-        self._polyak_online = list(pairs)
-        self._polyak_target = list(pairs.values())
-        # The critics' own parameters: frozen while the actor's loss passes through them (step 2).
-        # A features extractor shared with the actor is the actor's, and must keep its gradient.
-        self._critic_params = [
-            param
-            for name, param in self.critic.named_parameters()
-            if not (self.critic.share_features_extractor and name.startswith("features_extractor."))
-        ]
+        self._polyak_online, self._polyak_target = list(pairs), list(pairs.values())
 
     def _create_aliases(self) -> None:
         self.actor = self.policy.actor
@@ -347,14 +338,16 @@ class AD3(OffPolicyAlgorithm):
 
         critic_stats: list[th.Tensor] = []
         full_stats: list[AD3Stats] = []
-        for _ in range(gradient_steps):
-            self._n_updates += 1
-            replay_data = self._sample_batch(batch_size)
-            stats = self.update(replay_data, update_policy=self._n_updates % self.policy_delay == 0)
-            if isinstance(stats, AD3Stats):
-                full_stats.append(stats)
-            else:
-                critic_stats.append(stats)
+        # fp32 products on the fastest kernel that computes them in fp32 on this CPU (sb3_ad3.common.precision)
+        with self.fp32_matmul(batch_size):
+            for _ in range(gradient_steps):
+                self._n_updates += 1
+                replay_data = self._sample_batch(batch_size)
+                stats = self.update(replay_data, update_policy=self._n_updates % self.policy_delay == 0)
+                if isinstance(stats, AD3Stats):
+                    full_stats.append(stats)
+                else:
+                    critic_stats.append(stats)
 
         set_noise_num_updates(self.action_noise, self._n_updates)  # Var_dr, once per update
         self._log_stats(critic_stats, full_stats)
@@ -362,108 +355,79 @@ class AD3(OffPolicyAlgorithm):
     def update(self, data: ReplayBufferSamples, update_policy: bool = True) -> AD3Stats | th.Tensor:
         """One AD3 iteration on the minibatch ``data`` (Algorithm 1, lines 11-15), steps 0-5.
 
-        Returns the iteration's statistics as tensors: an :class:`AD3Stats` when the actor,
-        the weight and the targets were updated, else a tensor of the two critic losses and Q means.
-        With ``precision="bf16"`` the network passes run in bf16, each weight cast once until a
-        step changes it (``casts.forget``); the networks' outputs, and all that follows, are fp32.
+        Returns the iteration's statistics as tensors: an :class:`AD3Stats` when the actor, the weight and the
+        targets were updated, else a tensor of the two critic losses and Q means. The ablations
+        (``actor_objective`` "fixed" or "min") have their own update (:func:`sb3_ad3.ad3.ablations.update`).
+        With ``precision="bf16"`` the network passes run under ``torch.autocast`` in bf16, except those that
+        eq. 8's sign is computed from (steps 0 and 3), which stay fp32 (:mod:`sb3_ad3.common.precision`).
         """
-        if self._update_dtype[0] != self.precision:  # changed after construction
-            self._update_dtype = (self.precision, resolve_dtype(self.precision, self.device))
-        with low_precision(self._networks, self._update_dtype[1]) as casts:
-            return self._update(data, update_policy, casts)
-
-    def _update(self, data: ReplayBufferSamples, update_policy: bool, casts: Any) -> AD3Stats | th.Tensor:
+        if self.actor_objective != "adaptive":
+            stats = ablations.update(self, data, update_policy)
+            return AD3Stats(**stats) if isinstance(stats, dict) else stats
         obs, actions, next_obs = data.observations, data.actions, data.next_observations
         discounts = data.discounts if data.discounts is not None else self.gamma
+        with autocast(self.precision, self.device):
+            if update_policy:
+                # Step 0 (eqs. 8, 9): the old combined value, with the actor, critics and lambda of iteration
+                # i-1. The actor and the weight head do not change before steps 2 and 4, so their outputs
+                # here are kept (with their graphs) for those steps.
+                with fp32_passes(self.device):
+                    pi_actions = self.actor(obs)
+                    weight = self.weight(obs)
+                    with th.no_grad():
+                        q1_old, q2_old = self.critic(obs, pi_actions.detach())
+                        old_combined = ((1 - weight) * q1_old + weight * q2_old).mean()  # eq. 9
 
-        adaptive = self.actor_objective == "adaptive"
-        if update_policy and adaptive:
-            # Step 0 (eqs. 8, 9): the old combined value, with the actor, critics and lambda of
-            # iteration i-1. The actor and the weight head do not change before steps 2 and 4,
-            # so their outputs here are kept (with their graphs) for those steps.
-            pi_actions = self.actor(obs)
-            weight = self.weight(obs)
+            # Step 1 (eqs. 3, 4): each critic against its OWN target, not TD3's min of the two.
             with th.no_grad():
-                q1_old, q2_old = self.critic(obs, pi_actions.detach())
-                weight_old = weight.detach()
-                old_combined = th.lerp(q1_old, q2_old, weight_old).mean()  # eq. 9: (1-l) Q1 + l Q2
+                next_actions = self.actor_target(next_obs)
+                if self.target_policy_noise > 0:  # TD3's target smoothing (not in the paper; off by default)
+                    noise = th.randn_like(next_actions).mul_(self.target_policy_noise)
+                    noise = noise.clamp_(-self.target_noise_clip, self.target_noise_clip)
+                    next_actions = (next_actions + noise).clamp_(-1.0, 1.0)
+                next_q1, next_q2 = self.critic_target(next_obs, next_actions)
+                target_q1 = data.rewards + (1.0 - data.dones) * discounts * next_q1
+                target_q2 = data.rewards + (1.0 - data.dones) * discounts * next_q2
+            q1, q2 = self.critic(obs, actions)
+            critic1_loss = F.mse_loss(q1, target_q1)
+            critic2_loss = F.mse_loss(q2, target_q2)
+            self.critic.optimizer.zero_grad()
+            # The two losses touch disjoint parameters, and Adam acts per parameter: one backward of their
+            # sum and one step give exactly the two independent updates of eqs. 3 and 4.
+            (critic1_loss + critic2_loss).backward()
+            self.critic.optimizer.step()
 
-        # Step 1 (eqs. 3, 4): each critic against its OWN target, not TD3's min of the two.
-        with th.no_grad():
-            next_actions = self.actor_target(next_obs)
-            if self.target_policy_noise > 0:
-                noise = th.randn_like(next_actions).mul_(self.target_policy_noise)
-                noise = noise.clamp_(-self.target_noise_clip, self.target_noise_clip)
-                next_actions = (next_actions + noise).clamp_(-1.0, 1.0)
-            next_q1, next_q2 = self.critic_target(next_obs, next_actions)
-            not_done_discount = (1.0 - data.dones) * discounts
-            target_q1 = data.rewards + not_done_discount * next_q1
-            target_q2 = data.rewards + not_done_discount * next_q2
-        q1, q2 = self.critic(obs, actions)
-        critic1_loss = F.mse_loss(q1, target_q1)
-        critic2_loss = F.mse_loss(q2, target_q2)
-        self.critic.optimizer.zero_grad(set_to_none=True)
-        # The two losses touch disjoint parameters, and Adam acts per parameter: one backward of
-        # their sum and one step give exactly the two independent updates of eqs. 3 and 4.
-        (critic1_loss + critic2_loss).backward()
-        self.critic.optimizer.step()
-        if casts is not None:
-            casts.forget(self.critic)
+            if not update_policy:
+                return th.stack([critic1_loss.detach(), critic2_loss.detach(), q1.detach().mean(), q2.detach().mean()])
 
-        if not update_policy:
-            return th.stack([critic1_loss.detach(), critic2_loss.detach(), q1.detach().mean(), q2.detach().mean()])
-
-        # Step 2 (eq. 6): the actor ascends the combined value with the TARGET weight lambda'.
-        # The critics only pass gradients to their input actions here, not to their parameters.
-        # (The ablations: lambda' fixed, or TD3's min(Q1, Q2); see ``actor_objective``.)
-        if not adaptive:
-            pi_actions = self.actor(obs)
-        with th.no_grad():
-            if adaptive:
+            # Step 2 (eq. 6): the actor ascends the combined value with the TARGET weight lambda'. The
+            # gradient goes to the actor's parameters only (``inputs``), through the critics' actions.
+            with th.no_grad():
                 weight_target = self.weight_target(obs)
-            else:
-                weight_target = th.full((obs.shape[0], 1), self.fixed_weight, device=obs.device)
-        for param in self._critic_params:
-            param.requires_grad_(False)
-        try:
             q1_pi, q2_pi = self.critic(obs, pi_actions)
-            if self.actor_objective == "min":
-                actor_loss = -th.min(q1_pi, q2_pi).mean()
-            else:
-                actor_loss = -th.lerp(q1_pi, q2_pi, weight_target).mean()
-            self.actor.optimizer.zero_grad(set_to_none=True)
-            actor_loss.backward()
-        finally:
-            for param in self._critic_params:
-                param.requires_grad_(True)
-        self.actor.optimizer.step()
-        if casts is not None:
-            casts.forget(self.actor)
+            actor_loss = -((1 - weight_target) * q1_pi + weight_target * q2_pi).mean()
+            self.actor.optimizer.zero_grad()
+            actor_loss.backward(inputs=list(self.actor.parameters()))
+            self.actor.optimizer.step()
 
-        if adaptive:  # (the ablations learn no weight: steps 3 and 4 are skipped)
-            # Step 3 (eq. 8): the sign, from the pessimistic value of the new policy under the new
-            # critics (min over lambda of eq. 9 = min of the two critics) against the old combined value.
-            with th.no_grad():
+            # Step 3 (eq. 8): the sign, from the pessimistic value of the new policy under the new critics
+            # (min over lambda of eq. 9 = min of the two critics) against the old combined value.
+            with th.no_grad(), fp32_passes(self.device):
                 q1_new, q2_new = self.critic(obs, self.actor(obs))
                 sign = sign_of(th.min(q1_new, q2_new).mean() - old_combined, self.sign_rule)
 
             # Step 4 (eq. 7): lambda minimises Sign * combined value at the new policy (Q detached).
-            weight_loss = sign * th.lerp(q1_new, q2_new, weight).mean()
-            self.weight.optimizer.zero_grad(set_to_none=True)
+            weight_loss = sign * ((1 - weight) * q1_new + weight * q2_new).mean()
+            self.weight.optimizer.zero_grad()
             weight_loss.backward()
             self.weight.optimizer.step()
-        else:
-            weight_old = weight_target
-            weight_loss = sign = th.zeros((), device=obs.device)
 
-        # Step 5 (eq. 10): soft updates of omega', Omega', theta' and lambda'.
-        with th.no_grad():
-            polyak_lerp_(self._polyak_target, self._polyak_online, self.tau)
-        # (the casts end with this update: nothing is used after the weight's and targets' steps)
-        if self.batch_norm_stats:
+            # Step 5 (eq. 10): soft updates of omega', Omega', theta' and lambda' (SB3's polyak_update).
+            polyak_update(self._polyak_online, self._polyak_target, self.tau)
+            # Copy running stats, see GH issue #996 (as SB3's TD3)
             polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
 
-        weight_std = weight_old.std() if weight_old.shape[0] > 1 else th.zeros((), device=weight_old.device)
+        weight_old = weight.detach()
         return AD3Stats(
             critic1_loss=critic1_loss.detach(),
             critic2_loss=critic2_loss.detach(),
@@ -472,7 +436,7 @@ class AD3(OffPolicyAlgorithm):
             actor_loss=actor_loss.detach(),
             weight_loss=weight_loss.detach(),
             weight_mean=weight_old.mean(),
-            weight_std=weight_std,
+            weight_std=weight_old.std() if weight_old.shape[0] > 1 else th.zeros_like(weight_old[0, 0]),
             sign_positive=(sign > 0).to(weight_old.dtype),
         )
 
@@ -576,9 +540,6 @@ class AD3(OffPolicyAlgorithm):
             "batch_norm_stats_target",
             "_polyak_online",
             "_polyak_target",
-            "_critic_params",
-            "_networks",
-            "_update_dtype",
         ]
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:

@@ -1,11 +1,11 @@
 """Networks of AD3: the TD3 actor and twin critics, plus the weight head lambda(s) of eqs. 5-9."""
 
 from collections.abc import Sequence
-from typing import Any, Literal, cast
+from typing import Any, Literal
 
 import torch as th
 from gymnasium import spaces
-from stable_baselines3.common.policies import BasePolicy, ContinuousCritic
+from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.torch_layers import (
     BaseFeaturesExtractor,
     CombinedExtractor,
@@ -14,11 +14,8 @@ from stable_baselines3.common.torch_layers import (
     create_mlp,
 )
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
-from stable_baselines3.td3.policies import Actor, TD3Policy
+from stable_baselines3.td3.policies import TD3Policy
 from torch import nn
-
-from sb3_ad3.common.optim import default_optimizer_kwargs
-from sb3_ad3.common.precision import LowPrecisionModule, mlp_forward
 
 WeightSquash = Literal["clip", "sigmoid"]
 WeightType = Literal["state", "scalar"]
@@ -57,16 +54,7 @@ def squash_weight(raw: th.Tensor, squash: WeightSquash) -> th.Tensor:
     return th.sigmoid(raw)
 
 
-class AD3Actor(LowPrecisionModule, Actor):
-    """SB3's TD3 actor mu(s); inside an update with ``precision="bf16"`` its hidden layers run in
-    bf16 (``sb3_ad3.common.precision.mlp_forward``). Same parameters and state dict as ``Actor``."""
-
-    def forward(self, obs: th.Tensor) -> th.Tensor:
-        features = self.extract_features(obs, self.features_extractor)
-        return mlp_forward(self.mu, features, self.low_precision)
-
-
-class WeightNetwork(LowPrecisionModule, BasePolicy):
+class WeightNetwork(BasePolicy):
     """
     The weight factor lambda of the combined value (eq. 9):
     Q_hat(s, a) = (1 - lambda(s)) Q1(s, a) + lambda(s) Q2(s, a).
@@ -156,104 +144,17 @@ class WeightNetwork(LowPrecisionModule, BasePolicy):
             batch = obs.shape[0] if isinstance(obs, th.Tensor) else next(iter(obs.values())).shape[0]
             return squash_weight(self.raw_weight, self.squash).expand(batch, 1)
         features = self.extract_features(obs, self.features_extractor)
-        return squash_weight(mlp_forward(self.net, features, self.low_precision), self.squash)
+        return squash_weight(self.net(features), self.squash)
 
     def _predict(self, observation: PyTorchObs, deterministic: bool = False) -> th.Tensor:
         return self(observation)
 
 
-class FusedContinuousCritic(LowPrecisionModule, ContinuousCritic):
-    """
-    SB3's ``ContinuousCritic``, unchanged in what it holds: ``n_critics`` independent Q-networks
-    ``q_networks`` (``qf0``, ``qf1``, ...), SB3's state-dict keys (``qf0.0.weight``, ...), its
-    constructor and ``q1_forward``; a TD3 critic's ``state_dict`` loads into it and back. What
-    differs is the forward pass: when the critics are plain MLPs of the same shape (``nn.Linear``
-    layers and parameterless activations, SB3's ``create_mlp``), each layer of all the critics runs
-    as one batched matmul (``baddbmm``) over their weights stacked for the pass, instead of one
-    matmul per critic. The math is the same as SB3's (each critic its own weights); on a CPU this
-    halves the kernel calls of a twin-critic pass, most of the cost of an AD3 update (5 twin-critic
-    passes per iteration). Other critics (e.g. with normalisation layers) run SB3's own forward.
-
-    Inside an update with ``precision="bf16"``, every layer but the last runs in bf16 (see
-    ``sb3_ad3.common.precision``).
-    """
-
-    def __init__(self, *args: Any, **kwargs: Any):
-        super().__init__(*args, **kwargs)
-        self._fused_layers = self._plain_layers()
-
-    def _plain_layers(self) -> list[tuple[list[nn.Linear], nn.Module | None]] | None:
-        """Per depth, the critics' ``nn.Linear`` layers and the activation after them (``None`` after the
-        last), when every critic is the same plain MLP; else ``None`` (SB3's forward)."""
-        structures = []
-        for q_net in self.q_networks:
-            modules = list(cast(nn.Sequential, q_net))  # SB3 builds each Q-network as an nn.Sequential
-            layers: list[tuple[nn.Linear, nn.Module | None]] = []
-            k = 0
-            while k < len(modules):
-                linear = modules[k]
-                if not isinstance(linear, nn.Linear) or linear.bias is None:
-                    return None
-                activation = modules[k + 1] if k + 1 < len(modules) else None
-                if activation is not None and (
-                    isinstance(activation, nn.Linear) or any(True for _ in activation.parameters())
-                ):
-                    return None
-                layers.append((linear, activation))
-                k += 2
-            if layers[-1][1] is not None:
-                return None
-            structures.append(layers)
-        shapes = {
-            tuple((linear.in_features, linear.out_features, type(act)) for linear, act in layers)
-            for layers in structures
-        }
-        if len(shapes) != 1:
-            return None
-        return [
-            ([layers[depth][0] for layers in structures], structures[0][depth][1])
-            for depth in range(len(structures[0]))
-        ]
-
-    def q_values(self, qvalue_input: th.Tensor) -> th.Tensor:
-        """All critics on the same (features, action) rows: shape (n_critics, batch, 1)."""
-        if self._fused_layers is None:
-            return th.stack([q_net(qvalue_input) for q_net in self.q_networks])
-        n = len(self.q_networks)
-        hidden = qvalue_input.unsqueeze(0).expand(n, *qvalue_input.shape)
-        casts = self.low_precision
-        last = len(self._fused_layers) - 1
-        if casts is not None:
-            hidden = hidden.to(casts.dtype)
-        for depth, (linears, activation) in enumerate(self._fused_layers):
-            if casts is not None and depth < last:
-                weights = [casts(linear.weight) for linear in linears]
-                biases = [casts(linear.bias) for linear in linears]
-            else:  # fp32; the output layer always (Q values are not rounded to bf16's 8 bits)
-                weights = [linear.weight for linear in linears]
-                biases = [linear.bias for linear in linears]
-                hidden = hidden.float()
-            # nn.Linear keeps (out, in): the stacked (n, out, in) transposed is the (n, in, out) of baddbmm
-            hidden = th.baddbmm(th.stack(biases).unsqueeze(1), hidden, th.stack(weights).transpose(1, 2))
-            if activation is not None:
-                # in place in bf16 (ReLU's backward reads its output, baddbmm's does not read it)
-                inplace = casts is not None and isinstance(activation, nn.ReLU)
-                hidden = hidden.relu_() if inplace else activation(hidden)
-        return hidden
-
-    def forward(self, obs: th.Tensor, actions: th.Tensor) -> tuple[th.Tensor, ...]:
-        # As SB3's ContinuousCritic: a features extractor shared with the actor learns from the actor loss only
-        with th.set_grad_enabled(th.is_grad_enabled() and not self.share_features_extractor):
-            features = self.extract_features(obs, self.features_extractor)
-        return tuple(self.q_values(th.cat([features, actions], dim=1)).unbind(0))
-
-
 class AD3Policy(TD3Policy):
     """
-    Policy of AD3: actor mu(s) and its target (SB3's ``Actor``), two independent critics Q1, Q2
-    and their targets (``FusedContinuousCritic``: SB3's ``ContinuousCritic``, both critics'
-    layers batched into one matmul each in its forward), and the weight head lambda(s) with its
-    target (``WeightNetwork``).
+    Policy of AD3: TD3's policy (SB3's ``TD3Policy``: the actor mu(s) and its target, SB3's ``Actor``; two
+    independent critics Q1, Q2 and their targets, SB3's ``ContinuousCritic``), plus the weight head lambda(s)
+    with its target (``WeightNetwork``).
 
     :param observation_space: Observation space
     :param action_space: Action space
@@ -263,10 +164,9 @@ class AD3Policy(TD3Policy):
     :param features_extractor_class: Features extractor to use
     :param features_extractor_kwargs: Keyword arguments to pass to the features extractor
     :param normalize_images: Whether to divide images by 255
-    :param optimizer_class: Optimizer of every network: ``torch.optim.Adam`` by default (SB3's), with
-        ``fused=True`` where this torch offers it and ``optimizer_kwargs`` gives neither ``fused`` nor
-        ``foreach``; :class:`sb3_ad3.common.optim.FastAdam` is an opt-in
-    :param optimizer_kwargs: Extra optimizer arguments
+    :param optimizer_class: Optimizer of every network, SB3's ``torch.optim.Adam`` by default (what TD3 gets)
+    :param optimizer_kwargs: Extra optimizer arguments, as TD3's (e.g. ``dict(fused=True)``, measured in
+        ``docs/speed.md``)
     :param n_critics: Number of critics, 2 for AD3
     :param share_features_extractor: Whether actor and critics share the features extractor
     :param weight_net_arch: Hidden layers of the weight head; ``None`` uses the actor's
@@ -275,8 +175,6 @@ class AD3Policy(TD3Policy):
     :param weight_init: initial lambda
     """
 
-    critic: FusedContinuousCritic
-    critic_target: FusedContinuousCritic
     weight: WeightNetwork
     weight_target: WeightNetwork
 
@@ -315,7 +213,7 @@ class AD3Policy(TD3Policy):
             features_extractor_kwargs=features_extractor_kwargs,
             normalize_images=normalize_images,
             optimizer_class=optimizer_class,
-            optimizer_kwargs=default_optimizer_kwargs(optimizer_class, optimizer_kwargs),
+            optimizer_kwargs=optimizer_kwargs,
             n_critics=n_critics,
             share_features_extractor=share_features_extractor,
         )
@@ -332,14 +230,6 @@ class AD3Policy(TD3Policy):
             **self.optimizer_kwargs,
         )
         self.weight_target.set_training_mode(False)
-
-    def make_actor(self, features_extractor: BaseFeaturesExtractor | None = None) -> AD3Actor:
-        actor_kwargs = self._update_features_extractor(self.actor_kwargs, features_extractor)
-        return AD3Actor(**actor_kwargs).to(self.device)
-
-    def make_critic(self, features_extractor: BaseFeaturesExtractor | None = None) -> FusedContinuousCritic:
-        critic_kwargs = self._update_features_extractor(self.critic_kwargs, features_extractor)
-        return FusedContinuousCritic(**critic_kwargs).to(self.device)
 
     def make_weight(self) -> WeightNetwork:
         kwargs = self._update_features_extractor(self.net_args.copy(), None)

@@ -1,40 +1,48 @@
-"""Reduced-precision (bfloat16) network passes for the updates, with fp32 master weights.
+"""The arithmetic of the updates: the fp32 matrix-product kernel, and the ``precision="bf16"`` option.
 
-What runs in bf16 is the matrix products of the hidden layers of the MLPs, forward and
-backward. Everything else stays fp32: the master weights, the optimizers' states, the
-targets and their Polyak update (eq. 10), the features extractors that have parameters,
-the last (output) layer of every network, so that Q values, actions and lambda come out in
-fp32, and everything computed from them: the targets y = r + gamma * Q' (eqs. 3, 4), the
-losses, the means of eq. 9 and the sign's comparison of two means (eq. 8).
+**fp32 (the default).** The update computes in fp32. On a CPU, torch sends fp32 matrix products to MKL; on
+some CPUs (measured on an AMD EPYC, Zen 5) MKL's fp32 GEMM runs at about half the speed of the oneDNN fp32
+GEMM that torch also ships. torch's public setting ``torch.backends.mkldnn.matmul.fp32_precision = "bf16"``
+sends fp32 products to oneDNN and *allows* oneDNN to compute them in bf16: a CPU with AMX does so (a precision
+change), one without computes in fp32. :func:`fast_fp32_matmul` applies that setting for the duration of an
+update only (torch's global state is restored when it ends), and only where a run-time check finds oneDNN's
+products exact to fp32 on this CPU: each product shape of the model's layers is computed both ways against a
+float64 reference, once per process, and the route is taken when its relative error is at most
+:data:`MAX_RELATIVE_ERROR` or 4 times that of torch's default kernel, whichever is larger (fp32's error here is
+2-4e-7; bf16's is 4e-3). Elsewhere torch's default kernel runs, and the reason is logged. A setting the user
+made (any value of those settings but torch's default ``"none"``) is left as it is.
 
-Two mechanisms:
-
-- :class:`LowPrecisionCasts` (AD3, UAD3): the bf16 copy of each weight is made once and
-  reused by every pass until the update changes that network (the update says when, with
-  :meth:`LowPrecisionCasts.forget`); gradients flow back through the cast to the fp32 master weights.
-  ``torch.autocast`` would cast every weight again in every pass, and its own cache is not
-  safe here: it is not told when an optimizer step changes a weight in place, and would
-  keep serving the old copy until the autocast region ends.
-- :class:`AutocastTrainMixin` (SB3's own updates: UDDPG): the host's ``train()`` runs under
-  ``torch.autocast`` with its cache off, for the reason above.
+**bf16 (``precision="bf16"``).** The network passes of the update run under ``torch.autocast`` in bfloat16
+(its weight cache off: the optimizers change the weights in place inside the region). Master weights,
+optimizer states, targets and the Polyak update stay fp32, and so does what eq. 8's sign is computed from
+(AD3's update runs those passes under :func:`fp32_passes`). A device without native bf16 (CPU: AMX or
+AVX512-BF16; CUDA: compute capability 8.0+) warns once and runs fp32.
 """
 
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Iterator, Sequence
-from typing import Any, Literal, cast
+import logging
+from collections.abc import Iterable, Iterator
+from typing import Any, Literal
 
 import torch as th
 from torch import nn
-from torch.nn import functional as F
 
 from sb3_ad3.common.checks import warn_user
 
 Precision = Literal["fp32", "bf16"]
 PRECISIONS: tuple[str, ...] = ("fp32", "bf16")
 
+#: the relative error (Frobenius norm, against float64) below which a product counts as fp32 arithmetic
+MAX_RELATIVE_ERROR = 1e-6
+
+logger = logging.getLogger(__name__)
+#: ``torch.backends.mkldnn``, whose settings (``fp32_precision``, ``matmul``) torch adds at run time
+_MKLDNN: Any = th.backends.mkldnn
 _warned_devices: set[str] = set()
+#: per product shape (m, k, n): the relative errors of torch's default fp32 kernel and of the oneDNN route
+_route_errors: dict[tuple[int, int, int], tuple[float, float]] = {}
 
 
 def check_precision(precision: Any) -> None:
@@ -48,9 +56,8 @@ def has_fast_bf16(device: th.device) -> bool:
     if device.type == "cuda":
         return th.cuda.is_available() and th.cuda.is_bf16_supported()
     if device.type == "cpu":
-        cpu = getattr(th, "cpu", None)
-        checks = ("_is_amx_tile_supported", "_is_avx512_bf16_supported")
-        return any(callable(getattr(cpu, name, None)) and getattr(cpu, name)() for name in checks)
+        capabilities = th.cpu.get_capabilities()
+        return any(bool(capabilities.get(name)) for name in ("amx_bf16", "avx512_bf16", "bf16"))
     return False
 
 
@@ -72,95 +79,149 @@ def resolve_dtype(precision: Precision, device: th.device) -> th.dtype | None:
     return th.bfloat16
 
 
-class LowPrecisionCasts:
-    """The bf16 copies of the weights used by one update, each cast once.
-
-    ``casts(param)`` returns the copy (cast on first use). Where ``param`` needs a gradient, the copy
-    is the cast itself, in the graph (its backward hands the gradient to ``param`` in fp32); a copy
-    made without a graph is made again the first time one is needed. After an optimizer step or a
-    Polyak update changes a network, ``forget(network)`` drops its copies. Copying this object
-    (deepcopy, pickle) gives an empty one.
-    """
-
-    def __init__(self, dtype: th.dtype):
-        self.dtype = dtype
-        self._copies: dict[int, tuple[th.Tensor, th.Tensor]] = {}
-
-    def __call__(self, param: th.Tensor) -> th.Tensor:
-        graph = param.requires_grad and th.is_grad_enabled()
-        entry = self._copies.get(id(param))
-        if entry is None or entry[0] is not param or (graph and entry[1].grad_fn is None):
-            entry = (param, param.to(self.dtype) if graph else param.detach().to(self.dtype))
-            self._copies[id(param)] = entry
-        low = entry[1]
-        return low if graph or low.grad_fn is None else low.detach()
-
-    def forget(self, *modules: nn.Module) -> None:
-        for module in modules:
-            for param in module.parameters():
-                self._copies.pop(id(param), None)
-
-    def __deepcopy__(self, memo: dict[int, Any]) -> LowPrecisionCasts:
-        return LowPrecisionCasts(self.dtype)
-
-    def __getstate__(self) -> dict[str, Any]:
-        return {"dtype": self.dtype, "_copies": {}}
+def autocast(precision: Precision, device: th.device) -> contextlib.AbstractContextManager[Any]:
+    """The network passes of an update at ``precision``: ``torch.autocast`` in bf16 (cache off), or nothing."""
+    dtype = resolve_dtype(precision, device)
+    if dtype is None:
+        return contextlib.nullcontext()
+    return th.autocast(device_type=device.type, dtype=dtype, cache_enabled=False)
 
 
-def mlp_forward(layers: nn.Sequential, inputs: th.Tensor, casts: LowPrecisionCasts | None) -> th.Tensor:
-    """``layers(inputs)``; with ``casts``, every ``nn.Linear`` but the last runs in low precision.
-
-    The last ``nn.Linear`` and what follows it run in fp32 on its fp32 input (one small
-    matrix-vector product per row: cheap, and the network's output is not rounded to bf16's
-    8 bits). Modules with parameters other than ``nn.Linear`` run in fp32."""
-    if casts is None:
-        return layers(inputs)
-    modules = list(layers)
-    linear = [i for i, module in enumerate(modules) if isinstance(module, nn.Linear)]
-    last = linear[-1] if linear else -1
-    hidden = inputs
-    for i, module in enumerate(modules):
-        if i == last:
-            output_layer = cast(nn.Linear, module)  # ``last`` indexes an nn.Linear
-            hidden = F.linear(hidden.float(), output_layer.weight, output_layer.bias)
-        elif isinstance(module, nn.Linear) and i < last:
-            bias = None if module.bias is None else casts(module.bias)
-            hidden = F.linear(hidden.to(casts.dtype), casts(module.weight), bias)
-        elif i < last and any(True for _ in module.parameters(recurse=True)):
-            hidden = module(hidden.float())
-        else:
-            hidden = module(hidden)
-    return hidden
+def fp32_passes(device: th.device) -> contextlib.AbstractContextManager[Any]:
+    """fp32 passes inside an update at any precision (``torch.autocast`` disabled; nothing changes in fp32)."""
+    return th.autocast(device_type=device.type, enabled=False)
 
 
-class LowPrecisionModule:
-    """Mixin for a network whose forward reads ``self.low_precision`` (``None``: fp32)."""
-
-    low_precision: LowPrecisionCasts | None = None
+def _relative_error(product: th.Tensor, exact: th.Tensor) -> float:
+    return float((product.double() - exact).norm() / exact.norm())
 
 
 @contextlib.contextmanager
-def low_precision(modules: Sequence[nn.Module], dtype: th.dtype | None) -> Iterator[LowPrecisionCasts | None]:
-    """Within the block, the ``modules`` (``LowPrecisionModule``s) pass through bf16 with one
-    shared, fresh set of casts (``None`` and nothing changes when ``dtype`` is ``None``)."""
-    if dtype is None:
-        yield None
-        return
-    casts = LowPrecisionCasts(dtype)
-    for module in modules:
-        cast(LowPrecisionModule, module).low_precision = casts
+def _fp32_matmul_setting(value: str) -> Iterator[None]:
+    """``torch.backends.mkldnn.matmul.fp32_precision = value`` within the block ("bf16": the oneDNN route)."""
+    matmul: Any = _MKLDNN.matmul
+    previous = matmul.fp32_precision
+    matmul.fp32_precision = value
     try:
-        yield casts
+        yield
     finally:
-        for module in modules:
-            cast(LowPrecisionModule, module).low_precision = None
+        matmul.fp32_precision = previous
 
 
-class AutocastTrainMixin:
-    """Runs the host algorithm's ``train()`` under ``torch.autocast`` in bf16 (the cache off:
-    the host's optimizers change the weights in place inside the region).
+def route_errors(m: int, k: int, n: int) -> tuple[float, float]:
+    """Relative errors against float64 of an (m, k) @ (k, n) fp32 product of unit normal numbers: torch's
+    default kernel, and the oneDNN route (computed once per shape and process)."""
+    if (m, k, n) not in _route_errors:
+        gen = th.Generator().manual_seed(m * 1_000_003 + k * 1009 + n)
+        a, b = th.randn(m, k, generator=gen), th.randn(k, n, generator=gen)
+        exact = a.double() @ b.double()
+        with _fp32_matmul_setting("ieee"):  # torch's default kernel, whatever is set around
+            default = _relative_error(a @ b, exact)
+        with _fp32_matmul_setting("bf16"):
+            routed = _relative_error(a @ b, exact)
+        _route_errors[(m, k, n)] = (default, routed)
+    return _route_errors[(m, k, n)]
 
-    Put it before the host class: ``class UDDPG(AutocastTrainMixin, ..., DDPG)``; it takes the keyword
+
+def product_shapes(modules: Iterable[nn.Module], batch_size: int) -> list[tuple[int, int, int]]:
+    """The matrix products of an update of the ``nn.Linear`` layers of ``modules`` on ``batch_size`` rows: each
+    layer's forward (batch, in) @ (in, out), and its weight gradient (in, batch) @ (batch, out)."""
+    shapes: set[tuple[int, int, int]] = set()
+    for module in modules:
+        for layer in module.modules():
+            if isinstance(layer, nn.Linear):
+                shapes.add((batch_size, layer.in_features, layer.out_features))
+                shapes.add((layer.in_features, batch_size, layer.out_features))
+    return sorted(shapes)
+
+
+def onednn_fp32_is_exact(shapes: Iterable[tuple[int, int, int]]) -> tuple[bool, str]:
+    """Whether the oneDNN route computes the products of ``shapes`` in fp32 on this CPU, and why (or why not)."""
+    if not th.backends.mkldnn.is_available():
+        return False, "this torch has no oneDNN"
+    worst = 0.0
+    for m, k, n in shapes:
+        default, routed = route_errors(m, k, n)
+        if routed > max(MAX_RELATIVE_ERROR, 4 * default):
+            return False, (
+                f"oneDNN's ({m}, {k}) @ ({k}, {n}) product has a relative error of {routed:.1e} against float64 "
+                f"on this CPU (torch's default fp32 kernel: {default:.1e}): it is not fp32 arithmetic here"
+            )
+        worst = max(worst, routed)
+    return True, f"fp32 products checked against float64 on this CPU (relative error up to {worst:.1e})"
+
+
+def default_fp32_matmul_settings() -> bool:
+    """Whether torch's fp32 matrix-product settings are torch's defaults (nothing set by the user)."""
+    mkldnn = _MKLDNN
+    return (
+        mkldnn.matmul.fp32_precision == "none"
+        and mkldnn.fp32_precision == "none"
+        and getattr(th.backends, "fp32_precision", "none") == "none"
+    )
+
+
+@contextlib.contextmanager
+def fast_fp32_matmul(device: th.device, use_route: bool) -> Iterator[None]:
+    """Within the block, fp32 matrix products on a CPU go to oneDNN (when ``use_route``, the outcome of
+    :func:`onednn_fp32_is_exact`, and torch's settings are its defaults); torch's settings are restored after."""
+    if not use_route or device.type != "cpu" or not default_fp32_matmul_settings():
+        yield
+        return
+    with _fp32_matmul_setting("bf16"):
+        yield
+
+
+@contextlib.contextmanager
+def fp32_matmul_route(model: Any) -> Iterator[None]:
+    """The oneDNN route (checked as :func:`onednn_fp32_is_exact`) around anything ``model`` (any SB3 algorithm)
+    does in the block: its updates at ``model.batch_size`` rows and its single-row actions. The benchmark runner
+    puts ``learn`` in it, so that SB3's own algorithms (TD3, DDPG, TQC) run on the kernel ours run on."""
+    device = th.device(model.device)
+    use_route = False
+    if device.type == "cpu":
+        modules = list(model.policy.modules())
+        shapes = product_shapes(modules, getattr(model, "batch_size", 1)) + product_shapes(modules, 1)
+        use_route, why = onednn_fp32_is_exact(shapes)
+        logger.info(
+            "%s: fp32 matrix products through %s: %s",
+            type(model).__name__,
+            "oneDNN" if use_route else "torch's default kernel",
+            why,
+        )
+    with fast_fp32_matmul(device, use_route):
+        yield
+
+
+class MatmulRouteMixin:
+    """Decides once per model whether its updates take the oneDNN fp32 route (:func:`onednn_fp32_is_exact`
+    on the shapes of its layers), and says why in ``matmul_route``."""
+
+    matmul_route: str = ""
+    _use_matmul_route: bool | None = None
+
+    def fp32_matmul(self, batch_size: int) -> contextlib.AbstractContextManager[None]:
+        device = th.device(self.device)  # type: ignore[attr-defined]
+        if self._use_matmul_route is None:
+            if device.type != "cpu":
+                self._use_matmul_route, self.matmul_route = False, f"torch's kernels ({device.type})"
+            else:
+                shapes = product_shapes(self.policy.modules(), batch_size)  # type: ignore[attr-defined]
+                self._use_matmul_route, why = onednn_fp32_is_exact(shapes)
+                self.matmul_route = ("oneDNN: " if self._use_matmul_route else "torch's default kernel: ") + why
+                logger.info("%s: fp32 matrix products through %s", type(self).__name__, self.matmul_route)
+        return fast_fp32_matmul(device, self._use_matmul_route)
+
+    def _excluded_save_params(self) -> list[str]:
+        # decided on the machine that runs the model, never loaded from a file
+        return [*super()._excluded_save_params(), "matmul_route", "_use_matmul_route"]  # type: ignore[misc]
+
+
+class PrecisionTrainMixin(MatmulRouteMixin):
+    """Runs the host algorithm's ``train()`` on the fp32 matmul route (:class:`MatmulRouteMixin`) and, with
+    ``precision="bf16"``, under ``torch.autocast`` in bf16 (:func:`autocast`).
+
+    Put it before the host class: ``class UDDPG(PrecisionTrainMixin, ..., DDPG)``; it takes the keyword
     ``precision`` and sets it before the rest of the constructor runs (and so before ``_setup_model``)."""
 
     precision: Precision = "fp32"
@@ -172,8 +233,5 @@ class AutocastTrainMixin:
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         device = th.device(self.device)  # type: ignore[attr-defined]
-        dtype = resolve_dtype(self.precision, device)
-        if dtype is None:
-            return super().train(gradient_steps, batch_size)  # type: ignore[misc]
-        with th.autocast(device_type=device.type, dtype=dtype, cache_enabled=False):
+        with self.fp32_matmul(batch_size), autocast(self.precision, device):
             return super().train(gradient_steps, batch_size)  # type: ignore[misc]

@@ -6,12 +6,12 @@ from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, Schedule
 
-from sb3_ad3.common.precision import AutocastTrainMixin, Precision
+from sb3_ad3.common.precision import Precision, PrecisionTrainMixin
 from sb3_ad3.common.virtual_agents import VirtualAgentsMixin
 from sb3_ad3.uddpg.policies import CnnPolicy, MlpPolicy, MultiInputPolicy, TD3Policy
 
 
-class UDDPG(AutocastTrainMixin, VirtualAgentsMixin, DDPG):
+class UDDPG(PrecisionTrainMixin, VirtualAgentsMixin, DDPG):
     """
     Unbiased DDPG (UDDPG): SB3's DDPG update (one critic, actor every iteration, no target
     noise) on IID virtual agents instead of a replay buffer, the baseline of the paper's
@@ -39,7 +39,7 @@ class UDDPG(AutocastTrainMixin, VirtualAgentsMixin, DDPG):
     :param action_noise: exploration noise, e.g. :class:`sb3_ad3.DecayingNormalActionNoise`
         (decayed per update here, as Table 1's Var_dr)
     :param precision: ``"fp32"`` (default) or ``"bf16"``: DDPG's update under ``torch.autocast`` in bf16
-        (``sb3_ad3.common.precision.AutocastTrainMixin``); no native bf16 warns once and runs fp32
+        (``sb3_ad3.common.precision.PrecisionTrainMixin``); no native bf16 warns once and runs fp32
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
     :param policy_kwargs: additional arguments to be passed to the policy on creation
     :param verbose: Verbosity level

@@ -6,12 +6,12 @@ from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, Schedule
 
-from sb3_ad3.common.precision import AutocastTrainMixin, Precision
+from sb3_ad3.common.precision import Precision, PrecisionTrainMixin
 from sb3_ad3.common.virtual_agents import VirtualAgentsMixin
 from sb3_ad3.utd3.policies import CnnPolicy, MlpPolicy, MultiInputPolicy, TD3Policy
 
 
-class UTD3(AutocastTrainMixin, VirtualAgentsMixin, TD3):
+class UTD3(PrecisionTrainMixin, VirtualAgentsMixin, TD3):
     """
     Unbiased TD3 (UTD3): SB3's TD3 update (clipped double-Q target, delayed actor and target
     updates, target policy smoothing) on IID virtual agents instead of a replay buffer
@@ -46,7 +46,7 @@ class UTD3(AutocastTrainMixin, VirtualAgentsMixin, TD3):
     :param target_policy_noise: std of the Gaussian noise added to the target action (TD3: 0.2)
     :param target_noise_clip: limit of that noise's absolute value (TD3: 0.5)
     :param precision: ``"fp32"`` (default) or ``"bf16"``: TD3's update under ``torch.autocast`` in bf16, as
-        UDDPG's (``sb3_ad3.common.precision.AutocastTrainMixin``); no native bf16 warns once and runs fp32
+        UDDPG's (``sb3_ad3.common.precision.PrecisionTrainMixin``); no native bf16 warns once and runs fp32
     :param stats_window_size: Window size for the rollout logging
     :param tensorboard_log: the log location for tensorboard (if None, no logging)
     :param policy_kwargs: additional arguments to be passed to the policy on creation
