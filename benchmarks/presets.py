@@ -209,7 +209,8 @@ DELAY_TASKS = ("Pendulum-v1", "AD3/AcrobotContinuous-v0", "AD3/Maze1-v1")
 #: Fig. 3(c) at a longer horizon: 6 sections, the arm preset's protocol, 100,000 updates
 ARM6 = "AD3/RobotArm6-v1"
 ARM6_UPDATES = 100_000
-#: the ablation preset's tasks: where AD3 beats TD3 outside the interval at [400, 300] (control and arm grids)
+#: the ablation preset's tasks: where AD3's final return was above TD3's outside the percentile interval then used
+#: at [400, 300] (control and arm grids)
 ABLATION_TASKS = ("AD3/AcrobotContinuous-v0", "AD3/RobotArm5-v1")
 #: fresh seeds (our choice): the tasks were chosen for what seeds 0-2 did there, so the same seeds would meet the
 #: differences they were chosen for again (same initial networks and env draws); 3-5 replicate them independently
@@ -338,7 +339,8 @@ PRESETS: dict[str, Preset] = {
         "the 50,000-transition memory is full, Max_EPS 500, Runout 1000, 100 test episodes and value estimates over "
         "10,000 states every 500 updates, the YAMLs' [400, 300]. One departure, ours: the Monte-Carlo truth of the "
         "value estimates (not in the paper) every 2,500 updates, not 500. Sized from a measured slice at about "
-        "5.5-6.5 h with --jobs 2",
+        "5.3 h with --jobs 2 and the machine to itself (measured: 45,841 run-seconds summed, 12.7 h; the runs "
+        "spanned several sittings)",
     ),
     "arm6": Preset(
         name="arm6",
@@ -351,8 +353,8 @@ PRESETS: dict[str, Preset] = {
         description="Fig. 3(c) five times longer: RobotArm6-v1 to 100k updates (12.5% of Train_num), the arm preset's "
         "protocol otherwise ([400, 300], learning from 1,000 transitions, 2,000 value states); read at 20k, 50k and "
         "100k. Sized from the arm grid's RobotArm6 runs (8,963 s for the 15 runs of 20k, both cores busy): about "
-        "6.2 h with --jobs 2 (measured: 41,183 run-seconds, about 5.7 h); run with --checkpoint-every 5000 (each run "
-        "lasts hours)",
+        "6.2 h with --jobs 2 (measured: 41,183 run-seconds summed, 11.4 h; 6.5 h from the first start to the last "
+        "end); run with --checkpoint-every 5000 (each run lasts hours)",
     ),
     "ablation": Preset(
         name="ablation",
