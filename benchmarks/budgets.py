@@ -4,20 +4,27 @@ Shared by the studies that cut long runs (:mod:`benchmarks.cartpole_study`, :mod
 that their budget tables read the same way: a row per claim, a column per budget, each cell the word of
 :mod:`benchmarks.verdicts` judged from the runs cut at that update (AUC up to the cut, final return at the cut).
 
-**Divergence, one measure for every algorithm** (our choice, the paper gives none): a run has *diverged by a
-cut* when its final return at the cut (the mean of its last ``plots.LAST`` evaluations up to it) lies below its
-best evaluation up to the cut by more than :data:`DIVERGENCE_DROP` of its climb, the best minus its start (the
-mean of its first ``plots.LAST`` evaluations). A run whose climb is within the noise of its evaluations (at most
-:data:`CLIMB_NOISE` times their standard deviation, estimated from successive differences, which a trend does not
-inflate: 1.4826 x the median absolute difference / sqrt(2)) has never climbed, and cannot diverge by it. The
-constants are ours: a quarter of the climb is far above the evaluation noise of a run that holds a plateau, and
-well below a fall back to where the run began; five noise deviations are more than the best of a few hundred
-evaluations of a flat run rises above its start.
+**Divergence, one measure for every algorithm** (our choice, the paper gives none). Up to a cut, a run's *start*,
+*best* and *final* are means of ``plots.LAST`` consecutive evaluations alike: the first ``LAST``, the best window of
+``LAST`` consecutive ones, the last ``LAST``. Its *noise* is the standard deviation of one evaluation about the
+curve's trend, from the run's own evaluation-to-evaluation jitter (successive differences, which a trend does not
+inflate: 1.4826 x the median absolute difference / sqrt(2)). A run has *diverged by a cut* when its drop, best -
+final, is
+
+- beyond its noise: more than :func:`drop_threshold` noise deviations, the level a flat plateau of the run's own
+  length and noise exceeds in :data:`FALSE_FLAG` of cases (a seeded simulation, :func:`plateau_drops`; the
+  false-flag rate is measured again on fresh draws by :func:`plateau_false_flag_rate`), and
+- a fall that matters: more than :data:`DIVERGENCE_DROP` of its climb, best - start. A run whose climb is not
+  beyond its noise by the same threshold has never climbed, and cannot diverge by it.
+
+The first condition alone bounds the flags of a run that holds a plateau; the second keeps a small, real dip of a
+run that has long stopped climbing from being called a divergence. Both constants are ours.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import cache
 from pathlib import Path
 
 import matplotlib
@@ -28,6 +35,7 @@ import numpy as np
 import pandas as pd
 
 from benchmarks import plots
+from benchmarks.presets import LAST
 from benchmarks.verdicts import markdown_table
 
 #: the words' order and colours in the figure of words by budget
@@ -39,10 +47,12 @@ WORDS = {
     "contradicted": "tab:red",
     "pending": "white",
 }
-#: a run has diverged when its final return is below its best evaluation by more than this share of its climb
+#: a run has diverged only when its final return is below its best by more than this share of its climb
 DIVERGENCE_DROP = 0.25
-#: a climb of at most this many noise standard deviations of the evaluations is no climb
-CLIMB_NOISE = 5.0
+#: the share of flat plateaus (the run's own length and noise) whose drop exceeds the noise threshold
+FALSE_FLAG = 0.05
+#: the simulation that sets the threshold: plateaus per length, and its seed (fresh draws check it)
+PLATEAUS, PLATEAU_SEED = 50_000, 0
 
 
 def cut_label(cut: int) -> str:
@@ -57,24 +67,70 @@ def evaluation_noise(values: np.ndarray) -> float:
     return float(1.4826 * np.median(np.abs(np.diff(values))) / np.sqrt(2.0))
 
 
+def window_means(values: np.ndarray, width: int = LAST) -> np.ndarray:
+    """The means of every ``width`` consecutive values (along the last axis), in order; a shorter series gives the
+    one mean of all its values."""
+    width = min(width, values.shape[-1])
+    sums = np.cumsum(values, axis=-1)
+    sums = np.concatenate([np.zeros((*values.shape[:-1], 1)), sums], axis=-1)
+    return (sums[..., width:] - sums[..., :-width]) / width
+
+
+def _noise(values: np.ndarray) -> np.ndarray:
+    """:func:`evaluation_noise` along the last axis of an array of series."""
+    return 1.4826 * np.median(np.abs(np.diff(values, axis=-1)), axis=-1) / np.sqrt(2.0)
+
+
+def plateau_drops(n: int, reps: int = PLATEAUS, seed: int = PLATEAU_SEED) -> np.ndarray:
+    """Best - final in noise deviations (each series' own, estimated as a run's is) of ``reps`` flat plateaus of
+    ``n`` evaluations with independent normal noise: what a run that neither climbs nor falls shows."""
+    draws = np.random.default_rng(seed).standard_normal((reps, n))
+    means = window_means(draws)
+    return (means.max(axis=-1) - means[:, -1]) / np.maximum(_noise(draws), 1e-12)
+
+
+@cache
+def drop_threshold(n: int) -> float:
+    """How many noise deviations a drop (best - final, both means of ``LAST`` evaluations) of a run with ``n``
+    evaluations must exceed to be beyond its noise: the 1 - :data:`FALSE_FLAG` quantile of :func:`plateau_drops`
+    (deterministic: a fixed seed)."""
+    if n <= LAST:
+        return float("inf")  # best and final are the same window
+    return float(np.quantile(plateau_drops(n), 1.0 - FALSE_FLAG))
+
+
+def plateau_false_flag_rate(n: int, reps: int = PLATEAUS, seed: int = PLATEAU_SEED + 1) -> tuple[float, float]:
+    """The share of fresh flat plateaus of ``n`` evaluations (another seed than :func:`drop_threshold`'s) whose drop
+    exceeds the threshold, and its Monte-Carlo standard error."""
+    rate = float((plateau_drops(n, reps, seed) > drop_threshold(n)).mean())
+    return rate, float(np.sqrt(rate * (1.0 - rate) / reps))
+
+
 def run_divergence(returns: Sequence[float]) -> dict[str, float | bool]:
     """The divergence measure of one run's test returns up to a cut, in update order: ``start``, ``best``,
-    ``final``, ``noise``, ``drop`` (best - final, as a share of the climb best - start; NaN when it never climbed)
-    and ``diverged``."""
+    ``final`` (means of ``LAST`` consecutive evaluations: the first, the best, the last), ``noise``, ``threshold``
+    (:func:`drop_threshold`, in noise deviations), ``sds`` (best - final in noise deviations), ``drop`` (best -
+    final as a share of the climb best - start; NaN when the climb is not beyond the noise) and ``diverged``."""
     values = np.asarray(returns, dtype=float)
     if values.size == 0:
         raise ValueError("a run with no evaluation up to the cut")
-    start, best = float(values[: plots.LAST].mean()), float(values.max())
-    final, noise = float(values[-plots.LAST :].mean()), evaluation_noise(values)
-    climb = best - start
-    drop = (best - final) / climb if climb > CLIMB_NOISE * noise and climb > 0 else float("nan")
+    means = window_means(values)
+    start, best, final = float(means[0]), float(means.max()), float(means[-1])
+    noise, threshold = evaluation_noise(values), drop_threshold(values.size)
+    climb, fall = best - start, best - final
+    sds = fall / noise if noise > 0 else (float("inf") if fall > 0 else 0.0)
+    climbed = climb > 0 and climb > threshold * noise
+    drop = fall / climb if climbed else float("nan")
     return {
         "start": start,
         "best": best,
         "final": final,
         "noise": noise,
+        "threshold": threshold,
+        "sds": sds,
         "drop": drop,
-        "diverged": bool(drop > DIVERGENCE_DROP),
+        "beyond_noise": bool(climbed and sds > threshold),
+        "diverged": bool(climbed and sds > threshold and drop > DIVERGENCE_DROP),
     }
 
 
@@ -84,44 +140,95 @@ def reaches(run: pd.DataFrame, cut: int) -> bool:
     return bool((run["update"] == cut).any())
 
 
+def _cell(measure: dict[str, float | bool]) -> str:
+    if np.isnan(float(measure["drop"])):
+        return "never climbed"
+    return f"{float(measure['drop']):.0%}, {float(measure['sds']):.1f} SD"
+
+
+def run_measures(frame: pd.DataFrame, task: str, cut: int, algorithm: str) -> list[dict[str, float | bool]]:
+    """:func:`run_divergence` of every run of ``algorithm`` on ``task`` that reaches ``cut``, in seed order (each
+    with its ``seed``)."""
+    data = frame[(frame["task"] == task) & (frame["algorithm"] == algorithm)]
+    measures = []
+    for seed, run in data.groupby("seed"):
+        run = run.sort_values("update")
+        if reaches(run, cut):
+            measure = run_divergence(run.loc[run["update"] <= cut, "eval_return_mean"].to_numpy())
+            measures.append({**measure, "seed": float(seed)})
+    return measures
+
+
 def divergence_rows(frame: pd.DataFrame, task: str, cuts: Sequence[int], algorithms: Sequence[str]) -> list[dict]:
-    """Per algorithm and cut: how many of its runs reaching the cut have diverged by it, and their drops."""
-    data = frame[frame["task"] == task]
+    """Per algorithm and cut: how many of its runs reaching the cut have diverged by it, and per run its drop (as
+    a share of its climb, and in its noise deviations)."""
     rows = []
     for algorithm in algorithms:
         row = {"algorithm": plots.LABELS.get(algorithm, algorithm)}
-        runs = data[data["algorithm"] == algorithm]
         for cut in cuts:
-            measures = []
-            for _, run in runs.groupby("seed"):
-                run = run.sort_values("update")
-                if not reaches(run, cut):
-                    continue
-                measures.append(run_divergence(run.loc[run["update"] <= cut, "eval_return_mean"].to_numpy()))
+            measures = run_measures(frame, task, cut, algorithm)
             if not measures:
                 row[cut_label(cut)] = "no runs"
                 continue
-            drops = ", ".join("never climbed" if np.isnan(m["drop"]) else f"{m['drop']:.0%}" for m in measures)
-            row[cut_label(cut)] = f"{sum(m['diverged'] for m in measures)} of {len(measures)} ({drops})"
+            drops = "; ".join(_cell(m) for m in measures)
+            row[cut_label(cut)] = f"{sum(bool(m['diverged']) for m in measures)} of {len(measures)} ({drops})"
         rows.append(row)
     return rows
 
 
+def divergence_counts(frame: pd.DataFrame, task: str, cut: int, algorithms: Sequence[str]) -> dict[str, int]:
+    """At one cut, over every algorithm's runs: ``runs``, ``beyond_noise`` (a drop beyond the run's noise),
+    ``quarter`` (a drop of more than :data:`DIVERGENCE_DROP` of the climb, the noise aside), ``diverged`` (both)."""
+    measures = [m for a in algorithms for m in run_measures(frame, task, cut, a)]
+    quarter = [float(m["drop"]) > DIVERGENCE_DROP for m in measures if not np.isnan(float(m["drop"]))]
+    return {
+        "runs": len(measures),
+        "beyond_noise": sum(bool(m["beyond_noise"]) for m in measures),
+        "quarter": sum(quarter),
+        "diverged": sum(bool(m["diverged"]) for m in measures),
+    }
+
+
 def divergence_section(frame: pd.DataFrame, task: str, cuts: Sequence[int], algorithms: Sequence[str]) -> list[str]:
-    """The Markdown section of the divergence counts by budget (:func:`divergence_rows`)."""
+    """The Markdown section of the divergence counts by budget (:func:`divergence_rows`), with the noise threshold
+    and its false-flag rate on simulated plateaus at each cut's number of evaluations."""
     lines = [
         "## Divergence by budget",
         "",
-        f"Runs whose final return at the cut is more than {DIVERGENCE_DROP:.0%} of their climb (best evaluation "
-        f"minus the mean of the first {plots.LAST}) below their best evaluation up to the cut; in brackets each run's "
-        f'drop as a share of its climb, or "never climbed" (a climb within {CLIMB_NOISE:g} noise deviations of '
-        "its evaluations) (`benchmarks.budgets`).",
+        f"Start, best and final are means of {LAST} consecutive evaluations alike (the first {LAST}, the best "
+        f"{LAST} in a row, the last {LAST} up to the cut). A run has diverged by a cut when its drop, best - final, "
+        "is beyond its own evaluation noise (more than the threshold below, in noise deviations estimated from the "
+        f"run's evaluation-to-evaluation jitter) and more than {DIVERGENCE_DROP:.0%} of its climb, best - start. In "
+        'brackets, per seed: the drop as a share of the climb and in noise deviations (SD), or "never climbed" '
+        "(a climb not beyond the threshold) (`benchmarks.budgets`).",
         "",
     ]
     if frame.empty:
         return [*lines, "runs not finished", ""]
     rows = divergence_rows(frame, task, cuts, algorithms)
-    return [*lines, *markdown_table(rows, list(rows[0])), ""]
+    lines += [*markdown_table(rows, list(rows[0])), ""]
+    data = frame[frame["task"] == task]
+    checks = []
+    for cut in cuts:
+        counts = data[data["update"] <= cut].groupby(["algorithm", "seed"]).size()
+        if counts.empty:
+            continue
+        n = int(counts.max())
+        rate, error = plateau_false_flag_rate(n)
+        total = divergence_counts(frame, task, cut, algorithms)
+        checks.append(
+            f"{cut_label(cut)} ({n} evaluations): threshold {drop_threshold(n):.2f} SD, false flags on fresh "
+            f"plateaus {rate:.1%} +/- {error:.1%}; {total['beyond_noise']} of {total['runs']} runs drop beyond "
+            f"their noise, {total['quarter']} by more than {DIVERGENCE_DROP:.0%} of their climb, "
+            f"{total['diverged']} both"
+        )
+    lines += [
+        "The threshold is the drop that a flat plateau of the run's length with independent normal noise exceeds "
+        f"in {FALSE_FLAG:.0%} of {PLATEAUS:,} seeded simulations (each plateau's noise estimated as a run's is); "
+        "the false-flag rate is measured again on as many fresh plateaus. By cut: " + "; ".join(checks) + ".",
+        "",
+    ]
+    return lines
 
 
 def words_figure(table: list[dict[str, str]], out: Path, name: str, title: str) -> str | None:

@@ -746,26 +746,28 @@ def test_cartpole_study_reads_the_same_runs_at_every_budget(tmp_path):
     assert (tmp_path / "cartpole_budgets.png").stat().st_size > 0
 
 
-def test_divergence_measure_is_the_drop_from_the_best_as_a_share_of_the_climb():
+def test_divergence_measure_is_a_drop_beyond_the_runs_noise_and_a_share_of_its_climb():
     from benchmarks import budgets
 
-    assert plots.LAST == 3  # start and final below: the means of the first and the last three evaluations
+    assert plots.LAST == 3  # start, best and final below: means of three consecutive evaluations
     held = budgets.run_divergence([0, 0, 0, 6, 10, 9, 10, 9, 10, 9.5])
-    assert (held["start"], held["best"], held["final"]) == (0.0, 10.0, pytest.approx(9.5)) and not held["diverged"]
-    assert held["drop"] == pytest.approx(0.05)
-    # successive differences 0, 0, 40, 40, 10, 10, 10, 10, 5: noise 1.4826 * 10 / sqrt(2), five of them below 80
+    assert (held["start"], held["best"], held["final"]) == (0.0, pytest.approx(29 / 3), pytest.approx(9.5))
+    assert held["drop"] == pytest.approx((29 / 3 - 9.5) / (29 / 3)) and not held["diverged"]
+    # successive differences 0, 0, 40, 40, 10, 10, 10, 10, 5: noise 1.4826 * 10 / sqrt(2)
     fell = budgets.run_divergence([-100, -100, -100, -60, -20, -30, -40, -50, -60, -55])
     assert fell["noise"] == pytest.approx(1.4826 * 10 / np.sqrt(2))
-    assert fell["drop"] == pytest.approx(35.0 / 80.0) and fell["diverged"]
-    edge = budgets.run_divergence([0, 0, 0, 4, 8, 7, 6, 6, 6, 6])  # exactly a quarter of the climb: not diverged
-    assert edge["drop"] == pytest.approx(0.25) and not edge["diverged"]
+    assert fell["best"] == pytest.approx(-30.0) and fell["drop"] == pytest.approx(25.0 / 70.0)
+    assert fell["sds"] > fell["threshold"] and fell["diverged"]
+    # a climb of 14 and a fall of 4 with an evaluation noise of 2.1: a third of the climb, but 2.2 noise deviations,
+    # within the 2.47 a flat plateau of 60 evaluations exceeds in 5% of cases
+    jitter = np.array([1.0, -1.0] * 10)
+    noisy_fall = budgets.run_divergence(np.concatenate([jitter, 14 + jitter, 10 + jitter]))
+    assert noisy_fall["drop"] > budgets.DIVERGENCE_DROP and not noisy_fall["diverged"]
     flat = budgets.run_divergence([5.0, 5.0, 5.0])
     assert np.isnan(flat["drop"]) and not flat["diverged"]
-    # a flat run of 200 noisy evaluations: its best is a noise spike above its start, not a climb (without the noise
-    # floor its "drop" would be more than all of its "climb")
+    # a flat run of 200 noisy evaluations: its best window is a noise spike above its start, not a climb
     noisy = budgets.run_divergence(np.random.default_rng(0).normal(-30.0, 2.0, 200))
-    assert noisy["best"] - noisy["final"] > noisy["best"] - noisy["start"] > 0
-    assert np.isnan(noisy["drop"]) and not noisy["diverged"]
+    assert noisy["best"] - noisy["final"] > 0 and np.isnan(noisy["drop"]) and not noisy["diverged"]
     with pytest.raises(ValueError, match="no evaluation"):
         budgets.run_divergence([])
 
@@ -783,7 +785,9 @@ def test_divergence_rows_read_a_run_only_at_cuts_it_was_evaluated_at():
     rows = budgets.divergence_rows(frame, "T", (5_000, 10_000), ["td3", "ad3"])
     td3, ad3 = rows
     assert td3["5k"].startswith("0 of 2") and td3["10k"].startswith("1 of 1")  # seed 1 stops before 10,000
-    assert "(56%)" in td3["10k"]  # best 100 at 5,000 from a start of 20, final (60 + 55 + 50) / 3: 45 / 80 of the climb
+    # best window (90 + 100 + 95) / 3 from a start of 20, final (60 + 55 + 50) / 3: 40 / 75 of the climb; the noise
+    # 1.4826 x 5 / sqrt(2) (the median successive difference is 5), the drop 7.6 of it
+    assert "(53%, 7.6 SD)" in td3["10k"]
     assert ad3 == {"algorithm": "AD3", "5k": "no runs", "10k": "no runs"}
     assert budgets.reaches(run(0, 10_000), 10_000) and not budgets.reaches(run(0, 10_000), 10_250)
 
