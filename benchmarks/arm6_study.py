@@ -181,7 +181,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         scores.to_csv(out / "arm6_scores.csv", index=False)
     runs = {cut: int((scores["cut"] == cut).sum()) if not scores.empty else 0 for cut in CUTS}
     title = "RobotArm6-v1: the paper's Fig. 3(c) claims by budget (3 seeds, [400, 300])"
-    words = budgets.words_figure(table, out, "arm6_budgets.png", title)
+    words = budgets.words_figure(table, out, "arm6_budgets.png", title, budgets.effects(table, columns))
     lines = [
         "# RobotArm6-v1 to 100,000 updates: Fig. 3(c) by budget",
         "",
@@ -223,7 +223,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     lines += budgets.divergence_section(frame, ARM6, CUTS, PAPER_ALGORITHMS)
     if not frame.empty:
         curves = budgets.curves_figure(
-            frame, ARM6, CUTS, out, "arm6_curves.png", "RobotArm6-v1 (mean over seeds +/- 1 std), the cuts dotted"
+            frame,
+            ARM6,
+            CUTS,
+            out,
+            "arm6_curves.png",
+            "RobotArm6-v1 (each seed thin, the mean over seeds bold), the cuts dotted",
         )
         lines += ["Figures: " + ", ".join(f"`{f}`" for f in (words, curves) if f) + ".", ""]
     (out / "budgets.md").write_text("\n".join(lines))

@@ -23,6 +23,7 @@ run that has long stopped climbing from being called a divergence. Both constant
 
 from __future__ import annotations
 
+import re
 from collections.abc import Sequence
 from functools import cache
 from pathlib import Path
@@ -38,15 +39,19 @@ from benchmarks import plots
 from benchmarks.presets import LAST
 from benchmarks.verdicts import markdown_table
 
-#: the words' order and colours in the figure of words by budget
+#: the words' order and colours in the figure of words by budget (Okabe and Ito's colour-blind-safe palette)
 WORDS = {
-    "reproduced": "tab:green",
-    "partly": "yellowgreen",
-    "not established": "lightgray",
-    "not established at this budget": "gainsboro",
-    "contradicted": "tab:red",
+    "reproduced": "#009E73",
+    "partly": "#56B4E9",
+    "not established": "#DDDDDD",
+    "not established at this budget": "#F0F0F0",
+    "contradicted": "#E69F00",
     "pending": "white",
 }
+#: a difference and its interval in a claim's numbers: "X - Y +1.2 [-0.3, +2.4]" or "vs Y +1.2 [...]"
+DIFFERENCE = re.compile(r"(?:- |vs )[\w()-]+ ([+-][\d.]+) \[")
+#: any estimate with its interval
+ESTIMATE = re.compile(r"([+-]?\d[\d.]*) \[[+-]?[\d.]+, [+-]?[\d.]+\]")
 #: a run has diverged only when its final return is below its best by more than this share of its climb
 DIVERGENCE_DROP = 0.25
 #: the share of flat plateaus (the run's own length and noise) whose drop exceeds the noise threshold
@@ -231,37 +236,77 @@ def divergence_section(frame: pd.DataFrame, task: str, cuts: Sequence[int], algo
     return lines
 
 
-def words_figure(table: list[dict[str, str]], out: Path, name: str, title: str) -> str | None:
-    """The words by budget: a row per claim, a column per budget, coloured by word."""
+def effect(numbers: str, most: int = 4) -> str:
+    """The effect sizes of a claim's numbers, for the figure: the point estimates of its differences (at most
+    ``most``), else the range of its estimates, else nothing."""
+    differences = DIFFERENCE.findall(numbers)
+    if differences:
+        return ", ".join(differences[:most]) + (", ..." if len(differences) > most else "")
+    estimates = [float(x) for x in ESTIMATE.findall(numbers)]
+    if not estimates:
+        return ""
+    if "(below " not in numbers:  # one quantity first (a slope, a level), then others beside it
+        return f"{estimates[0]:+.3g}"
+    low, high = min(estimates), max(estimates)
+    return f"{low:+.3g}" if low == high else f"{low:+.3g} to {high:+.3g}"
+
+
+def effects(table: list[dict[str, str]], columns: dict[str, list[dict[str, str]]]) -> dict[tuple[int, str], str]:
+    """:func:`effect` of every cell of a words-by-budget table, from the rows with numbers of each column."""
+    return {
+        (k, label): effect(rows[k].get("numbers", ""))
+        for label, rows in columns.items()
+        for k in range(min(len(rows), len(table)))
+    }
+
+
+def words_figure(
+    table: list[dict[str, str]],
+    out: Path,
+    name: str,
+    title: str,
+    numbers: dict[tuple[int, str], str] | None = None,
+) -> str | None:
+    """The words by budget: a row per claim, a column per budget, coloured by word (:data:`WORDS`), each word with
+    its effect sizes under it where ``numbers`` has them (:func:`effects`: the point differences of the claim's
+    pairs, as the study's page gives them with their intervals)."""
     if not table:
         return None
+    numbers = numbers or {}
     labels = [c for c in table[0] if c not in ("figure", "claim", "sections")]
-    fig, ax = plt.subplots(figsize=(2.2 * len(labels) + 4.5, 0.42 * len(table) + 1.4))
+    height = 0.62 if numbers else 0.42
+    fig, ax = plt.subplots(figsize=(2.6 * len(labels) + 4.5, height * len(table) + 1.6))
     for i, row in enumerate(table):
         for j, label in enumerate(labels):
             word = row[label]
             base = word.replace(" (provisional)", "")
             ax.add_patch(plt.Rectangle((j, i), 1, 1, color=WORDS.get(base, "white"), ec="k", lw=0.5))
-            ax.text(j + 0.5, i + 0.5, word, ha="center", va="center", fontsize=7)
+            extra = numbers.get((i, label), "")
+            ax.text(j + 0.5, i + (0.38 if extra else 0.5), word, ha="center", va="center", fontsize=7)
+            if extra:
+                ax.text(j + 0.5, i + 0.72, extra, ha="center", va="center", fontsize=5.5, color="#333333")
     ax.set_xlim(0, len(labels))
     ax.set_ylim(len(table), 0)
     ax.set_xticks([j + 0.5 for j in range(len(labels))], labels, fontsize=8)
     names = [" ".join(str(r[k]) for k in ("figure", "claim", "sections") if r.get(k)) for r in table]
     ax.set_yticks([i + 0.5 for i in range(len(table))], names, fontsize=7)
     ax.xaxis.tick_top()
-    ax.set_title(title, fontsize=9, pad=24)
+    note = "\nunder each word: the point estimates of the claim's differences (their intervals: the page)"
+    note = note if numbers else ""
+    ax.set_title(title + note, fontsize=9, pad=24)
     plots.save_figure(fig, out / name, bbox_inches="tight")  # the claims are longer than the figure is wide
     return name
 
 
 def curves_figure(frame: pd.DataFrame, task: str, cuts: Sequence[int], out: Path, name: str, title: str) -> str | None:
-    """The algorithms' mean test-return curves over seeds (+/- 1 std) with the cuts marked."""
+    """The algorithms' test-return curves, one thin line per seed and the mean over seeds bold
+    (:func:`benchmarks.plots.seed_lines`), with the cuts marked."""
     data = frame[frame["task"] == task]
     if data.empty:
         return None
     fig, ax = plt.subplots(figsize=(7.2, 4.2))
     for algorithm in [a for a in plots.ORDER if a in set(data["algorithm"])]:
-        plots.band(ax, data, "eval_return_mean", algorithm)
+        plots.seed_lines(ax, data, "eval_return_mean", algorithm)
     for cut in cuts:
         ax.axvline(cut / plots.PERIOD, color="k", ls=":", lw=1.0)
         ax.text(cut / plots.PERIOD, 1.0, f" {cut_label(cut)}", transform=ax.get_xaxis_transform(), fontsize=8)

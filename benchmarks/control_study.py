@@ -85,9 +85,12 @@ def _drift(data: pd.DataFrame, column: str) -> float:
     return float(abs(change) / max(abs(_final(data, column)), 1e-12))
 
 
-def control_scores(folder: Path, updates: dict[str, int]) -> pd.DataFrame:
+def control_scores(
+    folder: Path, updates: dict[str, int], ranges: dict[str, tuple[float, float]] | None = None
+) -> pd.DataFrame:
     """One row per finished run of the tasks in ``updates`` (those that reached their task's budget) under
-    ``folder``: :func:`benchmarks.plots.run_scores`'s columns, and
+    ``folder``: :func:`benchmarks.plots.run_scores`'s columns (``ranges``: the return range per task that the
+    late jitter is a share of, default the range of the task's evaluations read here), and
 
     - ``best_return``, ``best_update``: the run's best evaluation and the update at which it came first;
     - ``flag_ever``, ``flag_first_update``, ``final_terminated``: whether any test episode ended by the task's own
@@ -104,7 +107,7 @@ def control_scores(folder: Path, updates: dict[str, int]) -> pd.DataFrame:
     frame = frame[whole]
     if frame.empty:
         return pd.DataFrame()
-    scores = plots.run_scores(frame)
+    scores = plots.run_scores(frame, ranges)
     extra = []
     for (algorithm, task, seed), data in frame.groupby(["algorithm", "task", "seed"]):
         data = data.sort_values("update")

@@ -6,7 +6,8 @@
 Figures (those the results have data for):
 
 - ``fig2_maze.png``, ``fig3_arm.png``, ``fig5_classic.png`` (Pendulum, Acrobot, MountainCar): mean test return
-  against update periods (one period = 500 updates), mean over seeds with a band of +/- one standard deviation;
+  against update periods (one period = 500 updates), each seed a thin line, the mean over seeds bold (no band,
+  which could leave the return's possible range);
 - ``fig4_cartpole.png``: return, average velocity and distance of the CartPole test episodes;
 - ``fig7_value.png``: the value estimate (mean Q at the policy's action over the measured states), dashed the
   Monte-Carlo true return of the same states;
@@ -164,6 +165,24 @@ def band(
         ax.fill_between(x, mean - std, mean + std, color=color, alpha=0.15, lw=0)
 
 
+def seed_lines(
+    ax, frame: pd.DataFrame, column: str, algorithm: str, label: str | None = None, color: str | None = None
+) -> None:
+    """One thin line per seed of ``algorithm`` and its mean over seeds in bold: every line is a measured curve, so
+    none leaves the range the measure can take (a +/- std band can: below Acrobot's -500, say)."""
+    data = frame[frame["algorithm"] == algorithm].dropna(subset=[column])
+    if data.empty:
+        return
+    color = color or COLORS.get(algorithm)
+    for _, run in data.groupby("seed"):
+        run = run.sort_values("update")
+        ax.plot(run["update"].to_numpy() / PERIOD, run[column].to_numpy(), color=color, lw=0.6, alpha=0.45)
+    mean = data.groupby("update")[column].mean().sort_index()
+    seeds = data["seed"].nunique()
+    name = label if label is not None else LABELS.get(algorithm, algorithm)
+    ax.plot(mean.index.to_numpy() / PERIOD, mean.to_numpy(), color=color, lw=1.6, label=f"{name} ({seeds} seeds)")
+
+
 def _task_grid(
     frame: pd.DataFrame,
     tasks: list[str],
@@ -180,7 +199,7 @@ def _task_grid(
     for ax, task in zip(axes[0], tasks, strict=False):
         data = frame[frame["task"] == task]
         for algorithm in algorithms or _algorithms(data):
-            band(ax, data, column, algorithm)
+            (seed_lines if column == "eval_return_mean" else band)(ax, data, column, algorithm)
         optimum = maze_optimal_return(task) if column == "eval_return_mean" else None
         if optimum is not None:
             ax.axhline(optimum, color="k", ls="--", lw=1.0, label=f"optimum ({optimum:.1f})")
@@ -204,7 +223,7 @@ def learning_curves(frame: pd.DataFrame, out: Path) -> list[str]:
             "eval_return_mean",
             "mean test return",
             out / f"{name}.png",
-            "Test return (deterministic policy, mean over seeds +/- 1 std)",
+            "Test return (deterministic policy): each seed thin, the mean over seeds bold",
         ):
             written.append(f"{name}.png")
     task = "AD3/CartPoleContinuous-v0"
@@ -219,7 +238,7 @@ def learning_curves(frame: pd.DataFrame, out: Path) -> list[str]:
         for ax, (column, label) in zip(axes, columns, strict=False):
             if column in data:
                 for algorithm in _algorithms(data):
-                    band(ax, data, column, algorithm)
+                    seed_lines(ax, data, column, algorithm)
             ax.set_title(f"{task}: {label}", fontsize=10)
             ax.set_xlabel(f"update periods ({PERIOD} updates)")
             ax.grid(alpha=0.3)
@@ -294,9 +313,14 @@ def last_measured(data: pd.DataFrame, column: str, last: int = LAST) -> float:
     return float(measured[-last:].mean()) if len(measured) else np.nan
 
 
-def run_scores(frame: pd.DataFrame) -> pd.DataFrame:
-    """One row per run: raw and normalised final and AUC scores, final bias, seed-level stability inputs."""
+def run_scores(frame: pd.DataFrame, ranges: dict[str, tuple[float, float]] | None = None) -> pd.DataFrame:
+    """One row per run: raw and normalised final and AUC scores, final bias, seed-level stability inputs. Scores and
+    the late jitter are shares of each task's return range: ``ranges[task]`` (low, high) where given, so that
+    several cuts or grids of one task share it, else the range of every evaluation of the task in ``frame``."""
     bounds = frame.groupby("task")["eval_return_mean"].agg(["min", "max"])
+    for task, (low, high) in (ranges or {}).items():
+        if task in bounds.index:
+            bounds.loc[task] = [low, high]
     rows = []
     for (algorithm, task, seed), data in frame.groupby(["algorithm", "task", "seed"]):
         data = data.sort_values("update")
