@@ -954,4 +954,8 @@ def test_ablation_study_judges_ad3_against_its_ablations_on_hand_made_runs(tmp_p
     assert cost[(acrobot, "AD3")]["wall s"] == "500" and cost[(acrobot, "AD3")]["lambda"] == "0.50"
     assert cost[(acrobot, fixed)]["wall s"] == "333" and cost[("AD3/RobotArm5-v1", minimum)]["runs"] == "1"
     assert study.main(["--results", str(tmp_path), "--out", str(tmp_path / "out")]) == 0
-    assert "lambda fixed at 0.5" in (tmp_path / "out" / "verdicts.md").read_text()
+    text = (tmp_path / "out" / "verdicts.md").read_text()
+    assert "lambda fixed at 0.5" in text
+    assert "|bias|" not in text and "abs(bias): AD3 - TD3" in text  # a bare | would split the table's rows
+    assert "| AD3/AcrobotContinuous-v0 | 3 | 0.50 | 0.50 | 0.50 | 0.50 | not recorded by these runs |" in text
+    assert (tmp_path / "out" / "ablation.png").stat().st_size > 0
