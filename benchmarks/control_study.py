@@ -158,8 +158,9 @@ def pairs_claim(
 
 
 def with_flag(judge: Callable[[pd.DataFrame], tuple[str, str]]) -> Callable[[pd.DataFrame], tuple[str, str]]:
-    """MountainCar's return claims, with how many seeds reached the flag: without the flag, returns near 0 differ
-    by the action cost alone (-0.1 a^2 per step), and a verdict on them says nothing about the goal."""
+    """MountainCar's return claims, with how many seeds reached the flag, and what the parts test: between
+    algorithms none of whose seeds reached the flag, returns near 0 differ by the action cost alone (-0.1 a^2 per
+    step), so a part comparing two of them says how hard each pushes, not whether it reaches the goal."""
 
     def judge_with_flag(scores: pd.DataFrame) -> tuple[str, str]:
         verdict, numbers = judge(scores)
@@ -169,14 +170,21 @@ def with_flag(judge: Callable[[pd.DataFrame], tuple[str, str]]) -> Callable[[pd.
         reached = measured[measured["flag_ever"].astype(bool)]
         if reached.empty:
             return verdict, numbers + (
-                " (no seed of any algorithm reached the flag: the returns differ by the action cost alone)"
+                " (no seed of any algorithm reached the flag: the returns differ by the action cost alone, and no "
+                "part tests the goal)"
             )
+        present = [a for a in plots.ORDER if a in set(measured["algorithm"])]
         counts = ", ".join(
-            f"{plots.LABELS[a]} {int(measured[measured['algorithm'] == a]['flag_ever'].sum())}"
-            for a in plots.ORDER
-            if a in set(measured["algorithm"])
+            f"{plots.LABELS[a]} {int(measured[measured['algorithm'] == a]['flag_ever'].sum())}" for a in present
         )
-        return verdict, numbers + f" (seeds that ever reached the flag: {counts})"
+        never = [plots.LABELS[a] for a in present if not measured[measured["algorithm"] == a]["flag_ever"].any()]
+        note = (
+            f"; no {', '.join(never[:-1])} or {never[-1]} seed reached it, so between them the returns differ by the "
+            "action cost alone: a part comparing two of them tests how hard each pushes, not the goal"
+            if len(never) >= 2
+            else ""
+        )
+        return verdict, numbers + f" (seeds that ever reached the flag: {counts}{note})"
 
     return judge_with_flag
 
