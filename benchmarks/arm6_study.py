@@ -14,7 +14,8 @@ are not, the words of the two columns may differ by the seeds' draws alone.
 
 "TD3 diverges" is a claim about 800,000 updates: below that, any word but "reproduced" is "not established at
 this budget" (:func:`benchmarks.verdicts.at_budget`). Beside it, the divergence counts of every algorithm by one
-measure, defined before these runs were read (:mod:`benchmarks.budgets`).
+measure (:mod:`benchmarks.budgets`): its first form, a quarter of the climb below the best evaluation, was fixed
+before these runs were read; its noise threshold and its best as a mean of 3 evaluations were added after.
 """
 
 from __future__ import annotations

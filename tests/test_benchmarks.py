@@ -742,8 +742,46 @@ def test_cartpole_study_reads_the_same_runs_at_every_budget(tmp_path):
     assert "30k (control: 1,000-transition start)" in columns  # the control grid's column, judged apart
     from benchmarks import budgets
 
-    assert budgets.words_figure(table, tmp_path, "cartpole_budgets.png", "title") == "cartpole_budgets.png"
-    assert (tmp_path / "cartpole_budgets.png").stat().st_size > 0
+    effects = budgets.effects(table, columns)
+    assert effects[(0, "10k (Table 1's runs)")].startswith("+")  # the point differences under each word
+    figure = budgets.words_figure(table, tmp_path, "cartpole_budgets.png", "title", effects)
+    assert figure == "cartpole_budgets.png" and (tmp_path / "cartpole_budgets.png").stat().st_size > 0
+    # one return range for every column: the lowest and highest evaluation of the task over every run
+    assert study.task_ranges(tmp_path) == {cs.CARTPOLE: (100.0, 902.0)}
+    # re-draws of the seeds are seeded: the same counts on every call; two identical columns move no word
+    at = scores[scores["cut"] == 30_000].drop(columns="cut")
+    moves = study.redraw_moves(at, 3, reps=4)
+    assert (moves == study.redraw_moves(at, 3, reps=4)).all() and ((moves >= 0) & (moves <= len(table))).all()
+    assert study.moved(table, "10k (Table 1's runs)", "10k (Table 1's runs)") == 0
+    assert study.moved(table, "10k (Table 1's runs)", "100k (Table 1's runs)") >= 1
+
+
+def test_effect_sizes_read_from_a_claims_numbers():
+    from benchmarks import budgets
+
+    numbers = "AUC: UAD3 1.09e+03; UAD3 - DDPG +528.0 [+427.3, +619.0]; AD3 - TD3 +62.6 [-30.1, +155.3]"
+    assert budgets.effect(numbers) == "+528.0, +62.6"
+    assert budgets.effect("closest: UDDPG; vs DDPG +16.5 [+11.8, +19.9]; vs UDDPG -2.2 [-10.0, +3.8]") == "+16.5, -2.2"
+    assert budgets.effect("drift (below 0.10): IID: DDPG 0.18 [0.12, 0.25], TD3 0.12 [0.01, 0.30]") == "+0.12 to +0.18"
+    assert budgets.effect("TD3's late slope +20.26 [+16.53, +22.81]; TD3 final +34.8 [+29.2, +38.0]") == "+20.3"
+    assert budgets.effect("runs not finished") == ""
+
+
+def test_learning_curves_draw_every_seed_within_the_measured_range(tmp_path):
+    """Acrobot's returns cannot go below -500: a +/- std band of runs at -500 and -100 would; seed lines do not."""
+    import matplotlib.pyplot as plt
+
+    updates = np.arange(500, 5_001, 500)
+    frame = pd.concat(
+        pd.DataFrame({"algorithm": "td3", "task": "T", "seed": seed, "update": updates, "eval_return_mean": level})
+        for seed, level in enumerate((-500.0, -500.0, -100.0))
+    )
+    fig, ax = plt.subplots()
+    plots.seed_lines(ax, frame, "eval_return_mean", "td3")
+    lows = [line.get_ydata().min() for line in ax.get_lines()]
+    assert len(ax.get_lines()) == 4 and min(lows) >= -500.0  # three seeds and their mean
+    assert not ax.collections  # no band
+    plt.close(fig)
 
 
 def test_divergence_measure_is_a_drop_beyond_the_runs_noise_and_a_share_of_its_climb():
