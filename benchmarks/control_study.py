@@ -412,7 +412,7 @@ def flag_figure(frame: pd.DataFrame, out: Path, name: str = "mountaincar_flag.pn
         return None
     fig, ax = plt.subplots(figsize=(5.6, 3.6))
     for algorithm in plots._algorithms(data):
-        plots.band(ax, data, "eval_terminated", algorithm)
+        plots.seed_lines(ax, data, "eval_terminated", algorithm)  # a share: no band past 0 or 1
     ax.set_ylim(-0.05, 1.05)
     ax.set_title("MountainCarContinuous-v0: test episodes that reach the flag", fontsize=9)
     ax.set_xlabel(f"update periods ({plots.PERIOD} updates)")
