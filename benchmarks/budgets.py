@@ -284,15 +284,18 @@ def words_figure(
             extra = numbers.get((i, label), "")
             ax.text(j + 0.5, i + (0.38 if extra else 0.5), word, ha="center", va="center", fontsize=7)
             if extra:
-                ax.text(j + 0.5, i + 0.72, extra, ha="center", va="center", fontsize=5.5, color="#333333")
+                ax.text(j + 0.5, i + 0.72, extra, ha="center", va="center", fontsize=6.5, color="#222222")
     ax.set_xlim(0, len(labels))
     ax.set_ylim(len(table), 0)
     ax.set_xticks([j + 0.5 for j in range(len(labels))], labels, fontsize=8)
     names = [" ".join(str(r[k]) for k in ("figure", "claim", "sections") if r.get(k)) for r in table]
     ax.set_yticks([i + 0.5 for i in range(len(table))], names, fontsize=7)
     ax.xaxis.tick_top()
-    note = "\nunder each word: the point estimates of the claim's differences (their intervals: the page)"
-    note = note if numbers else ""
+    note = (
+        "\nunder each word: its point estimates (its pairs' differences, else a slope or level; intervals: the page)"
+        if numbers
+        else ""
+    )
     ax.set_title(title + note, fontsize=9, pad=24)
     plots.save_figure(fig, out / name, bbox_inches="tight")  # the claims are longer than the figure is wide
     return name
