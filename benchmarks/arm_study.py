@@ -21,7 +21,7 @@
 
 Words and intervals: :mod:`benchmarks.verdicts` ("reproduced" when every interval the claim needs lies on its side
 of 0, "contradicted" when one lies on the other side, "partly" when some are reproduced and none contradicted, "not
-established" otherwise; 95% bootstrap intervals over seeds). Only tasks on
+established" otherwise; Welch's t 95% intervals for differences, Student's t for levels, over seeds). Only tasks on
 which all five algorithms have at least two finished runs are judged; the others are listed as pending.
 """
 
@@ -51,9 +51,9 @@ from benchmarks.verdicts import (
     fmt,
     markdown_table,
     mean_interval,
-    resampled,
     side,
     study_folders,
+    welch,
     word,
 )
 from benchmarks.verdicts import values as _values
@@ -222,7 +222,7 @@ def rerun_rows(earlier: pd.DataFrame, again: pd.DataFrame) -> list[dict[str, str
         a, b = _values(again, algorithm, "final_return"), _values(earlier, algorithm, "final_return")
         if a.size < 2 or b.size < 2:
             continue
-        shift = resampled([a, b], "difference")
+        shift = welch(a, b)
         rows.append(
             {
                 "algorithm": plots.LABELS[algorithm],

@@ -12,7 +12,7 @@ Tasks: ``LunarLanderContinuous-v3`` (gymnasium's box2d) and ``HalfCheetah-v5`` (
 ``drop-in`` extra. Every ``--eval-every`` steps, ``--episodes`` deterministic test episodes
 (``evaluate_policy``); the final return is the mean of the last evaluation. One CSV per run with a JSON beside it
 under ``benchmarks/results/drop_in/<task>/``; ``summary.md`` holds per task the final return of each algorithm
-(mean +/- std over seeds), the difference AD3 - TD3 with a 95% bootstrap interval and P(AD3 > TD3), and the mean
+(mean +/- std over seeds), the difference AD3 - TD3 with a 95% Welch interval and P(AD3 > TD3), and the mean
 wall time per run; ``learning_curves.png`` the evaluation returns against steps (mean and range over seeds).
 
 Like ``benchmarks.run``, it refuses to write into the repository's results folder from a tree with uncommitted
@@ -141,7 +141,7 @@ def summary(out: Path = OUT) -> str:
     """Per task: final return per algorithm, AD3 - TD3 with its interval, P(AD3 > TD3)."""
     import numpy as np
 
-    from benchmarks.plots import pair_intervals
+    from benchmarks.plots import interval_cell, pair_intervals
 
     finals: dict[tuple[str, str], list[float]] = {}
     walls: dict[tuple[str, str], list[float]] = {}
@@ -151,7 +151,7 @@ def summary(out: Path = OUT) -> str:
         finals.setdefault((row.task, row.algorithm), []).append(float(row.eval_return_mean))
         walls.setdefault((row.task, row.algorithm), []).append(float(row.wall_s))
     lines = [
-        "| task | TD3 final return | AD3 final return | AD3 - TD3 [95% CI] | P(AD3 > TD3) [95% CI] "
+        "| task | TD3 final return | AD3 final return | AD3 - TD3 [95% Welch CI] | P(AD3 > TD3) (permutation p) "
         "| wall s per run, TD3 / AD3 |",
         "|---|---|---|---|---|---|",
     ]
@@ -164,7 +164,7 @@ def summary(out: Path = OUT) -> str:
         if td3.size >= 2 and ad3.size >= 2:
             stats = pair_intervals(ad3[:, None], td3[:, None])
             d, p = stats["difference"], stats["p_improve"]
-            cells += [f"{d[0]:+.1f} [{d[1]:+.1f}, {d[2]:+.1f}]", f"{p[0]:.2f} [{p[1]:.2f}, {p[2]:.2f}]"]
+            cells += [interval_cell(d, "+.1f"), interval_cell(p, ".2f")]
         else:
             cells += ["-", "-"]
         cells.append(

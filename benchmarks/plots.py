@@ -22,9 +22,11 @@ Figures (those the results have data for):
 Scores: each run's *final score* is the mean test return of its last 3 evaluations; its *AUC score* the
 mean over all its evaluations (a measure of learning speed). Both are normalised per task, min-max over every
 evaluation of every run of that task in the results (so 0 = the worst test return seen on the task, 1 = the
-best). Interval estimates: IQM (rliable's ``aggregate_iqm``) with 95% percentile intervals of a stratified
-bootstrap over runs (runs resampled within each task), every resample enumerated where there are at most
-500,000 of them, else 200,000 draws of a fixed seed (:func:`benchmarks.verdicts.resampled`).
+best). The IQM over runs and tasks (rliable's ``aggregate_iqm``) and the performance profiles are descriptive
+(no interval). Intervals (:mod:`benchmarks.verdicts`, calibrated at these seed counts): on one task, Welch's t for a
+difference and the exact permutation test for P(X > Y); across tasks, the tasks as units, the exact sign-flip test
+over tasks (each env family weighing the same) and its inversion. The cross-task aggregate at fixed references is
+:mod:`benchmarks.aggregate`'s.
 """
 
 from __future__ import annotations
@@ -369,22 +371,25 @@ def score_matrix(scores: pd.DataFrame, algorithm: str, tasks: list[str], column:
 
 
 def interval_estimates(matrices: dict[str, np.ndarray], stat: str = "iqm") -> dict[str, tuple[float, float, float]]:
-    """``stat`` (``"iqm"``: rliable's IQM; ``"mean"``) of each algorithm's (runs, tasks) matrix with the 95%
-    percentile interval of a stratified bootstrap (runs resampled within each task), exact where the resamples
-    are few (:func:`benchmarks.verdicts.resampled`): ``(point, low, high)`` per algorithm."""
-    from benchmarks.verdicts import resampled
+    """``stat`` (``"iqm"``: rliable's IQM; ``"mean"``) of each algorithm's (runs, tasks) matrix, descriptive:
+    ``(point, nan, nan)`` per algorithm (a level over runs and tasks has no calibrated interval at these counts; the
+    comparisons do, :func:`pair_intervals`)."""
+    from benchmarks.verdicts import Interval
 
-    return {a: resampled([m], stat) for a, m in matrices.items()}
+    def point(m: np.ndarray) -> float:
+        if stat == "mean":
+            return float(m.mean())
+        flat = np.sort(m.ravel())
+        cut = int(0.25 * flat.size)
+        return float(flat[cut : flat.size - cut].mean())
+
+    return {a: Interval(point(m), np.nan, np.nan, "descriptive") for a, m in matrices.items()}
 
 
-def performance_profile(
-    matrices: dict[str, np.ndarray], taus: np.ndarray, reps: int = 2000, seed: int = 0
-) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
-    """Fraction of runs with normalised score > tau, with rliable's stratified-bootstrap 95% intervals."""
-    from rliable import library
-
-    np.random.seed(seed)  # rliable's profiles draw from numpy's global generator
-    return library.create_performance_profile(matrices, taus, reps=reps)
+def performance_profile(matrices: dict[str, np.ndarray], taus: np.ndarray) -> tuple[dict[str, np.ndarray], None]:
+    """Fraction of runs with normalised score > tau, descriptive (the bootstrap bands it had do not keep their level
+    at these seed counts)."""
+    return {a: (m.ravel()[None, :] > taus[:, None]).mean(axis=1) for a, m in matrices.items()}, None
 
 
 def aggregates(scores: pd.DataFrame, out: Path) -> tuple[list[str], list[str]]:
@@ -408,7 +413,9 @@ def aggregates(scores: pd.DataFrame, out: Path) -> tuple[list[str], list[str]]:
         if common:
             groups.append(("with TQC as outside reference, the tasks TQC ran", with_tqc, common))
     for title, algorithms, tasks in groups:
-        lines.append(f"**{title}** ({', '.join(tasks)}); IQM [95% CI] of normalised scores, mean final bias")
+        lines.append(
+            f"**{title}** ({', '.join(tasks)}); IQM of normalised scores (descriptive, no interval), mean final bias"
+        )
         lines.append("")
         lines.append("| algorithm | runs | IQM final score | IQM AUC score | mean final score | final bias |")
         lines.append("|---|---|---|---|---|---|")
@@ -436,9 +443,9 @@ def aggregates(scores: pd.DataFrame, out: Path) -> tuple[list[str], list[str]]:
                 names = list(estimates)
                 y = np.arange(len(names))
                 points = np.array([estimates[n][0] for n in names])
-                errors = np.array(
-                    [[estimates[n][0] - estimates[n][1], estimates[n][2] - estimates[n][0]] for n in names]
-                ).T
+                errors = np.nan_to_num(  # descriptive points: no bars
+                    np.array([[estimates[n][0] - estimates[n][1], estimates[n][2] - estimates[n][0]] for n in names]).T
+                )
                 ax.errorbar(
                     points,
                     y,
@@ -450,7 +457,7 @@ def aggregates(scores: pd.DataFrame, out: Path) -> tuple[list[str], list[str]]:
                     alpha=0.8,
                 )
                 ax.set_yticks(y, [LABELS.get(n, n) for n in names])
-                ax.set_xlabel(f"IQM of normalised {name} (95% CI)")
+                ax.set_xlabel(f"IQM of normalised {name} (descriptive)")
                 ax.grid(alpha=0.3, axis="x")
             save_figure(fig, out / "aggregate_iqm.png")
             written.append("aggregate_iqm.png")
@@ -484,26 +491,41 @@ PAIRS = (("ad3", "td3"), ("uad3", "uddpg"), ("uad3", "ad3"), ("uad3", "td3"))
 
 
 def pair_intervals(
-    x: np.ndarray, y: np.ndarray, stats: Sequence[str] = ("p_improve", "difference")
+    x: np.ndarray,
+    y: np.ndarray,
+    stats: Sequence[str] = ("p_improve", "difference"),
+    tasks: Sequence[str] | None = None,
 ) -> dict[str, tuple[float, float, float]]:
-    """For (runs, tasks) score matrices of X and Y: rliable's probability of improvement P(X > Y) (averaged over
-    tasks; ``"p_improve"``) and the difference of mean scores mean(X) - mean(Y) (``"difference"``), those of
-    ``stats``, each ``(point, low, high)`` with the 95% percentile interval of a stratified bootstrap (runs of
-    each algorithm resampled within each task), exact where the resamples are few
-    (:func:`benchmarks.verdicts.resampled`)."""
-    from benchmarks.verdicts import resampled
+    """For (runs, tasks) score matrices of X and Y: P(X > Y) (``"p_improve"``: the share of pairs of runs X wins,
+    ties one half, averaged over tasks) and the difference of mean scores mean(X) - mean(Y) (``"difference"``),
+    those of ``stats``, each ``(point, low, high)``. On one task: Welch's t interval, and P(X > Y)'s exact
+    permutation p-value (its ends NaN). Across tasks, the tasks as units: the sign-flip interval, each env family of
+    ``tasks`` weighing the same (equal weights without ``tasks``). See :mod:`benchmarks.verdicts`."""
+    from benchmarks import verdicts
 
-    return {name: resampled([x, y], name) for name in stats}
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if x.shape[1] == 1:
+        one = {"p_improve": verdicts.p_improve, "difference": verdicts.welch}
+        return {name: one[name](x[:, 0], y[:, 0]) for name in stats}
+    weights = verdicts.family_weights(tasks) if tasks is not None else np.ones(x.shape[1])
+    across = {
+        "p_improve": lambda: verdicts.aggregate_p_improve(x, y, weights),
+        "difference": lambda: verdicts.aggregate_difference(x, y, weights),
+    }
+    return {name: across[name]() for name in stats}
 
 
 def interval_cell(stat: tuple[float, float, float], fmt: str) -> str:
-    """``point [low, high]`` in ``fmt``, with ``(MC +/-e)`` when the ends come from seeded draws (an interval of
-    :func:`benchmarks.verdicts.resampled` over more resamples than it enumerates)."""
-    text = f"{stat[0]:{fmt}} [{stat[1]:{fmt}}, {stat[2]:{fmt}}]"
-    error = getattr(stat, "mc_error", 0.0)
-    if not getattr(stat, "exact", True):
-        text += f" (MC +/-{error:.3f})"
-    return text
+    """``point [low, high]`` in ``fmt``; ``point (p = ...)`` for a part decided by a permutation test;
+    ``point [undefined: no spread]`` where every run has the same value; ``point`` alone where descriptive."""
+    p = getattr(stat, "p_value", np.nan)
+    if not np.isnan(p):
+        return f"{stat[0]:{fmt}} (permutation p = {p:.2f})"
+    if getattr(stat, "method", "") == "descriptive":
+        return f"{stat[0]:{fmt}}"
+    if np.isnan(stat[1]) or np.isnan(stat[2]):
+        return f"{stat[0]:{fmt}} [undefined: no spread]"
+    return f"{stat[0]:{fmt}} [{stat[1]:{fmt}}, {stat[2]:{fmt}}]"
 
 
 def pairwise_table(scores: pd.DataFrame, pairs: Sequence[tuple[str, str]] = PAIRS) -> list[str]:
@@ -532,11 +554,12 @@ def pairwise_table(scores: pd.DataFrame, pairs: Sequence[tuple[str, str]] = PAIR
             y = score_matrix(scores, y_name, chosen, "final_score")
             if x is None or y is None or len(x) < 2 or len(y) < 2:
                 continue
-            stats = pair_intervals(x, y)
+            stats = pair_intervals(x, y, tasks=chosen)
             auc = pair_intervals(
                 score_matrix(scores, x_name, chosen, "auc_score"),
                 score_matrix(scores, y_name, chosen, "auc_score"),
                 stats=["p_improve"],
+                tasks=chosen,
             )["p_improve"]
             raw = bias = "-"
             if len(chosen) == 1:
@@ -569,7 +592,7 @@ BIAS_PAIRS = (("uad3", "ad3"), ("uddpg", "ddpg"), ("ad3", "td3"))
 
 def bias_sets_table(scores: pd.DataFrame, pairs: Sequence[tuple[str, str]] = BIAS_PAIRS) -> list[str]:
     """Markdown table: for each pair (X, Y) and each state set both were measured on, per task, the final bias
-    of each (mean +/- std over seeds), the difference of the mean bias and of the mean |bias| with 95% bootstrap
+    of each (mean +/- std over seeds), the difference of the mean bias and of the mean |bias| with 95% Welch
     intervals, and P(|bias X| < |bias Y|) (rliable's probability of improvement on -|bias|, scale-free, so
     also over all tasks). The own-data set compares replay states with IID states across families: read the
     shared sets for those pairs."""
@@ -603,7 +626,7 @@ def bias_sets_table(scores: pd.DataFrame, pairs: Sequence[tuple[str, str]] = BIA
                 y = score_matrix(measured, y_name, chosen, column)
                 if x is None or y is None or len(x) < 2 or len(y) < 2:
                     continue
-                p_lower = pair_intervals(-np.abs(x), -np.abs(y), stats=["p_improve"])["p_improve"]
+                p_lower = pair_intervals(-np.abs(x), -np.abs(y), stats=["p_improve"], tasks=chosen)["p_improve"]
                 if len(chosen) == 1:
                     bias = cell(pair_intervals(x, y, stats=["difference"])["difference"], "+.2f")
                     absolute = cell(pair_intervals(np.abs(x), np.abs(y), stats=["difference"])["difference"], "+.2f")
@@ -848,7 +871,7 @@ def width_table(
     by: str = "width",
 ) -> list[str]:
     """Markdown: per task and width (or the column ``by``), each algorithm's final return (mean +/- std, seeds
-    above 0), and the raw final-return difference of each pair with its 95% bootstrap interval."""
+    above 0), and the raw final-return difference of each pair with its 95% Welch interval."""
     algorithms = [a for a in ORDER if a in set(scores["algorithm"])]
     lines = [
         f"| task | {by} | "
@@ -894,7 +917,8 @@ def _bias_section(scores: pd.DataFrame) -> list[str]:
         "Final bias (mean of the last evaluations' estimate - Monte-Carlo return) per state set: the own-data "
         "set is the replay buffer for DDPG, TD3 and AD3 and IID model states for UAD3 and UDDPG; the IID set is "
         "the same seeded draw of model states for every algorithm; the visited set is the states the greedy "
-        "policy meets in its test episodes. 95% intervals of a stratified bootstrap over runs.",
+        "policy meets in its test episodes. 95% intervals: Welch's t per task; P(abs(bias) X < Y): the exact "
+        "permutation test per task, the sign-flip test over tasks (each env family weighing the same) across them.",
         "",
         *table,
         "",
@@ -909,6 +933,14 @@ def seeds_a_side(scores: pd.DataFrame, pairs: Sequence[tuple[str, str]] = PAIRS)
     counts = scores[scores["algorithm"].isin(compared)].groupby(["algorithm", "task"])["seed"].nunique()
     low, high = int(counts.min()), int(counts.max())
     return f"{low} seed{'s' if high > 1 else ''}" if low == high else f"{low}-{high} seeds"
+
+
+def verdicts_note(scores: pd.DataFrame) -> list[str]:
+    """The procedures' simulated false-separation rates and power at the seed counts of ``scores``
+    (:func:`benchmarks.verdicts.calibration_note`)."""
+    from benchmarks.verdicts import calibration_note
+
+    return calibration_note(seeds_a_side(scores))
 
 
 def make_all(folders: Sequence[str | Path], out: str | Path | None = None) -> dict[str, object]:
@@ -943,9 +975,14 @@ def make_all(folders: Sequence[str | Path], out: str | Path | None = None) -> di
         "",
         "P(X > Y): rliable's probability of improvement, the chance that a run of X scores above a run of Y "
         "on the same task (0.5 = no difference), averaged over tasks, on the final score and on the AUC score "
-        "(learning speed); abs(bias): the final |estimate - Monte-Carlo return|. 95% intervals of a "
-        f"stratified bootstrap over runs. With {seeds_a_side(scores)} a side, a per-task interval is coarse: "
-        "it can only say that the two sets of runs do or do not separate.",
+        "(learning speed); abs(bias): the final |estimate - Monte-Carlo return|. Per task: Welch's t 95% "
+        "intervals, and for P(X > Y) the exact permutation p-value (separated when p <= 0.05). Over the tasks "
+        "above, the tasks as units: the sign-flip test over every sign pattern, each env family weighing the same, "
+        "and its 95% inversion (unbounded below 6 tasks). With "
+        f"{seeds_a_side(scores)} a side, a per-task interval is coarse: it can only say that the two sets of runs do "
+        "or do not separate.",
+        "",
+        *verdicts_note(scores),
         "",
         *pairwise_table(scores),
         "",

@@ -36,7 +36,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "# Width study",
         "",
         f"Final return (mean of the last {plots.LAST} evaluations, at {WIDE_UPDATES:,} updates), per task and "
-        f"width; runs per width: {counts}. Differences: raw final return, 95% bootstrap interval over seeds.",
+        f"width; runs per width: {counts}. Differences: raw final return, 95% Welch interval over seeds.",
         "",
         *plots.width_table(scores, list(WIDTHS)),
         "",

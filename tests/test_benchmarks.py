@@ -129,20 +129,27 @@ def test_seeds_a_side_from_the_data():
 
 
 def test_pairwise_claims_separate_only_what_differs():
-    """P(X > Y) and the difference of means, with their intervals, on scores made to differ or not."""
+    """P(X > Y) and the difference of means, with their calibrated intervals, on scores made to differ or not: per
+    task Welch's t and the permutation test; across 2 tasks the sign-flip test, which 2 tasks cannot decide."""
+    import math
+
     import numpy as np
+
+    from benchmarks import verdicts
 
     rng = np.random.default_rng(0)
     low = rng.uniform(0.0, 0.4, size=(5, 2))
     high = rng.uniform(0.6, 1.0, size=(5, 2))
-    apart = plots.pair_intervals(high, low)
-    assert apart["p_improve"] == (1.0, 1.0, 1.0)  # every run of X above every run of Y, in every resample
-    assert apart["difference"][1] > 0.2
-    assert plots.pair_intervals(low, high)["p_improve"] == (0.0, 0.0, 0.0)
-    same = plots.pair_intervals(low, low[::-1].copy())
-    assert same["p_improve"][0] == pytest.approx(0.5, abs=0.05)  # ties count one half
-    assert same["p_improve"][1] < 0.5 < same["p_improve"][2]
+    apart = plots.pair_intervals(high[:, :1], low[:, :1])
+    assert apart["p_improve"][0] == 1.0 and apart["p_improve"].p_value == pytest.approx(2 / 252)
+    assert verdicts.side(apart["p_improve"]) == 1 and apart["difference"][1] > 0.2
+    assert plots.pair_intervals(low[:, :1], high[:, :1])["p_improve"][0] == 0.0
+    same = plots.pair_intervals(low[:, :1], low[::-1, :1].copy())
+    assert same["p_improve"][0] == pytest.approx(0.5)  # the same runs: ties count one half
+    assert verdicts.side(same["p_improve"]) == 0
     assert same["difference"][1] < 0 < same["difference"][2]
+    both = plots.pair_intervals(high, low)
+    assert both["p_improve"][0] == 1.0 and both["difference"][1] == -math.inf  # 2 tasks: 2 / 4 patterns at least
 
 
 def test_pairwise_table_and_per_task_counts():
@@ -175,10 +182,11 @@ def test_pairwise_table_and_per_task_counts():
     lines = plots.pairwise_table(scores)
     body = [line for line in lines[2:] if line.startswith("| AD3 vs TD3")]
     assert [line.split(" | ")[1] for line in body] == ["A", "B", "all tasks above"]
-    # final scores: X always above; AUC scores: all tied (the two-task row from seeded draws: 27**4 resamples)
-    assert all(line.split(" | ")[3].startswith("1.00 [1.00, 1.00]") for line in body)
-    assert all(line.split(" | ")[4].startswith("0.50 [0.50, 0.50]") for line in body)
-    assert "MC +/-" in body[2] and "MC" not in body[0]
+    # final scores: X always above; AUC scores: all tied. Per task the permutation p of 3 against 3 (at least
+    # 0.1); over the two tasks the sign-flip interval, unbounded at 2 tasks
+    assert all(line.split(" | ")[3].startswith("1.00 (permutation p = 0.10)") for line in body[:2])
+    assert all(line.split(" | ")[4].startswith("0.50 (permutation p = 1.00)") for line in body[:2])
+    assert body[2].split(" | ")[3].startswith("1.00 [-inf, inf]")
     assert body[0].split(" | ")[-1].startswith("-3.00 [")  # |bias| 2 - 5 on A: X is 3 closer to the truth
     assert body[0].split(" | ")[-2].startswith("+12.00 [")  # raw final-return difference on A: 6 - (-6)
     assert len(lines) == 5  # no row for pairs whose algorithms did not run
@@ -279,12 +287,13 @@ def test_bias_sets_table_compares_families_on_each_set():
         cells[(label, "A")] for label in ("own data (Fig. 7)", "IID model states", "greedy-visited states")
     )
     assert own[3] == "+11.00 +/- 1.00" and own[4] == "+0.50 +/- 0.00"
-    assert own[5].startswith("+10.50 [") and own[7] == "0.00 [0.00, 0.00] |"  # |UAD3| always above |AD3|
+    # |UAD3| always above |AD3|: at 3 seeds against 3 the permutation test's smallest p-value, 0.1
+    assert own[5].startswith("+10.50 [") and own[7] == "0.00 (permutation p = 0.10) |"
     assert iid[5].startswith("+8.00 [") and iid[6].startswith("-6.00 [")  # 1 - (-7), |1| - |-7|
-    assert iid[7] == "1.00 [1.00, 1.00] |"
+    assert iid[7] == "1.00 (permutation p = 0.10) |"
     assert visited[6].startswith("-2.50 [")  # |-1.5| - |4|
-    # over both tasks, from seeded draws (their Monte-Carlo error beside the interval)
-    assert cells[("IID model states", "all tasks above")][7].startswith("1.00 [1.00, 1.00] (MC +/-")
+    # over both tasks, the sign-flip interval: 2 tasks cannot decide
+    assert cells[("IID model states", "all tasks above")][7].startswith("1.00 [-inf, inf]")
     assert not any(line.startswith("| UDDPG") for line in lines)  # pairs that did not run have no rows
 
 
@@ -473,7 +482,7 @@ def test_arm_study_scores_and_verdict_words(tmp_path):
     for algorithm, base in level.items():
         for seed in range(3):
             if algorithm == "td3":  # up by 1 per evaluation to the middle, then down by 4
-                returns = [base + min(k, 4) - 4 * max(k - 4, 0) + 0.1 * seed for k in range(len(updates))]
+                returns = [base + min(k, 4) - (4 + 0.2 * seed) * max(k - 4, 0) for k in range(len(updates))]
             else:
                 returns = [base + 0.5 * seed + (k % 2) for k in range(len(updates))]
             pd.DataFrame(
@@ -505,7 +514,7 @@ def test_arm_study_scores_and_verdict_words(tmp_path):
 
 
 def test_box_study_reads_provenance_and_measures_the_rerun(tmp_path):
-    """Hand-made RobotArm2 runs: v0 made twice (the rerun 2 above the earlier runs for DDPG only, at another
+    """Hand-made RobotArm2 runs: v0 made twice (the rerun 3 above the earlier runs for DDPG only, at another
     commit and CPU) and v1; the study names each side's commit and CPU and finds the one shift."""
     import json
 
@@ -514,7 +523,7 @@ def test_box_study_reads_provenance_and_measures_the_rerun(tmp_path):
     updates = list(range(500, 20_001, 500))
     sides = {
         ("wide", "AD3/RobotArm2-v0"): ("a" * 40, "CPU one", 0.0),
-        ("box_v0/wide", "AD3/RobotArm2-v0"): ("b" * 40, "CPU two", 2.0),
+        ("box_v0/wide", "AD3/RobotArm2-v0"): ("b" * 40, "CPU two", 3.0),
         ("arm", "AD3/RobotArm2-v1"): ("b" * 40, "CPU two", 10.0),
     }
     for (preset, task), (commit, cpu, lift) in sides.items():
@@ -531,9 +540,9 @@ def test_box_study_reads_provenance_and_measures_the_rerun(tmp_path):
     text = "\n".join(arm_study.box_study(tmp_path, tmp_path))
     assert "`box_v0/wide`, `bbbbbbb` on `CPU two`" in text and "earlier `wide`, `aaaaaaa` on `CPU one`" in text
     shifts = {line.split(" | ")[0].strip("| "): line for line in text.splitlines() if line.startswith("| ")}
-    # seeds 50, 51, 52 on both sides: the shift of 2 is outside +/-1.3 (resampled seeds), 0 is not
-    assert "| +2.0 [+0.7, +3.3] | moved |" in shifts["DDPG"]
-    assert "| +0.0 [-1.3, +1.3] | not established |" in shifts["TD3"]
+    # seeds 50, 51, 52 on both sides: the shift of 3 is outside Welch's +/-2.27 (t(0.975, 4) sqrt(2/3)), 0 is not
+    assert "| +3.0 [+0.7, +5.3] | moved |" in shifts["DDPG"]
+    assert "| +0.0 [-2.3, +2.3] | not established |" in shifts["TD3"]
     assert "v1 (side 0.2)" in text and (tmp_path / "box_scores.csv").exists()
 
 
@@ -574,7 +583,7 @@ def test_control_study_flag_counts_value_convergence_and_words(tmp_path):
                 eval_terminated=reached,
             )
             truth = -50.0 + 0 * k
-            estimate = truth + (8.0 * k if algorithm == "td3" else 20.0 * 0.3**k + 0.1 * seed)
+            estimate = truth + ((8.0 + 0.02 * seed) * k if algorithm == "td3" else 20.0 * 0.3**k + 0.1 * seed)
             value = {
                 f"{p}{c}": v
                 for p in ("iid_", "visited_")
@@ -843,7 +852,8 @@ def test_arm6_study_reads_the_long_runs_at_every_budget(tmp_path):
     for algorithm in PAPER_ALGORITHMS:
         for seed in range(3):
             if algorithm == "td3":
-                returns = np.where(updates <= 50_000, -80.0 + updates / 500, 20.0 - (updates - 50_000) / 250) + seed
+                fall = (updates - 50_000) / 250 * (1 + 0.01 * seed)
+                returns = np.where(updates <= 50_000, -80.0 + updates / 500, 20.0 - fall) + seed
             else:
                 returns = levels[algorithm] + 0 * updates + seed + np.where(updates <= 1_000, -60.0, 0.0)
             _control_run(folder, algorithm, "AD3/RobotArm6-v1", seed, updates, eval_return_mean=returns)
@@ -854,7 +864,7 @@ def test_arm6_study_reads_the_long_runs_at_every_budget(tmp_path):
     assert diverges["100k (arm6 runs)"] == "reproduced"
     assert diverges[study.ARM_COLUMN] == "pending"
     numbers = {r["claim"]: r["numbers"] for r in columns["100k (arm6 runs)"]}["TD3 diverges"]
-    assert "TD3's late slope -40.00" in numbers  # -1 per 250 updates: -40 per 10,000
+    assert "TD3's late slope -40.40" in numbers  # -1 per 250 updates (1%, 2% more for seeds 1, 2): -40.4 per 10,000
     best = next(r for r in table if r["claim"] == "UAD3 best")
     assert best["100k (arm6 runs)"] == "reproduced"  # 40 above every other algorithm's level
     above = next(r for r in table if r["claim"] == "AD3 above zero and above DDPG")

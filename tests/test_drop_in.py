@@ -58,7 +58,7 @@ def test_summary_compares_the_last_evaluations(tmp_path):
     stats = plots.pair_intervals(np.array([[30.0], [40.0], [50.0]]), np.array([[10.0], [20.0], [30.0]]))
     assert cells[3].startswith("+20.0 [") and f"{stats['difference'][1]:+.1f}" in cells[3]
     # P(AD3 > TD3): 8 of the 9 pairs won, the tie 30 = 30 counts half
-    assert stats["p_improve"][0] == pytest.approx(8.5 / 9) and cells[4].startswith("0.94 [")
+    assert stats["p_improve"][0] == pytest.approx(8.5 / 9) and cells[4].startswith("0.94 (permutation p = ")
     assert cells[5] == "11 / 11"  # mean wall seconds of the runs' last rows
     assert drop_in.learning_curves(tmp_path).exists()
 
