@@ -175,9 +175,15 @@ def moves_section(table: list[dict[str, str]], scores: pd.DataFrame, results: Pa
         f"runs at 30,000 updates) give words that differ in {moves.mean():.1f} of the {len(table)} on average, and in "
         f"at least {start} with probability {(moves >= start).mean():.2f} ({len(moves):,} pairs of re-draws, seeded; "
         f"the distribution: {', '.join(f'{k}: {(moves == k).mean():.2f}' for k in range(int(moves.max()) + 1))}). "
-        f"So the two 30,000-update columns differ by about as many words as a re-draw of the seeds moves, and the "
-        f"data do not separate the learning start from the draw of the seeds. Nor from the columns' other "
-        f"differences: value states, the truth's schedule, the commit. "
+        + (
+            f"So a difference of {start} words arises from the draw of the seeds alone in "
+            f"{(moves >= start).mean():.0%} of re-draws: the data do not separate the learning start from the "
+            "draw of the seeds. "
+            if (moves >= start).mean() > 0.05
+            else "So the two columns differ by more words than re-draws of the seeds move in 95% of cases. "
+        )
+        + "The columns also differ in the value states, the truth's schedule and the commit, which the data do not "
+        "separate from the learning start. "
         + (
             f"{names}'s test episodes are the same numbers in both grids up to 30,000 updates (the "
             "learning start does not apply to them; only their value estimates, measured on other states, differ), "
