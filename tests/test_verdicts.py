@@ -68,3 +68,26 @@ def test_interval_pickles_with_its_attributes():
 def test_calibration_note_names_the_rates():
     text = "\n".join(verdicts.calibration_note(3))
     assert "18.7%" in text and "Welch" in text and "cannot separate" in text
+
+
+def test_aggregate_scores_rest_on_fixed_references():
+    """A task's score is (return - random) / (best - random) from the stored references: adding a run moves no
+    other run's score; the comparison's interval comes from the flip test over tasks."""
+    from benchmarks import aggregate
+
+    refs = pd.DataFrame({"task": ["A-v0", "B-v0"], "random_return": [0.0, -100.0], "upper_return": [10.0, 0.0]})
+    runs = pd.DataFrame(
+        {
+            "algorithm": ["x", "y", "x", "y"],
+            "task": ["A-v0", "A-v0", "B-v0", "B-v0"],
+            "seed": [0, 0, 0, 0],
+            "final_return": [5.0, 2.0, -50.0, -75.0],
+            "auc_return": [4.0, 1.0, -60.0, -80.0],
+        }
+    )
+    scores = aggregate.normalise(runs, refs)
+    assert scores["final_score"].tolist() == pytest.approx([0.5, 0.2, 0.5, 0.25])
+    more = pd.concat([runs, runs.assign(algorithm="z", final_return=1e6)], ignore_index=True)
+    assert aggregate.normalise(more, refs)["final_score"][:4].tolist() == pytest.approx([0.5, 0.2, 0.5, 0.25])
+    with pytest.raises(KeyError):
+        aggregate.normalise(runs.assign(task="C-v0"), refs)
