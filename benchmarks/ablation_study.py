@@ -38,7 +38,17 @@ if __package__ in (None, ""):
 
 from benchmarks import budgets, plots
 from benchmarks.presets import PRESETS
-from benchmarks.verdicts import complete, difference, fmt, markdown_table, side, study_folders, word
+from benchmarks.verdicts import (
+    calibration_note,
+    complete,
+    difference,
+    fmt,
+    markdown_table,
+    seed_count,
+    side,
+    study_folders,
+    word,
+)
 
 ABLATIONS = ("ad3-fixed", "ad3-min")
 ALGORITHMS = ("td3", "ad3", *ABLATIONS)
@@ -240,6 +250,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "",
         *markdown_table(verdict_rows(scores, preset.tasks), ["task", "question", "verdict", "numbers"]),
         "",
+        *calibration_note(seed_count(scores)),
         "## Cost in the grid",
         "",
         "Wall time per run (training and evaluation, both cores busy with two runs) and AD3's lambda averaged over "

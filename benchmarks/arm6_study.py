@@ -33,7 +33,7 @@ if __package__ in (None, ""):
 from benchmarks import arm_study, budgets, plots
 from benchmarks.presets import ARM6, PAPER_ALGORITHMS, PRESETS, TRAIN_NUM, WIDE_UPDATES
 from benchmarks.run import task_slug
-from benchmarks.verdicts import markdown_table, study_folders
+from benchmarks.verdicts import calibration_note, markdown_table, seed_count, study_folders
 
 #: the budgets the runs are read at (updates)
 CUTS = (20_000, 50_000, 100_000)
@@ -194,6 +194,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "",
         *markdown_table(table, list(table[0])),
         "",
+        *calibration_note(seed_count(scores[scores["cut"] == CUTS[-1]]) if not scores.empty else 3),
     ]
     for label, rows in columns.items():
         lines += [f"## {label}", "", *markdown_table(rows, ["claim", "verdict", "numbers"]), ""]

@@ -46,11 +46,13 @@ from benchmarks import budgets, plots, run
 from benchmarks.presets import ARM_TASKS, PAPER_ALGORITHMS, TRAIN_NUM, WIDE_UPDATES
 from benchmarks.verdicts import (
     at_budget,
+    calibration_note,
     complete,
     difference,
     fmt,
     markdown_table,
     mean_interval,
+    seed_count,
     side,
     study_folders,
     welch,
@@ -272,7 +274,7 @@ def box_study(results: Path, out: Path) -> list[str]:
         for claim, _, judge in CLAIMS[:2]:
             verdict, numbers = judge(data)
             rows.append({"box": label, "claim": claim, "verdict": verdict, "numbers": numbers})
-    lines += [*markdown_table(rows, ["box", "claim", "verdict", "numbers"]), ""]
+    lines += [*markdown_table(rows, ["box", "claim", "verdict", "numbers"]), "", *calibration_note(seed_count(scores))]
     preset, task = BOX_V0_EARLIER
     earlier = arm_scores(results / preset, [task])
     again = scores[scores["box"] == next(iter(BOXES))]
@@ -306,6 +308,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "",
         *markdown_table(verdict_rows(scores), ["claim", "sections", "verdict", "numbers"]),
         "",
+        *calibration_note(seed_count(scores)),
         f"Figure: `{figure}`." if figure else "",
         "",
     ]

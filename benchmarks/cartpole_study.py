@@ -219,6 +219,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "",
         *markdown_table(table, list(table[0])),
         "",
+        *verdicts.calibration_note(verdicts.seed_count(scores[scores["cut"] == CUTS[-1]]) if not scores.empty else 3),
         *moves_section(table, scores, results),
     ]
     for label, rows in columns.items():

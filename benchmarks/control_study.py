@@ -447,6 +447,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "",
         *markdown_table(rows, ["figure", "claim", "task", "verdict", "at [64, 64] (medium)", "numbers"]),
         "",
+        *verdicts.calibration_note(verdicts.seed_count(scores)),
         "## MountainCar: the flag",
         "",
         *flag_table(scores),

@@ -495,6 +495,16 @@ def aggregate_calibration(
     return pd.DataFrame(rows)
 
 
+def seed_count(scores: pd.DataFrame) -> str:
+    """The runs per algorithm and task of ``scores``: ``"3"``, or ``"2-3"`` when the number varies."""
+    if scores.empty:
+        return "3"
+    keys = [c for c in ("algorithm", "task") if c in scores]
+    counts = scores.groupby(keys)["seed"].nunique()
+    low, high = int(counts.min()), int(counts.max())
+    return f"{low}" if low == high else f"{low}-{high}"
+
+
 def calibration_note(n: int | str) -> list[str]:
     """Markdown lines for a study page: why these procedures, and their simulated false-separation rate and power at
     ``n`` runs a side (``"2-3"`` and the like: the rates at each count)."""

@@ -18,7 +18,7 @@ if __package__ in (None, ""):
 
 from benchmarks import plots
 from benchmarks.presets import PRESETS, WIDE_UPDATES, WIDTH_TASKS
-from benchmarks.verdicts import study_folders
+from benchmarks.verdicts import calibration_note, seed_count, study_folders
 
 #: width label -> the preset that ran it
 WIDTHS = {"[64, 64]": "medium", "[256, 256]": "width", "[400, 300]": "wide"}
@@ -40,6 +40,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "",
         *plots.width_table(scores, list(WIDTHS)),
         "",
+        *calibration_note(seed_count(scores)),
     ]
     (out / "width_study.md").write_text("\n".join(lines))
     print(f"wrote {name} and width_study.md in {out} ({len(scores)} runs)")
