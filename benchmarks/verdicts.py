@@ -22,9 +22,12 @@ its interval does. The procedures (chosen because they hold their level at 3, 5 
 seeds a side) separates two identical algorithms in 18.7% of simulated cases at 3 seeds (20,000 replications,
 normal, lognormal and bimodal data alike), about 11% at 5 and 9% at 10, because a bootstrap of n runs
 underestimates the spread by a factor (n - 1) / n; its level interval at 3 seeds is the seeds' range and misses the
-true mean about a quarter of the time. Welch's t, Student's t, the permutation test and the sign-flip test hold
-their level at those seed counts (the rates :func:`calibration` prints beside each study's words) at the price of
-power: a one-SD difference on one task is detected about 12% of the time at 3 seeds a side.
+true mean about a quarter of the time. Welch's t, the permutation test and the sign-flip test hold their level at
+those seed counts on normal, heavy-tailed and two-outcome data (the rates :func:`calibration` prints beside each
+study's words) at the price of power: a one-SD difference on one task is detected about 12% of the time at 3 seeds
+a side. Student's t holds it on symmetric data; on skewed data (lognormal) it misses the mean about 16% of the time
+at 3, 5 and 10 seeds, and on two-outcome data at 3 seeds about 13% (no interval from 3 runs can cover the mean of
+every distribution): the pages say so beside the level words.
 
 **No spread, no interval.** When every run of both arms (of the one arm, for a level) has the same value (say all
 at Acrobot's -500), the standard error is 0 and the t interval is undefined: its ends are NaN and the part is "not
@@ -512,7 +515,7 @@ def calibration_note(n: int | str) -> list[str]:
     lines = [
         "**The intervals, and how often they mislead at this seed count.** A difference of means: Welch's t 95% "
         "interval; a level: Student's t; P(X > Y): the exact permutation test (separated when p <= 0.05); "
-        "no draws, so no rerun can move a word (:mod:`benchmarks.verdicts`). They replace the percentile "
+        "no draws, so no rerun can move a word (`benchmarks/verdicts.py`). They replace the percentile "
         f"bootstrap over seeds, which separated two identical algorithms in {BOOTSTRAP_RATE_3_SEEDS:.1%} of "
         "simulated cases at 3 seeds a side. Simulated (20,000 data sets of two identical arms per distribution, "
         "seed 0): the share a procedure separates, and its power at a one-SD difference.",
@@ -530,6 +533,12 @@ def calibration_note(n: int | str) -> list[str]:
                 procedure, "P(X > Y) (permutation)"
             )
             lines.append(f"| {count} | {label} | {rates} | {rows.loc['normal', 'power_1sd']:.0%} |")
+    lines += [
+        "",
+        "Student's t misses the mean of skewed data (lognormal) about 16% of the time at every count here, and of "
+        "two-outcome data at 3 seeds about 13% (all three runs on one mode, 1 case in 4): a level word on returns "
+        "piled at a floor (Acrobot's -500) is weaker than its 95% says.",
+    ]
     if 3 in counts:
         lines += ["", "At 3 runs against 3 the permutation test's smallest p-value is 0.1: P(X > Y) cannot separate."]
     return [*lines, ""]
