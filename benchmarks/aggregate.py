@@ -363,6 +363,21 @@ def make_page(
             )
     comparisons = pd.DataFrame(rows)
     comparisons.to_csv(out / "aggregate.csv", index=False)
+    decided = comparisons[comparisons["word"] != "not established"]
+    short = (
+        "Decided at this setting: "
+        + "; ".join(
+            f"{plots.LABELS[r.x]} {'above' if r.word == 'reproduced' else 'below'} {plots.LABELS[r.y]} in {r.measure} "
+            f"({r.statistic}: {r.point:+.3f} [{r.low:+.3f}, {r.high:+.3f}])"
+            if r.statistic != "P(X > Y)"
+            else f"{plots.LABELS[r.x]} {'above' if r.word == 'reproduced' else 'below'} {plots.LABELS[r.y]} in "
+            f"{r.measure} (P(X > Y) {r.point:.2f} [{r.low:.2f}, {r.high:.2f}])"
+            for r in decided.itertuples()
+        )
+        + ". Every other comparison and statistic is not established."
+        if len(decided)
+        else "No comparison is decided at this setting."
+    )
     figure = profile_figure(scores, algorithms, out)
     budget_text = ", ".join(
         f"{task.split('/')[-1]} {PRESETS[g].updates[task]:,} ({PRESETS[g].updates[task] / TRAIN_NUM[task]:.1%})"
@@ -389,6 +404,8 @@ def make_page(
         "sources as much as the algorithms; UAD3 against UDDPG and AD3 against TD3 or DDPG compare like with like.",
         "",
         "## Answer",
+        "",
+        f"**In short.** {short}",
         "",
         "Per task t, d_t = the mean normalised score of X's runs - that of Y's. Over the tasks: the family-weighted "
         "IQM and mean of d_t, and the family-weighted mean of per-task P(X > Y) (the share of pairs of runs X "
@@ -490,8 +507,8 @@ def make_page(
         "is equally likely. The flip test is then exact whatever the tasks' distributions; its inversion gives the "
         "interval. A bootstrap over the seeds within tasks would not hold its level at 3 seeds (the percentile "
         f"bootstrap separated two identical algorithms in {verdicts.BOOTSTRAP_RATE_3_SEEDS:.1%} of simulated cases "
-        "on one task, and a stratified bootstrap across 6 or 11 tasks in about 12%). Simulated here "
-        f"(:func:`benchmarks.verdicts.aggregate_calibration`, {len(verdicts.SIMULATED_TASKS)} tasks with these "
+        "on one task at 3 seeds a side). Simulated here "
+        f"(`benchmarks.verdicts.aggregate_calibration`, {len(verdicts.SIMULATED_TASKS)} tasks with these "
         f"weights, {int(seeds.min())} runs a side, seed {verdicts.SEED}): the share of no-difference cases "
         "whose interval excludes 0 (Monte-Carlo standard error), and the power at a one-SD difference on every task.",
         "",
