@@ -14,7 +14,8 @@ are not, the words of the two columns may differ by the seeds' draws alone.
 
 "TD3 diverges" is a claim about 800,000 updates: below that, any word but "reproduced" is "not established at
 this budget" (:func:`benchmarks.verdicts.at_budget`). Beside it, the divergence counts of every algorithm by one
-measure, defined before these runs were read (:mod:`benchmarks.budgets`).
+measure (:mod:`benchmarks.budgets`): its first form, a quarter of the climb below the best evaluation, was fixed
+before these runs were read; its noise threshold and its best as a mean of 3 evaluations were added after.
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ if __package__ in (None, ""):
 from benchmarks import arm_study, budgets, plots
 from benchmarks.presets import ARM6, PAPER_ALGORITHMS, PRESETS, TRAIN_NUM, WIDE_UPDATES
 from benchmarks.run import task_slug
-from benchmarks.verdicts import markdown_table, study_folders
+from benchmarks.verdicts import calibration_note, markdown_table, seed_count, study_folders
 
 #: the budgets the runs are read at (updates)
 CUTS = (20_000, 50_000, 100_000)
@@ -181,7 +182,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         scores.to_csv(out / "arm6_scores.csv", index=False)
     runs = {cut: int((scores["cut"] == cut).sum()) if not scores.empty else 0 for cut in CUTS}
     title = "RobotArm6-v1: the paper's Fig. 3(c) claims by budget (3 seeds, [400, 300])"
-    words = budgets.words_figure(table, out, "arm6_budgets.png", title)
+    words = budgets.words_figure(table, out, "arm6_budgets.png", title, budgets.effects(table, columns))
     lines = [
         "# RobotArm6-v1 to 100,000 updates: Fig. 3(c) by budget",
         "",
@@ -193,6 +194,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "",
         *markdown_table(table, list(table[0])),
         "",
+        *calibration_note(seed_count(scores[scores["cut"] == CUTS[-1]]) if not scores.empty else 3),
     ]
     for label, rows in columns.items():
         lines += [f"## {label}", "", *markdown_table(rows, ["claim", "verdict", "numbers"]), ""]
@@ -223,7 +225,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     lines += budgets.divergence_section(frame, ARM6, CUTS, PAPER_ALGORITHMS)
     if not frame.empty:
         curves = budgets.curves_figure(
-            frame, ARM6, CUTS, out, "arm6_curves.png", "RobotArm6-v1 (mean over seeds +/- 1 std), the cuts dotted"
+            frame,
+            ARM6,
+            CUTS,
+            out,
+            "arm6_curves.png",
+            "RobotArm6-v1 (each seed thin, the mean over seeds bold), the cuts dotted",
         )
         lines += ["Figures: " + ", ".join(f"`{f}`" for f in (words, curves) if f) + ".", ""]
     (out / "budgets.md").write_text("\n".join(lines))

@@ -21,7 +21,7 @@
 
 Words and intervals: :mod:`benchmarks.verdicts` ("reproduced" when every interval the claim needs lies on its side
 of 0, "contradicted" when one lies on the other side, "partly" when some are reproduced and none contradicted, "not
-established" otherwise; 95% bootstrap intervals over seeds). Only tasks on
+established" otherwise; Welch's t 95% intervals for differences, Student's t for levels, over seeds). Only tasks on
 which all five algorithms have at least two finished runs are judged; the others are listed as pending.
 """
 
@@ -46,14 +46,16 @@ from benchmarks import budgets, plots, run
 from benchmarks.presets import ARM_TASKS, PAPER_ALGORITHMS, TRAIN_NUM, WIDE_UPDATES
 from benchmarks.verdicts import (
     at_budget,
+    calibration_note,
     complete,
     difference,
     fmt,
     markdown_table,
     mean_interval,
-    resampled,
+    seed_count,
     side,
     study_folders,
+    welch,
     word,
 )
 from benchmarks.verdicts import values as _values
@@ -222,7 +224,7 @@ def rerun_rows(earlier: pd.DataFrame, again: pd.DataFrame) -> list[dict[str, str
         a, b = _values(again, algorithm, "final_return"), _values(earlier, algorithm, "final_return")
         if a.size < 2 or b.size < 2:
             continue
-        shift = resampled([a, b], "difference")
+        shift = welch(a, b)
         rows.append(
             {
                 "algorithm": plots.LABELS[algorithm],
@@ -272,7 +274,7 @@ def box_study(results: Path, out: Path) -> list[str]:
         for claim, _, judge in CLAIMS[:2]:
             verdict, numbers = judge(data)
             rows.append({"box": label, "claim": claim, "verdict": verdict, "numbers": numbers})
-    lines += [*markdown_table(rows, ["box", "claim", "verdict", "numbers"]), ""]
+    lines += [*markdown_table(rows, ["box", "claim", "verdict", "numbers"]), "", *calibration_note(seed_count(scores))]
     preset, task = BOX_V0_EARLIER
     earlier = arm_scores(results / preset, [task])
     again = scores[scores["box"] == next(iter(BOXES))]
@@ -306,6 +308,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "",
         *markdown_table(verdict_rows(scores), ["claim", "sections", "verdict", "numbers"]),
         "",
+        *calibration_note(seed_count(scores)),
         f"Figure: `{figure}`." if figure else "",
         "",
     ]

@@ -85,9 +85,12 @@ def _drift(data: pd.DataFrame, column: str) -> float:
     return float(abs(change) / max(abs(_final(data, column)), 1e-12))
 
 
-def control_scores(folder: Path, updates: dict[str, int]) -> pd.DataFrame:
+def control_scores(
+    folder: Path, updates: dict[str, int], ranges: dict[str, tuple[float, float]] | None = None
+) -> pd.DataFrame:
     """One row per finished run of the tasks in ``updates`` (those that reached their task's budget) under
-    ``folder``: :func:`benchmarks.plots.run_scores`'s columns, and
+    ``folder``: :func:`benchmarks.plots.run_scores`'s columns (``ranges``: the return range per task that the
+    late jitter is a share of, default the range of the task's evaluations read here), and
 
     - ``best_return``, ``best_update``: the run's best evaluation and the update at which it came first;
     - ``flag_ever``, ``flag_first_update``, ``final_terminated``: whether any test episode ended by the task's own
@@ -104,7 +107,7 @@ def control_scores(folder: Path, updates: dict[str, int]) -> pd.DataFrame:
     frame = frame[whole]
     if frame.empty:
         return pd.DataFrame()
-    scores = plots.run_scores(frame)
+    scores = plots.run_scores(frame, ranges)
     extra = []
     for (algorithm, task, seed), data in frame.groupby(["algorithm", "task", "seed"]):
         data = data.sort_values("update")
@@ -155,8 +158,9 @@ def pairs_claim(
 
 
 def with_flag(judge: Callable[[pd.DataFrame], tuple[str, str]]) -> Callable[[pd.DataFrame], tuple[str, str]]:
-    """MountainCar's return claims, with how many seeds reached the flag: without the flag, returns near 0 differ
-    by the action cost alone (-0.1 a^2 per step), and a verdict on them says nothing about the goal."""
+    """MountainCar's return claims, with how many seeds reached the flag, and what the parts test: between
+    algorithms none of whose seeds reached the flag, returns near 0 differ by the action cost alone (-0.1 a^2 per
+    step), so a part comparing two of them says how hard each pushes, not whether it reaches the goal."""
 
     def judge_with_flag(scores: pd.DataFrame) -> tuple[str, str]:
         verdict, numbers = judge(scores)
@@ -166,14 +170,21 @@ def with_flag(judge: Callable[[pd.DataFrame], tuple[str, str]]) -> Callable[[pd.
         reached = measured[measured["flag_ever"].astype(bool)]
         if reached.empty:
             return verdict, numbers + (
-                " (no seed of any algorithm reached the flag: the returns differ by the action cost alone)"
+                " (no seed of any algorithm reached the flag: the returns differ by the action cost alone, and no "
+                "part tests the goal)"
             )
+        present = [a for a in plots.ORDER if a in set(measured["algorithm"])]
         counts = ", ".join(
-            f"{plots.LABELS[a]} {int(measured[measured['algorithm'] == a]['flag_ever'].sum())}"
-            for a in plots.ORDER
-            if a in set(measured["algorithm"])
+            f"{plots.LABELS[a]} {int(measured[measured['algorithm'] == a]['flag_ever'].sum())}" for a in present
         )
-        return verdict, numbers + f" (seeds that ever reached the flag: {counts})"
+        never = [plots.LABELS[a] for a in present if not measured[measured["algorithm"] == a]["flag_ever"].any()]
+        note = (
+            f"; no {', '.join(never[:-1])} or {never[-1]} seed reached it, so between them the returns differ by the "
+            "action cost alone: a part comparing two of them tests how hard each pushes, not the goal"
+            if len(never) >= 2
+            else ""
+        )
+        return verdict, numbers + f" (seeds that ever reached the flag: {counts}{note})"
 
     return judge_with_flag
 
@@ -401,7 +412,7 @@ def flag_figure(frame: pd.DataFrame, out: Path, name: str = "mountaincar_flag.pn
         return None
     fig, ax = plt.subplots(figsize=(5.6, 3.6))
     for algorithm in plots._algorithms(data):
-        plots.band(ax, data, "eval_terminated", algorithm)
+        plots.seed_lines(ax, data, "eval_terminated", algorithm)  # a share: no band past 0 or 1
     ax.set_ylim(-0.05, 1.05)
     ax.set_title("MountainCarContinuous-v0: test episodes that reach the flag", fontsize=9)
     ax.set_xlabel(f"update periods ({plots.PERIOD} updates)")
@@ -436,6 +447,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "",
         *markdown_table(rows, ["figure", "claim", "task", "verdict", "at [64, 64] (medium)", "numbers"]),
         "",
+        *verdicts.calibration_note(verdicts.seed_count(scores)),
         "## MountainCar: the flag",
         "",
         *flag_table(scores),

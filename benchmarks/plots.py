@@ -6,7 +6,8 @@
 Figures (those the results have data for):
 
 - ``fig2_maze.png``, ``fig3_arm.png``, ``fig5_classic.png`` (Pendulum, Acrobot, MountainCar): mean test return
-  against update periods (one period = 500 updates), mean over seeds with a band of +/- one standard deviation;
+  against update periods (one period = 500 updates), each seed a thin line, the mean over seeds bold (no band,
+  which could leave the return's possible range);
 - ``fig4_cartpole.png``: return, average velocity and distance of the CartPole test episodes;
 - ``fig7_value.png``: the value estimate (mean Q at the policy's action over the measured states), dashed the
   Monte-Carlo true return of the same states;
@@ -21,9 +22,11 @@ Figures (those the results have data for):
 Scores: each run's *final score* is the mean test return of its last 3 evaluations; its *AUC score* the
 mean over all its evaluations (a measure of learning speed). Both are normalised per task, min-max over every
 evaluation of every run of that task in the results (so 0 = the worst test return seen on the task, 1 = the
-best). Interval estimates: IQM (rliable's ``aggregate_iqm``) with 95% percentile intervals of a stratified
-bootstrap over runs (runs resampled within each task), every resample enumerated where there are at most
-500,000 of them, else 200,000 draws of a fixed seed (:func:`benchmarks.verdicts.resampled`).
+best). The IQM over runs and tasks (rliable's ``aggregate_iqm``) and the performance profiles are descriptive
+(no interval). Intervals (:mod:`benchmarks.verdicts`, calibrated at these seed counts): on one task, Welch's t for a
+difference and the exact permutation test for P(X > Y); across tasks, the tasks as units, the exact sign-flip test
+over tasks (each env family weighing the same) and its inversion. The cross-task aggregate at fixed references is
+:mod:`benchmarks.aggregate`'s.
 """
 
 from __future__ import annotations
@@ -164,6 +167,24 @@ def band(
         ax.fill_between(x, mean - std, mean + std, color=color, alpha=0.15, lw=0)
 
 
+def seed_lines(
+    ax, frame: pd.DataFrame, column: str, algorithm: str, label: str | None = None, color: str | None = None
+) -> None:
+    """One thin line per seed of ``algorithm`` and its mean over seeds in bold: every line is a measured curve, so
+    none leaves the range the measure can take (a +/- std band can: below Acrobot's -500, say)."""
+    data = frame[frame["algorithm"] == algorithm].dropna(subset=[column])
+    if data.empty:
+        return
+    color = color or COLORS.get(algorithm)
+    for _, run in data.groupby("seed"):
+        run = run.sort_values("update")
+        ax.plot(run["update"].to_numpy() / PERIOD, run[column].to_numpy(), color=color, lw=0.6, alpha=0.45)
+    mean = data.groupby("update")[column].mean().sort_index()
+    seeds = data["seed"].nunique()
+    name = label if label is not None else LABELS.get(algorithm, algorithm)
+    ax.plot(mean.index.to_numpy() / PERIOD, mean.to_numpy(), color=color, lw=1.6, label=f"{name} ({seeds} seeds)")
+
+
 def _task_grid(
     frame: pd.DataFrame,
     tasks: list[str],
@@ -180,7 +201,7 @@ def _task_grid(
     for ax, task in zip(axes[0], tasks, strict=False):
         data = frame[frame["task"] == task]
         for algorithm in algorithms or _algorithms(data):
-            band(ax, data, column, algorithm)
+            (seed_lines if column == "eval_return_mean" else band)(ax, data, column, algorithm)
         optimum = maze_optimal_return(task) if column == "eval_return_mean" else None
         if optimum is not None:
             ax.axhline(optimum, color="k", ls="--", lw=1.0, label=f"optimum ({optimum:.1f})")
@@ -204,7 +225,7 @@ def learning_curves(frame: pd.DataFrame, out: Path) -> list[str]:
             "eval_return_mean",
             "mean test return",
             out / f"{name}.png",
-            "Test return (deterministic policy, mean over seeds +/- 1 std)",
+            "Test return (deterministic policy): each seed thin, the mean over seeds bold",
         ):
             written.append(f"{name}.png")
     task = "AD3/CartPoleContinuous-v0"
@@ -219,7 +240,7 @@ def learning_curves(frame: pd.DataFrame, out: Path) -> list[str]:
         for ax, (column, label) in zip(axes, columns, strict=False):
             if column in data:
                 for algorithm in _algorithms(data):
-                    band(ax, data, column, algorithm)
+                    seed_lines(ax, data, column, algorithm)
             ax.set_title(f"{task}: {label}", fontsize=10)
             ax.set_xlabel(f"update periods ({PERIOD} updates)")
             ax.grid(alpha=0.3)
@@ -294,9 +315,14 @@ def last_measured(data: pd.DataFrame, column: str, last: int = LAST) -> float:
     return float(measured[-last:].mean()) if len(measured) else np.nan
 
 
-def run_scores(frame: pd.DataFrame) -> pd.DataFrame:
-    """One row per run: raw and normalised final and AUC scores, final bias, seed-level stability inputs."""
+def run_scores(frame: pd.DataFrame, ranges: dict[str, tuple[float, float]] | None = None) -> pd.DataFrame:
+    """One row per run: raw and normalised final and AUC scores, final bias, seed-level stability inputs. Scores and
+    the late jitter are shares of each task's return range: ``ranges[task]`` (low, high) where given, so that
+    several cuts or grids of one task share it, else the range of every evaluation of the task in ``frame``."""
     bounds = frame.groupby("task")["eval_return_mean"].agg(["min", "max"])
+    for task, (low, high) in (ranges or {}).items():
+        if task in bounds.index:
+            bounds.loc[task] = [low, high]
     rows = []
     for (algorithm, task, seed), data in frame.groupby(["algorithm", "task", "seed"]):
         data = data.sort_values("update")
@@ -345,22 +371,25 @@ def score_matrix(scores: pd.DataFrame, algorithm: str, tasks: list[str], column:
 
 
 def interval_estimates(matrices: dict[str, np.ndarray], stat: str = "iqm") -> dict[str, tuple[float, float, float]]:
-    """``stat`` (``"iqm"``: rliable's IQM; ``"mean"``) of each algorithm's (runs, tasks) matrix with the 95%
-    percentile interval of a stratified bootstrap (runs resampled within each task), exact where the resamples
-    are few (:func:`benchmarks.verdicts.resampled`): ``(point, low, high)`` per algorithm."""
-    from benchmarks.verdicts import resampled
+    """``stat`` (``"iqm"``: rliable's IQM; ``"mean"``) of each algorithm's (runs, tasks) matrix, descriptive:
+    ``(point, nan, nan)`` per algorithm (a level over runs and tasks has no calibrated interval at these counts; the
+    comparisons do, :func:`pair_intervals`)."""
+    from benchmarks.verdicts import Interval
 
-    return {a: resampled([m], stat) for a, m in matrices.items()}
+    def point(m: np.ndarray) -> float:
+        if stat == "mean":
+            return float(m.mean())
+        flat = np.sort(m.ravel())
+        cut = int(0.25 * flat.size)
+        return float(flat[cut : flat.size - cut].mean())
+
+    return {a: Interval(point(m), np.nan, np.nan, "descriptive") for a, m in matrices.items()}
 
 
-def performance_profile(
-    matrices: dict[str, np.ndarray], taus: np.ndarray, reps: int = 2000, seed: int = 0
-) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
-    """Fraction of runs with normalised score > tau, with rliable's stratified-bootstrap 95% intervals."""
-    from rliable import library
-
-    np.random.seed(seed)  # rliable's profiles draw from numpy's global generator
-    return library.create_performance_profile(matrices, taus, reps=reps)
+def performance_profile(matrices: dict[str, np.ndarray], taus: np.ndarray) -> tuple[dict[str, np.ndarray], None]:
+    """Fraction of runs with normalised score > tau, descriptive (the bootstrap bands it had do not keep their level
+    at these seed counts)."""
+    return {a: (m.ravel()[None, :] > taus[:, None]).mean(axis=1) for a, m in matrices.items()}, None
 
 
 def aggregates(scores: pd.DataFrame, out: Path) -> tuple[list[str], list[str]]:
@@ -384,7 +413,9 @@ def aggregates(scores: pd.DataFrame, out: Path) -> tuple[list[str], list[str]]:
         if common:
             groups.append(("with TQC as outside reference, the tasks TQC ran", with_tqc, common))
     for title, algorithms, tasks in groups:
-        lines.append(f"**{title}** ({', '.join(tasks)}); IQM [95% CI] of normalised scores, mean final bias")
+        lines.append(
+            f"**{title}** ({', '.join(tasks)}); IQM of normalised scores (descriptive, no interval), mean final bias"
+        )
         lines.append("")
         lines.append("| algorithm | runs | IQM final score | IQM AUC score | mean final score | final bias |")
         lines.append("|---|---|---|---|---|---|")
@@ -412,9 +443,9 @@ def aggregates(scores: pd.DataFrame, out: Path) -> tuple[list[str], list[str]]:
                 names = list(estimates)
                 y = np.arange(len(names))
                 points = np.array([estimates[n][0] for n in names])
-                errors = np.array(
-                    [[estimates[n][0] - estimates[n][1], estimates[n][2] - estimates[n][0]] for n in names]
-                ).T
+                errors = np.nan_to_num(  # descriptive points: no bars
+                    np.array([[estimates[n][0] - estimates[n][1], estimates[n][2] - estimates[n][0]] for n in names]).T
+                )
                 ax.errorbar(
                     points,
                     y,
@@ -426,7 +457,7 @@ def aggregates(scores: pd.DataFrame, out: Path) -> tuple[list[str], list[str]]:
                     alpha=0.8,
                 )
                 ax.set_yticks(y, [LABELS.get(n, n) for n in names])
-                ax.set_xlabel(f"IQM of normalised {name} (95% CI)")
+                ax.set_xlabel(f"IQM of normalised {name} (descriptive)")
                 ax.grid(alpha=0.3, axis="x")
             save_figure(fig, out / "aggregate_iqm.png")
             written.append("aggregate_iqm.png")
@@ -460,26 +491,41 @@ PAIRS = (("ad3", "td3"), ("uad3", "uddpg"), ("uad3", "ad3"), ("uad3", "td3"))
 
 
 def pair_intervals(
-    x: np.ndarray, y: np.ndarray, stats: Sequence[str] = ("p_improve", "difference")
+    x: np.ndarray,
+    y: np.ndarray,
+    stats: Sequence[str] = ("p_improve", "difference"),
+    tasks: Sequence[str] | None = None,
 ) -> dict[str, tuple[float, float, float]]:
-    """For (runs, tasks) score matrices of X and Y: rliable's probability of improvement P(X > Y) (averaged over
-    tasks; ``"p_improve"``) and the difference of mean scores mean(X) - mean(Y) (``"difference"``), those of
-    ``stats``, each ``(point, low, high)`` with the 95% percentile interval of a stratified bootstrap (runs of
-    each algorithm resampled within each task), exact where the resamples are few
-    (:func:`benchmarks.verdicts.resampled`)."""
-    from benchmarks.verdicts import resampled
+    """For (runs, tasks) score matrices of X and Y: P(X > Y) (``"p_improve"``: the share of pairs of runs X wins,
+    ties one half, averaged over tasks) and the difference of mean scores mean(X) - mean(Y) (``"difference"``),
+    those of ``stats``, each ``(point, low, high)``. On one task: Welch's t interval, and P(X > Y)'s exact
+    permutation p-value (its ends NaN). Across tasks, the tasks as units: the sign-flip interval, each env family of
+    ``tasks`` weighing the same (equal weights without ``tasks``). See :mod:`benchmarks.verdicts`."""
+    from benchmarks import verdicts
 
-    return {name: resampled([x, y], name) for name in stats}
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if x.shape[1] == 1:
+        one = {"p_improve": verdicts.p_improve, "difference": verdicts.welch}
+        return {name: one[name](x[:, 0], y[:, 0]) for name in stats}
+    weights = verdicts.family_weights(tasks) if tasks is not None else np.ones(x.shape[1])
+    across = {
+        "p_improve": lambda: verdicts.aggregate_p_improve(x, y, weights),
+        "difference": lambda: verdicts.aggregate_difference(x, y, weights),
+    }
+    return {name: across[name]() for name in stats}
 
 
 def interval_cell(stat: tuple[float, float, float], fmt: str) -> str:
-    """``point [low, high]`` in ``fmt``, with ``(MC +/-e)`` when the ends come from seeded draws (an interval of
-    :func:`benchmarks.verdicts.resampled` over more resamples than it enumerates)."""
-    text = f"{stat[0]:{fmt}} [{stat[1]:{fmt}}, {stat[2]:{fmt}}]"
-    error = getattr(stat, "mc_error", 0.0)
-    if not getattr(stat, "exact", True):
-        text += f" (MC +/-{error:.3f})"
-    return text
+    """``point [low, high]`` in ``fmt``; ``point (p = ...)`` for a part decided by a permutation test;
+    ``point [undefined: no spread]`` where every run has the same value; ``point`` alone where descriptive."""
+    p = getattr(stat, "p_value", np.nan)
+    if not np.isnan(p):
+        return f"{stat[0]:{fmt}} (permutation p = {p:.2f})"
+    if getattr(stat, "method", "") == "descriptive":
+        return f"{stat[0]:{fmt}}"
+    if np.isnan(stat[1]) or np.isnan(stat[2]):
+        return f"{stat[0]:{fmt}} [undefined: no spread]"
+    return f"{stat[0]:{fmt}} [{stat[1]:{fmt}}, {stat[2]:{fmt}}]"
 
 
 def pairwise_table(scores: pd.DataFrame, pairs: Sequence[tuple[str, str]] = PAIRS) -> list[str]:
@@ -508,11 +554,12 @@ def pairwise_table(scores: pd.DataFrame, pairs: Sequence[tuple[str, str]] = PAIR
             y = score_matrix(scores, y_name, chosen, "final_score")
             if x is None or y is None or len(x) < 2 or len(y) < 2:
                 continue
-            stats = pair_intervals(x, y)
+            stats = pair_intervals(x, y, tasks=chosen)
             auc = pair_intervals(
                 score_matrix(scores, x_name, chosen, "auc_score"),
                 score_matrix(scores, y_name, chosen, "auc_score"),
                 stats=["p_improve"],
+                tasks=chosen,
             )["p_improve"]
             raw = bias = "-"
             if len(chosen) == 1:
@@ -545,7 +592,7 @@ BIAS_PAIRS = (("uad3", "ad3"), ("uddpg", "ddpg"), ("ad3", "td3"))
 
 def bias_sets_table(scores: pd.DataFrame, pairs: Sequence[tuple[str, str]] = BIAS_PAIRS) -> list[str]:
     """Markdown table: for each pair (X, Y) and each state set both were measured on, per task, the final bias
-    of each (mean +/- std over seeds), the difference of the mean bias and of the mean |bias| with 95% bootstrap
+    of each (mean +/- std over seeds), the difference of the mean bias and of the mean |bias| with 95% Welch
     intervals, and P(|bias X| < |bias Y|) (rliable's probability of improvement on -|bias|, scale-free, so
     also over all tasks). The own-data set compares replay states with IID states across families: read the
     shared sets for those pairs."""
@@ -579,7 +626,7 @@ def bias_sets_table(scores: pd.DataFrame, pairs: Sequence[tuple[str, str]] = BIA
                 y = score_matrix(measured, y_name, chosen, column)
                 if x is None or y is None or len(x) < 2 or len(y) < 2:
                     continue
-                p_lower = pair_intervals(-np.abs(x), -np.abs(y), stats=["p_improve"])["p_improve"]
+                p_lower = pair_intervals(-np.abs(x), -np.abs(y), stats=["p_improve"], tasks=chosen)["p_improve"]
                 if len(chosen) == 1:
                     bias = cell(pair_intervals(x, y, stats=["difference"])["difference"], "+.2f")
                     absolute = cell(pair_intervals(np.abs(x), np.abs(y), stats=["difference"])["difference"], "+.2f")
@@ -824,7 +871,7 @@ def width_table(
     by: str = "width",
 ) -> list[str]:
     """Markdown: per task and width (or the column ``by``), each algorithm's final return (mean +/- std, seeds
-    above 0), and the raw final-return difference of each pair with its 95% bootstrap interval."""
+    above 0), and the raw final-return difference of each pair with its 95% Welch interval."""
     algorithms = [a for a in ORDER if a in set(scores["algorithm"])]
     lines = [
         f"| task | {by} | "
@@ -870,7 +917,8 @@ def _bias_section(scores: pd.DataFrame) -> list[str]:
         "Final bias (mean of the last evaluations' estimate - Monte-Carlo return) per state set: the own-data "
         "set is the replay buffer for DDPG, TD3 and AD3 and IID model states for UAD3 and UDDPG; the IID set is "
         "the same seeded draw of model states for every algorithm; the visited set is the states the greedy "
-        "policy meets in its test episodes. 95% intervals of a stratified bootstrap over runs.",
+        "policy meets in its test episodes. 95% intervals: Welch's t per task; P(abs(bias) X < Y): the exact "
+        "permutation test per task, the sign-flip test over tasks (each env family weighing the same) across them.",
         "",
         *table,
         "",
@@ -885,6 +933,14 @@ def seeds_a_side(scores: pd.DataFrame, pairs: Sequence[tuple[str, str]] = PAIRS)
     counts = scores[scores["algorithm"].isin(compared)].groupby(["algorithm", "task"])["seed"].nunique()
     low, high = int(counts.min()), int(counts.max())
     return f"{low} seed{'s' if high > 1 else ''}" if low == high else f"{low}-{high} seeds"
+
+
+def verdicts_note(scores: pd.DataFrame) -> list[str]:
+    """The procedures' simulated false-separation rates and power at the seed counts of ``scores``
+    (:func:`benchmarks.verdicts.calibration_note`)."""
+    from benchmarks.verdicts import calibration_note
+
+    return calibration_note(seeds_a_side(scores))
 
 
 def make_all(folders: Sequence[str | Path], out: str | Path | None = None) -> dict[str, object]:
@@ -919,9 +975,14 @@ def make_all(folders: Sequence[str | Path], out: str | Path | None = None) -> di
         "",
         "P(X > Y): rliable's probability of improvement, the chance that a run of X scores above a run of Y "
         "on the same task (0.5 = no difference), averaged over tasks, on the final score and on the AUC score "
-        "(learning speed); abs(bias): the final |estimate - Monte-Carlo return|. 95% intervals of a "
-        f"stratified bootstrap over runs. With {seeds_a_side(scores)} a side, a per-task interval is coarse: "
-        "it can only say that the two sets of runs do or do not separate.",
+        "(learning speed); abs(bias): the final |estimate - Monte-Carlo return|. Per task: Welch's t 95% "
+        "intervals, and for P(X > Y) the exact permutation p-value (separated when p <= 0.05). Over the tasks "
+        "above, the tasks as units: the sign-flip test over every sign pattern, each env family weighing the same, "
+        "and its 95% inversion (unbounded below 6 tasks). With "
+        f"{seeds_a_side(scores)} a side, a per-task interval is coarse: it can only say that the two sets of runs do "
+        "or do not separate.",
+        "",
+        *verdicts_note(scores),
         "",
         *pairwise_table(scores),
         "",

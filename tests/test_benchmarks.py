@@ -129,20 +129,27 @@ def test_seeds_a_side_from_the_data():
 
 
 def test_pairwise_claims_separate_only_what_differs():
-    """P(X > Y) and the difference of means, with their intervals, on scores made to differ or not."""
+    """P(X > Y) and the difference of means, with their calibrated intervals, on scores made to differ or not: per
+    task Welch's t and the permutation test; across 2 tasks the sign-flip test, which 2 tasks cannot decide."""
+    import math
+
     import numpy as np
+
+    from benchmarks import verdicts
 
     rng = np.random.default_rng(0)
     low = rng.uniform(0.0, 0.4, size=(5, 2))
     high = rng.uniform(0.6, 1.0, size=(5, 2))
-    apart = plots.pair_intervals(high, low)
-    assert apart["p_improve"] == (1.0, 1.0, 1.0)  # every run of X above every run of Y, in every resample
-    assert apart["difference"][1] > 0.2
-    assert plots.pair_intervals(low, high)["p_improve"] == (0.0, 0.0, 0.0)
-    same = plots.pair_intervals(low, low[::-1].copy())
-    assert same["p_improve"][0] == pytest.approx(0.5, abs=0.05)  # ties count one half
-    assert same["p_improve"][1] < 0.5 < same["p_improve"][2]
+    apart = plots.pair_intervals(high[:, :1], low[:, :1])
+    assert apart["p_improve"][0] == 1.0 and apart["p_improve"].p_value == pytest.approx(2 / 252)
+    assert verdicts.side(apart["p_improve"]) == 1 and apart["difference"][1] > 0.2
+    assert plots.pair_intervals(low[:, :1], high[:, :1])["p_improve"][0] == 0.0
+    same = plots.pair_intervals(low[:, :1], low[::-1, :1].copy())
+    assert same["p_improve"][0] == pytest.approx(0.5)  # the same runs: ties count one half
+    assert verdicts.side(same["p_improve"]) == 0
     assert same["difference"][1] < 0 < same["difference"][2]
+    both = plots.pair_intervals(high, low)
+    assert both["p_improve"][0] == 1.0 and both["difference"][1] == -math.inf  # 2 tasks: 2 / 4 patterns at least
 
 
 def test_pairwise_table_and_per_task_counts():
@@ -175,10 +182,11 @@ def test_pairwise_table_and_per_task_counts():
     lines = plots.pairwise_table(scores)
     body = [line for line in lines[2:] if line.startswith("| AD3 vs TD3")]
     assert [line.split(" | ")[1] for line in body] == ["A", "B", "all tasks above"]
-    # final scores: X always above; AUC scores: all tied (the two-task row from seeded draws: 27**4 resamples)
-    assert all(line.split(" | ")[3].startswith("1.00 [1.00, 1.00]") for line in body)
-    assert all(line.split(" | ")[4].startswith("0.50 [0.50, 0.50]") for line in body)
-    assert "MC +/-" in body[2] and "MC" not in body[0]
+    # final scores: X always above; AUC scores: all tied. Per task the permutation p of 3 against 3 (at least
+    # 0.1); over the two tasks the sign-flip interval, unbounded at 2 tasks
+    assert all(line.split(" | ")[3].startswith("1.00 (permutation p = 0.10)") for line in body[:2])
+    assert all(line.split(" | ")[4].startswith("0.50 (permutation p = 1.00)") for line in body[:2])
+    assert body[2].split(" | ")[3].startswith("1.00 [-inf, inf]")
     assert body[0].split(" | ")[-1].startswith("-3.00 [")  # |bias| 2 - 5 on A: X is 3 closer to the truth
     assert body[0].split(" | ")[-2].startswith("+12.00 [")  # raw final-return difference on A: 6 - (-6)
     assert len(lines) == 5  # no row for pairs whose algorithms did not run
@@ -279,12 +287,13 @@ def test_bias_sets_table_compares_families_on_each_set():
         cells[(label, "A")] for label in ("own data (Fig. 7)", "IID model states", "greedy-visited states")
     )
     assert own[3] == "+11.00 +/- 1.00" and own[4] == "+0.50 +/- 0.00"
-    assert own[5].startswith("+10.50 [") and own[7] == "0.00 [0.00, 0.00] |"  # |UAD3| always above |AD3|
+    # |UAD3| always above |AD3|: at 3 seeds against 3 the permutation test's smallest p-value, 0.1
+    assert own[5].startswith("+10.50 [") and own[7] == "0.00 (permutation p = 0.10) |"
     assert iid[5].startswith("+8.00 [") and iid[6].startswith("-6.00 [")  # 1 - (-7), |1| - |-7|
-    assert iid[7] == "1.00 [1.00, 1.00] |"
+    assert iid[7] == "1.00 (permutation p = 0.10) |"
     assert visited[6].startswith("-2.50 [")  # |-1.5| - |4|
-    # over both tasks, from seeded draws (their Monte-Carlo error beside the interval)
-    assert cells[("IID model states", "all tasks above")][7].startswith("1.00 [1.00, 1.00] (MC +/-")
+    # over both tasks, the sign-flip interval: 2 tasks cannot decide
+    assert cells[("IID model states", "all tasks above")][7].startswith("1.00 [-inf, inf]")
     assert not any(line.startswith("| UDDPG") for line in lines)  # pairs that did not run have no rows
 
 
@@ -473,7 +482,7 @@ def test_arm_study_scores_and_verdict_words(tmp_path):
     for algorithm, base in level.items():
         for seed in range(3):
             if algorithm == "td3":  # up by 1 per evaluation to the middle, then down by 4
-                returns = [base + min(k, 4) - 4 * max(k - 4, 0) + 0.1 * seed for k in range(len(updates))]
+                returns = [base + min(k, 4) - (4 + 0.2 * seed) * max(k - 4, 0) for k in range(len(updates))]
             else:
                 returns = [base + 0.5 * seed + (k % 2) for k in range(len(updates))]
             pd.DataFrame(
@@ -505,7 +514,7 @@ def test_arm_study_scores_and_verdict_words(tmp_path):
 
 
 def test_box_study_reads_provenance_and_measures_the_rerun(tmp_path):
-    """Hand-made RobotArm2 runs: v0 made twice (the rerun 2 above the earlier runs for DDPG only, at another
+    """Hand-made RobotArm2 runs: v0 made twice (the rerun 3 above the earlier runs for DDPG only, at another
     commit and CPU) and v1; the study names each side's commit and CPU and finds the one shift."""
     import json
 
@@ -514,7 +523,7 @@ def test_box_study_reads_provenance_and_measures_the_rerun(tmp_path):
     updates = list(range(500, 20_001, 500))
     sides = {
         ("wide", "AD3/RobotArm2-v0"): ("a" * 40, "CPU one", 0.0),
-        ("box_v0/wide", "AD3/RobotArm2-v0"): ("b" * 40, "CPU two", 2.0),
+        ("box_v0/wide", "AD3/RobotArm2-v0"): ("b" * 40, "CPU two", 3.0),
         ("arm", "AD3/RobotArm2-v1"): ("b" * 40, "CPU two", 10.0),
     }
     for (preset, task), (commit, cpu, lift) in sides.items():
@@ -531,9 +540,9 @@ def test_box_study_reads_provenance_and_measures_the_rerun(tmp_path):
     text = "\n".join(arm_study.box_study(tmp_path, tmp_path))
     assert "`box_v0/wide`, `bbbbbbb` on `CPU two`" in text and "earlier `wide`, `aaaaaaa` on `CPU one`" in text
     shifts = {line.split(" | ")[0].strip("| "): line for line in text.splitlines() if line.startswith("| ")}
-    # seeds 50, 51, 52 on both sides: the shift of 2 is outside +/-1.3 (resampled seeds), 0 is not
-    assert "| +2.0 [+0.7, +3.3] | moved |" in shifts["DDPG"]
-    assert "| +0.0 [-1.3, +1.3] | not established |" in shifts["TD3"]
+    # seeds 50, 51, 52 on both sides: the shift of 3 is outside Welch's +/-2.27 (t(0.975, 4) sqrt(2/3)), 0 is not
+    assert "| +3.0 [+0.7, +5.3] | moved |" in shifts["DDPG"]
+    assert "| +0.0 [-2.3, +2.3] | not established |" in shifts["TD3"]
     assert "v1 (side 0.2)" in text and (tmp_path / "box_scores.csv").exists()
 
 
@@ -574,7 +583,7 @@ def test_control_study_flag_counts_value_convergence_and_words(tmp_path):
                 eval_terminated=reached,
             )
             truth = -50.0 + 0 * k
-            estimate = truth + (8.0 * k if algorithm == "td3" else 20.0 * 0.3**k + 0.1 * seed)
+            estimate = truth + ((8.0 + 0.02 * seed) * k if algorithm == "td3" else 20.0 * 0.3**k + 0.1 * seed)
             value = {
                 f"{p}{c}": v
                 for p in ("iid_", "visited_")
@@ -742,30 +751,70 @@ def test_cartpole_study_reads_the_same_runs_at_every_budget(tmp_path):
     assert "30k (control: 1,000-transition start)" in columns  # the control grid's column, judged apart
     from benchmarks import budgets
 
-    assert budgets.words_figure(table, tmp_path, "cartpole_budgets.png", "title") == "cartpole_budgets.png"
-    assert (tmp_path / "cartpole_budgets.png").stat().st_size > 0
+    effects = budgets.effects(table, columns)
+    assert effects[(0, "10k (Table 1's runs)")].startswith("+")  # the point differences under each word
+    figure = budgets.words_figure(table, tmp_path, "cartpole_budgets.png", "title", effects)
+    assert figure == "cartpole_budgets.png" and (tmp_path / "cartpole_budgets.png").stat().st_size > 0
+    # one return range for every column: the lowest and highest evaluation of the task over every run
+    assert study.task_ranges(tmp_path) == {cs.CARTPOLE: (100.0, 902.0)}
+    # re-draws of the seeds are seeded: the same counts on every call; two identical columns move no word
+    at = scores[scores["cut"] == 30_000].drop(columns="cut")
+    moves = study.redraw_moves(at, 3, reps=4)
+    assert (moves == study.redraw_moves(at, 3, reps=4)).all() and ((moves >= 0) & (moves <= len(table))).all()
+    assert study.moved(table, "10k (Table 1's runs)", "10k (Table 1's runs)") == 0
+    assert study.moved(table, "10k (Table 1's runs)", "100k (Table 1's runs)") >= 1
 
 
-def test_divergence_measure_is_the_drop_from_the_best_as_a_share_of_the_climb():
+def test_effect_sizes_read_from_a_claims_numbers():
     from benchmarks import budgets
 
-    assert plots.LAST == 3  # start and final below: the means of the first and the last three evaluations
+    numbers = "AUC: UAD3 1.09e+03; UAD3 - DDPG +528.0 [+427.3, +619.0]; AD3 - TD3 +62.6 [-30.1, +155.3]"
+    assert budgets.effect(numbers) == "+528.0, +62.6"
+    assert budgets.effect("closest: UDDPG; vs DDPG +16.5 [+11.8, +19.9]; vs UDDPG -2.2 [-10.0, +3.8]") == "+16.5, -2.2"
+    assert budgets.effect("drift (below 0.10): IID: DDPG 0.18 [0.12, 0.25], TD3 0.12 [0.01, 0.30]") == "+0.12 to +0.18"
+    assert budgets.effect("TD3's late slope +20.26 [+16.53, +22.81]; TD3 final +34.8 [+29.2, +38.0]") == "+20.3"
+    assert budgets.effect("runs not finished") == ""
+
+
+def test_learning_curves_draw_every_seed_within_the_measured_range(tmp_path):
+    """Acrobot's returns cannot go below -500: a +/- std band of runs at -500 and -100 would; seed lines do not."""
+    import matplotlib.pyplot as plt
+
+    updates = np.arange(500, 5_001, 500)
+    frame = pd.concat(
+        pd.DataFrame({"algorithm": "td3", "task": "T", "seed": seed, "update": updates, "eval_return_mean": level})
+        for seed, level in enumerate((-500.0, -500.0, -100.0))
+    )
+    fig, ax = plt.subplots()
+    plots.seed_lines(ax, frame, "eval_return_mean", "td3")
+    lows = [line.get_ydata().min() for line in ax.get_lines()]
+    assert len(ax.get_lines()) == 4 and min(lows) >= -500.0  # three seeds and their mean
+    assert not ax.collections  # no band
+    plt.close(fig)
+
+
+def test_divergence_measure_is_a_drop_beyond_the_runs_noise_and_a_share_of_its_climb():
+    from benchmarks import budgets
+
+    assert plots.LAST == 3  # start, best and final below: means of three consecutive evaluations
     held = budgets.run_divergence([0, 0, 0, 6, 10, 9, 10, 9, 10, 9.5])
-    assert (held["start"], held["best"], held["final"]) == (0.0, 10.0, pytest.approx(9.5)) and not held["diverged"]
-    assert held["drop"] == pytest.approx(0.05)
-    # successive differences 0, 0, 40, 40, 10, 10, 10, 10, 5: noise 1.4826 * 10 / sqrt(2), five of them below 80
+    assert (held["start"], held["best"], held["final"]) == (0.0, pytest.approx(29 / 3), pytest.approx(9.5))
+    assert held["drop"] == pytest.approx((29 / 3 - 9.5) / (29 / 3)) and not held["diverged"]
+    # successive differences 0, 0, 40, 40, 10, 10, 10, 10, 5: noise 1.4826 * 10 / sqrt(2)
     fell = budgets.run_divergence([-100, -100, -100, -60, -20, -30, -40, -50, -60, -55])
     assert fell["noise"] == pytest.approx(1.4826 * 10 / np.sqrt(2))
-    assert fell["drop"] == pytest.approx(35.0 / 80.0) and fell["diverged"]
-    edge = budgets.run_divergence([0, 0, 0, 4, 8, 7, 6, 6, 6, 6])  # exactly a quarter of the climb: not diverged
-    assert edge["drop"] == pytest.approx(0.25) and not edge["diverged"]
+    assert fell["best"] == pytest.approx(-30.0) and fell["drop"] == pytest.approx(25.0 / 70.0)
+    assert fell["sds"] > fell["threshold"] and fell["diverged"]
+    # a climb of 14 and a fall of 4 with an evaluation noise of 2.1: a third of the climb, but 2.2 noise deviations,
+    # within the 2.47 a flat plateau of 60 evaluations exceeds in 5% of cases
+    jitter = np.array([1.0, -1.0] * 10)
+    noisy_fall = budgets.run_divergence(np.concatenate([jitter, 14 + jitter, 10 + jitter]))
+    assert noisy_fall["drop"] > budgets.DIVERGENCE_DROP and not noisy_fall["diverged"]
     flat = budgets.run_divergence([5.0, 5.0, 5.0])
     assert np.isnan(flat["drop"]) and not flat["diverged"]
-    # a flat run of 200 noisy evaluations: its best is a noise spike above its start, not a climb (without the noise
-    # floor its "drop" would be more than all of its "climb")
+    # a flat run of 200 noisy evaluations: its best window is a noise spike above its start, not a climb
     noisy = budgets.run_divergence(np.random.default_rng(0).normal(-30.0, 2.0, 200))
-    assert noisy["best"] - noisy["final"] > noisy["best"] - noisy["start"] > 0
-    assert np.isnan(noisy["drop"]) and not noisy["diverged"]
+    assert noisy["best"] - noisy["final"] > 0 and np.isnan(noisy["drop"]) and not noisy["diverged"]
     with pytest.raises(ValueError, match="no evaluation"):
         budgets.run_divergence([])
 
@@ -783,7 +832,9 @@ def test_divergence_rows_read_a_run_only_at_cuts_it_was_evaluated_at():
     rows = budgets.divergence_rows(frame, "T", (5_000, 10_000), ["td3", "ad3"])
     td3, ad3 = rows
     assert td3["5k"].startswith("0 of 2") and td3["10k"].startswith("1 of 1")  # seed 1 stops before 10,000
-    assert "(56%)" in td3["10k"]  # best 100 at 5,000 from a start of 20, final (60 + 55 + 50) / 3: 45 / 80 of the climb
+    # best window (90 + 100 + 95) / 3 from a start of 20, final (60 + 55 + 50) / 3: 40 / 75 of the climb; the noise
+    # 1.4826 x 5 / sqrt(2) (the median successive difference is 5), the drop 7.6 of it
+    assert "(53%, 7.6 SD)" in td3["10k"]
     assert ad3 == {"algorithm": "AD3", "5k": "no runs", "10k": "no runs"}
     assert budgets.reaches(run(0, 10_000), 10_000) and not budgets.reaches(run(0, 10_000), 10_250)
 
@@ -801,7 +852,8 @@ def test_arm6_study_reads_the_long_runs_at_every_budget(tmp_path):
     for algorithm in PAPER_ALGORITHMS:
         for seed in range(3):
             if algorithm == "td3":
-                returns = np.where(updates <= 50_000, -80.0 + updates / 500, 20.0 - (updates - 50_000) / 250) + seed
+                fall = (updates - 50_000) / 250 * (1 + 0.01 * seed)
+                returns = np.where(updates <= 50_000, -80.0 + updates / 500, 20.0 - fall) + seed
             else:
                 returns = levels[algorithm] + 0 * updates + seed + np.where(updates <= 1_000, -60.0, 0.0)
             _control_run(folder, algorithm, "AD3/RobotArm6-v1", seed, updates, eval_return_mean=returns)
@@ -812,7 +864,7 @@ def test_arm6_study_reads_the_long_runs_at_every_budget(tmp_path):
     assert diverges["100k (arm6 runs)"] == "reproduced"
     assert diverges[study.ARM_COLUMN] == "pending"
     numbers = {r["claim"]: r["numbers"] for r in columns["100k (arm6 runs)"]}["TD3 diverges"]
-    assert "TD3's late slope -40.00" in numbers  # -1 per 250 updates: -40 per 10,000
+    assert "TD3's late slope -40.40" in numbers  # -1 per 250 updates (1%, 2% more for seeds 1, 2): -40.4 per 10,000
     best = next(r for r in table if r["claim"] == "UAD3 best")
     assert best["100k (arm6 runs)"] == "reproduced"  # 40 above every other algorithm's level
     above = next(r for r in table if r["claim"] == "AD3 above zero and above DDPG")
@@ -950,4 +1002,8 @@ def test_ablation_study_judges_ad3_against_its_ablations_on_hand_made_runs(tmp_p
     assert cost[(acrobot, "AD3")]["wall s"] == "500" and cost[(acrobot, "AD3")]["lambda"] == "0.50"
     assert cost[(acrobot, fixed)]["wall s"] == "333" and cost[("AD3/RobotArm5-v1", minimum)]["runs"] == "1"
     assert study.main(["--results", str(tmp_path), "--out", str(tmp_path / "out")]) == 0
-    assert "lambda fixed at 0.5" in (tmp_path / "out" / "verdicts.md").read_text()
+    text = (tmp_path / "out" / "verdicts.md").read_text()
+    assert "lambda fixed at 0.5" in text
+    assert "|bias|" not in text and "abs(bias): AD3 - TD3" in text  # a bare | would split the table's rows
+    assert "| AD3/AcrobotContinuous-v0 | 3 | 0.50 | 0.50 | 0.50 | 0.50 | not recorded by these runs |" in text
+    assert (tmp_path / "out" / "ablation.png").stat().st_size > 0
