@@ -45,7 +45,7 @@ from typing import Any
 import yaml
 
 import sb3_ad3
-from sb3_ad3.common.yaml_entry import hyperparams_path, is_unbiased, parse_kwargs
+from sb3_ad3.common.yaml_entry import hyperparams_path, is_unbiased, noise_keys, parse_kwargs
 
 #: algorithm label -> (YAML file it reads, class path, extra constructor kwargs)
 ALGORITHMS: dict[str, tuple[str, str, dict[str, Any]]] = {
@@ -354,7 +354,8 @@ def table1_entry(algorithm: str, task: str) -> dict[str, Any]:
         entries = yaml.safe_load(file)
     if task not in entries:
         raise ValueError(f"hyperparams/{yaml_algo}.yml has no entry for {task!r}")
-    return copy.deepcopy(entries[task])
+    # the file's noise callback as the noise keys; td3 and ddpg keep the callback, which decays their noise
+    return noise_keys(copy.deepcopy(entries[task]), self_decaying=yaml_algo not in ("td3", "ddpg"))
 
 
 def run_settings(preset: Preset, algorithm: str, task: str) -> dict[str, Any]:

@@ -24,11 +24,12 @@ AD3/Maze1-v1:
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.3           # our choice: floor of the decayed std, 0.3 x the half-range, best of 0/0.1/0.3 on Maze1 for UAD3, UDDPG, AD3 (Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.3           # our choice: floor of the decayed std, 0.3 x the half-range, best of 0/0.1/0.3 on Maze1 for UAD3, UDDPG, AD3 (Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   env_kwargs:
@@ -57,11 +58,12 @@ AD3/Maze2-v1:
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.3           # our choice: floor of the decayed std, 0.3 x the half-range, best of 0/0.1/0.3 on Maze1 for UAD3, UDDPG, AD3 (Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.3           # our choice: floor of the decayed std, 0.3 x the half-range, best of 0/0.1/0.3 on Maze1 for UAD3, UDDPG, AD3 (Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   env_kwargs:
@@ -90,11 +92,12 @@ AD3/Maze3-v1:
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.3           # our choice: floor of the decayed std, 0.3 x the half-range, best of 0/0.1/0.3 on Maze1 for UAD3, UDDPG, AD3 (Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.3           # our choice: floor of the decayed std, 0.3 x the half-range, best of 0/0.1/0.3 on Maze1 for UAD3, UDDPG, AD3 (Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   env_kwargs:
@@ -123,11 +126,12 @@ AD3/RobotArm2-v0: &RobotArm2
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   env_kwargs:
     max_episode_steps: 200     # Table 1: Max_EPS, steps per training episode
@@ -155,11 +159,12 @@ AD3/RobotArm3-v0: &RobotArm3
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   env_kwargs:
     max_episode_steps: 200     # Table 1: Max_EPS, steps per training episode
@@ -187,11 +192,12 @@ AD3/RobotArm4-v0: &RobotArm4
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   env_kwargs:
     max_episode_steps: 200     # Table 1: Max_EPS, steps per training episode
@@ -219,11 +225,12 @@ AD3/RobotArm5-v0: &RobotArm5
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   env_kwargs:
     max_episode_steps: 200     # Table 1: Max_EPS, steps per training episode
@@ -251,11 +258,12 @@ AD3/RobotArm6-v0: &RobotArm6
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   env_kwargs:
     max_episode_steps: 200     # Table 1: Max_EPS, steps per training episode
@@ -283,11 +291,12 @@ AD3/RobotArm7-v0: &RobotArm7
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   env_kwargs:
     max_episode_steps: 200     # Table 1: Max_EPS, steps per training episode
@@ -315,11 +324,12 @@ AD3/CartPoleContinuous-v0:
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-10, 10])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 1             # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-10, 10])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 1             # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   env_kwargs:
     max_episode_steps: 500     # Table 1: Max_EPS, steps per training episode
@@ -347,11 +357,12 @@ AD3/AcrobotContinuous-v0:
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   env_kwargs:
@@ -380,11 +391,12 @@ MountainCarContinuous-v0:
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   env_kwargs:
@@ -413,11 +425,12 @@ Pendulum-v1:
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-2, 2])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.2           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-2, 2])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.2           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std of 5x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~3218 updates.
   env_kwargs:

@@ -25,16 +25,16 @@ AD3/Maze1-v1:
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.3           # our choice: floor of the decayed std, 0.3 x the half-range, best of 0/0.1/0.3 on Maze1 for UAD3, UDDPG, AD3 (Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.3           # our choice: floor of the decayed std, 0.3 x the half-range, best of 0/0.1/0.3 on Maze1 for UAD3, UDDPG, AD3 (Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   env_kwargs:
     max_episode_steps: 500     # Table 1: Max_EPS, steps per training episode
-  callback: sb3_ad3.NoiseDecayCallback  # Var_dr decay per update (DDPG does not do it)
   policy_kwargs:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
 
@@ -50,16 +50,16 @@ AD3/Maze2-v1:
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.3           # our choice: floor of the decayed std, 0.3 x the half-range, best of 0/0.1/0.3 on Maze1 for UAD3, UDDPG, AD3 (Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.3           # our choice: floor of the decayed std, 0.3 x the half-range, best of 0/0.1/0.3 on Maze1 for UAD3, UDDPG, AD3 (Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   env_kwargs:
     max_episode_steps: 500     # Table 1: Max_EPS, steps per training episode
-  callback: sb3_ad3.NoiseDecayCallback  # Var_dr decay per update (DDPG does not do it)
   policy_kwargs:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
 
@@ -75,16 +75,16 @@ AD3/Maze3-v1:
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.3           # our choice: floor of the decayed std, 0.3 x the half-range, best of 0/0.1/0.3 on Maze1 for UAD3, UDDPG, AD3 (Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.3           # our choice: floor of the decayed std, 0.3 x the half-range, best of 0/0.1/0.3 on Maze1 for UAD3, UDDPG, AD3 (Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   env_kwargs:
     max_episode_steps: 500     # Table 1: Max_EPS, steps per training episode
-  callback: sb3_ad3.NoiseDecayCallback  # Var_dr decay per update (DDPG does not do it)
   policy_kwargs:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
 
@@ -100,15 +100,15 @@ AD3/RobotArm2-v0: &RobotArm2
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   env_kwargs:
     max_episode_steps: 200     # Table 1: Max_EPS, steps per training episode
-  callback: sb3_ad3.NoiseDecayCallback  # Var_dr decay per update (DDPG does not do it)
   policy_kwargs:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
 
@@ -124,15 +124,15 @@ AD3/RobotArm3-v0: &RobotArm3
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   env_kwargs:
     max_episode_steps: 200     # Table 1: Max_EPS, steps per training episode
-  callback: sb3_ad3.NoiseDecayCallback  # Var_dr decay per update (DDPG does not do it)
   policy_kwargs:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
 
@@ -148,15 +148,15 @@ AD3/RobotArm4-v0: &RobotArm4
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   env_kwargs:
     max_episode_steps: 200     # Table 1: Max_EPS, steps per training episode
-  callback: sb3_ad3.NoiseDecayCallback  # Var_dr decay per update (DDPG does not do it)
   policy_kwargs:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
 
@@ -172,15 +172,15 @@ AD3/RobotArm5-v0: &RobotArm5
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   env_kwargs:
     max_episode_steps: 200     # Table 1: Max_EPS, steps per training episode
-  callback: sb3_ad3.NoiseDecayCallback  # Var_dr decay per update (DDPG does not do it)
   policy_kwargs:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
 
@@ -196,15 +196,15 @@ AD3/RobotArm6-v0: &RobotArm6
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   env_kwargs:
     max_episode_steps: 200     # Table 1: Max_EPS, steps per training episode
-  callback: sb3_ad3.NoiseDecayCallback  # Var_dr decay per update (DDPG does not do it)
   policy_kwargs:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
 
@@ -220,15 +220,15 @@ AD3/RobotArm7-v0: &RobotArm7
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   env_kwargs:
     max_episode_steps: 200     # Table 1: Max_EPS, steps per training episode
-  callback: sb3_ad3.NoiseDecayCallback  # Var_dr decay per update (DDPG does not do it)
   policy_kwargs:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
 
@@ -244,15 +244,15 @@ AD3/CartPoleContinuous-v0:
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-10, 10])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 1             # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-10, 10])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 1             # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   env_kwargs:
     max_episode_steps: 500     # Table 1: Max_EPS, steps per training episode
-  callback: sb3_ad3.NoiseDecayCallback  # Var_dr decay per update (DDPG does not do it)
   policy_kwargs:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
 
@@ -268,16 +268,16 @@ AD3/AcrobotContinuous-v0:
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   env_kwargs:
     max_episode_steps: 500     # Table 1: Max_EPS, steps per training episode
-  callback: sb3_ad3.NoiseDecayCallback  # Var_dr decay per update (DDPG does not do it)
   policy_kwargs:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
 
@@ -293,16 +293,16 @@ MountainCarContinuous-v0:
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   env_kwargs:
     max_episode_steps: 500     # Table 1: Max_EPS, steps per training episode
-  callback: sb3_ad3.NoiseDecayCallback  # Var_dr decay per update (DDPG does not do it)
   policy_kwargs:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
 
@@ -318,16 +318,16 @@ Pendulum-v1:
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-2, 2])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.2           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-2, 2])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.2           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std of 5x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~3218 updates.
   env_kwargs:
     max_episode_steps: 200     # Table 1: Max_EPS, steps per training episode
-  callback: sb3_ad3.NoiseDecayCallback  # Var_dr decay per update (DDPG does not do it)
   policy_kwargs:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
 

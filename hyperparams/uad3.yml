@@ -22,11 +22,12 @@ AD3/Maze1-v1:
   weight_learning_rate: 0.001  # Table 1: LR_lambda
   tau: 0.01                    # Table 1
   gamma: 0.9                   # Table 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.3           # our choice: floor of the decayed std, 0.3 x the half-range, best of 0/0.1/0.3 on Maze1 for UAD3, UDDPG, AD3 (Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.3           # our choice: floor of the decayed std, 0.3 x the half-range, best of 0/0.1/0.3 on Maze1 for UAD3, UDDPG, AD3 (Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   policy_delay: 1              # our choice: Algorithm 1 as written, actor/lambda/targets every update
@@ -49,11 +50,12 @@ AD3/Maze2-v1:
   weight_learning_rate: 0.001  # Table 1: LR_lambda
   tau: 0.01                    # Table 1
   gamma: 0.9                   # Table 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.3           # our choice: floor of the decayed std, 0.3 x the half-range, best of 0/0.1/0.3 on Maze1 for UAD3, UDDPG, AD3 (Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.3           # our choice: floor of the decayed std, 0.3 x the half-range, best of 0/0.1/0.3 on Maze1 for UAD3, UDDPG, AD3 (Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   policy_delay: 1              # our choice: Algorithm 1 as written, actor/lambda/targets every update
@@ -76,11 +78,12 @@ AD3/Maze3-v1:
   weight_learning_rate: 0.001  # Table 1: LR_lambda
   tau: 0.01                    # Table 1
   gamma: 0.9                   # Table 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.3           # our choice: floor of the decayed std, 0.3 x the half-range, best of 0/0.1/0.3 on Maze1 for UAD3, UDDPG, AD3 (Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.3           # our choice: floor of the decayed std, 0.3 x the half-range, best of 0/0.1/0.3 on Maze1 for UAD3, UDDPG, AD3 (Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   policy_delay: 1              # our choice: Algorithm 1 as written, actor/lambda/targets every update
@@ -103,11 +106,12 @@ AD3/RobotArm2-v0: &RobotArm2
   weight_learning_rate: 0.001  # Table 1: LR_lambda
   tau: 0.01                    # Table 1
   gamma: 0.9                   # Table 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   policy_delay: 1              # our choice: Algorithm 1 as written, actor/lambda/targets every update
   target_policy_noise: 0.0     # our choice: Algorithm 1 has no target-policy smoothing
@@ -129,11 +133,12 @@ AD3/RobotArm3-v0: &RobotArm3
   weight_learning_rate: 0.001  # Table 1: LR_lambda
   tau: 0.01                    # Table 1
   gamma: 0.9                   # Table 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   policy_delay: 1              # our choice: Algorithm 1 as written, actor/lambda/targets every update
   target_policy_noise: 0.0     # our choice: Algorithm 1 has no target-policy smoothing
@@ -155,11 +160,12 @@ AD3/RobotArm4-v0: &RobotArm4
   weight_learning_rate: 0.001  # Table 1: LR_lambda
   tau: 0.01                    # Table 1
   gamma: 0.9                   # Table 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   policy_delay: 1              # our choice: Algorithm 1 as written, actor/lambda/targets every update
   target_policy_noise: 0.0     # our choice: Algorithm 1 has no target-policy smoothing
@@ -181,11 +187,12 @@ AD3/RobotArm5-v0: &RobotArm5
   weight_learning_rate: 0.001  # Table 1: LR_lambda
   tau: 0.01                    # Table 1
   gamma: 0.9                   # Table 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   policy_delay: 1              # our choice: Algorithm 1 as written, actor/lambda/targets every update
   target_policy_noise: 0.0     # our choice: Algorithm 1 has no target-policy smoothing
@@ -207,11 +214,12 @@ AD3/RobotArm6-v0: &RobotArm6
   weight_learning_rate: 0.001  # Table 1: LR_lambda
   tau: 0.01                    # Table 1
   gamma: 0.9                   # Table 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   policy_delay: 1              # our choice: Algorithm 1 as written, actor/lambda/targets every update
   target_policy_noise: 0.0     # our choice: Algorithm 1 has no target-policy smoothing
@@ -233,11 +241,12 @@ AD3/RobotArm7-v0: &RobotArm7
   weight_learning_rate: 0.001  # Table 1: LR_lambda
   tau: 0.01                    # Table 1
   gamma: 0.9                   # Table 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   policy_delay: 1              # our choice: Algorithm 1 as written, actor/lambda/targets every update
   target_policy_noise: 0.0     # our choice: Algorithm 1 has no target-policy smoothing
@@ -259,11 +268,12 @@ AD3/CartPoleContinuous-v0:
   weight_learning_rate: 0.001  # Table 1: LR_lambda
   tau: 0.01                    # Table 1
   gamma: 0.9                   # Table 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-10, 10])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 1             # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-10, 10])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 1             # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   policy_delay: 1              # our choice: Algorithm 1 as written, actor/lambda/targets every update
   target_policy_noise: 0.0     # our choice: Algorithm 1 has no target-policy smoothing
@@ -285,11 +295,12 @@ AD3/AcrobotContinuous-v0:
   weight_learning_rate: 0.001  # Table 1: LR_lambda
   tau: 0.01                    # Table 1
   gamma: 0.9                   # Table 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   policy_delay: 1              # our choice: Algorithm 1 as written, actor/lambda/targets every update
@@ -312,11 +323,12 @@ MountainCarContinuous-v0:
   weight_learning_rate: 0.001  # Table 1: LR_lambda
   tau: 0.01                    # Table 1
   gamma: 0.9                   # Table 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   policy_delay: 1              # our choice: Algorithm 1 as written, actor/lambda/targets every update
@@ -339,11 +351,12 @@ Pendulum-v1:
   weight_learning_rate: 0.001  # Table 1: LR_lambda
   tau: 0.01                    # Table 1
   gamma: 0.9                   # Table 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-2, 2])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.2           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-2, 2])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.2           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std of 5x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~3218 updates.
   policy_delay: 1              # our choice: Algorithm 1 as written, actor/lambda/targets every update

@@ -42,6 +42,19 @@ PENDULUM_DEMO = dict(
 )
 
 
+def versions() -> str:
+    """This package's version and those of the libraries it runs on (what a bug report needs)."""
+    from importlib import metadata
+
+    found = []
+    for name in ("stable-baselines3", "torch", "rl_zoo3"):
+        try:
+            found.append(f"{name} {metadata.version(name)}")
+        except metadata.PackageNotFoundError:
+            found.append(f"{name} not installed")
+    return f"sb3-ad3 {__version__} ({', '.join(found)})"
+
+
 def default_save_path(env_id: str) -> str:
     """``ad3_<env id>``, a file name in the current folder (an id's ``/`` becomes ``-``, as RL-Zoo names runs)."""
     return "ad3_" + env_id.replace("/", "-")
@@ -56,7 +69,7 @@ def main(argv: list[str] | None = None) -> None:
         epilog=f"Documentation: {DOCS_URL}",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    parser.add_argument("--version", action="version", version=versions())
     parser.add_argument("--env", default="Pendulum-v1", help="gymnasium id (default: Pendulum-v1)")
     parser.add_argument("--timesteps", type=int, default=12_000, help="training steps (default: 12000)")
     parser.add_argument("--seed", type=int, default=0)

@@ -141,11 +141,52 @@ def record_noise_std(logger: Logger, action_noise: ActionNoise | None, action_sp
 
 
 class NoiseDecayCallback(BaseCallback):
-    """Decay a :class:`DecayingNormalActionNoise` with the number of updates of any SB3
-    off-policy algorithm (for example SB3's TD3 and DDPG as the paper's baselines)."""
+    """Decay a :class:`DecayingNormalActionNoise` with the number of updates of any SB3 off-policy algorithm
+    (for example SB3's TD3 and DDPG as the paper's baselines; AD3, UAD3, UDDPG and UTD3 decay it themselves).
+
+    Given ``std``, it is also the exploration noise of Table 1 in a form RL-Zoo passes through (a ``callback:``
+    entry of a hyperparameter file, with these keyword arguments): at the start of ``learn``, a model without
+    action noise gets ``DecayingNormalActionNoise(std, decay, min_std)``, in ``std_units`` (``action``: the
+    env's action units, Table 1's convention; ``scaled``: SB3's [-1, 1]). A model that has a noise keeps it
+    (an Optuna trial's, or a resumed model's, whose decay continues from its count of updates).
+
+    :param std: initial standard deviation (Table 1's "Initial variance"), None: make no noise
+    :param std_units: ``action`` or ``scaled``, the units of ``std`` and ``min_std``
+    :param decay: multiplicative decay per gradient update (Var_dr)
+    :param min_std: floor of the standard deviation
+    """
+
+    def __init__(
+        self,
+        std: float | list[float] | None = None,
+        std_units: str = "scaled",
+        decay: float = 0.9995,
+        min_std: float | list[float] = 0.0,
+        verbose: int = 0,
+    ) -> None:
+        super().__init__(verbose)
+        if std_units not in ("scaled", "action"):
+            raise ValueError(f"std_units must be 'scaled' or 'action', got {std_units!r}")
+        self.std, self.std_units, self.decay, self.min_std = std, std_units, decay, min_std
+
+    def make_noise(self, action_space: spaces.Space) -> DecayingNormalActionNoise:
+        """The noise of ``std`` for ``action_space``."""
+        if not isinstance(action_space, spaces.Box):
+            raise ValueError(f"exploration noise needs a Box action space, got {action_space}")
+        sigma, floor = (np.asarray(value, dtype=np.float64) for value in (self.std, self.min_std))
+        if self.std_units == "action":
+            return DecayingNormalActionNoise(sigma, self.decay, floor, action_space=action_space)
+        shape = action_space.shape
+        return DecayingNormalActionNoise(np.broadcast_to(sigma, shape), self.decay, np.broadcast_to(floor, shape))
 
     def _init_callback(self) -> None:
+        if self.std is not None and self.model.action_noise is None:
+            noise: ActionNoise = self.make_noise(self.model.action_space)
+            if self.model.n_envs > 1:
+                noise = VectorizedActionNoise(noise, self.model.n_envs)
+            self.model.action_noise = noise
         bind_noise(self.model.action_noise, self.model.action_space)
+        set_noise_num_updates(self.model.action_noise, self.model._n_updates)
 
     def _on_step(self) -> bool:
         set_noise_num_updates(self.model.action_noise, self.model._n_updates)

@@ -6,6 +6,9 @@ The same builder serves ``sb3-ad3-zoo`` (:mod:`sb3_ad3.zoo`), the benchmark runn
 - constructor keyword arguments (``learning_rate``, ``buffer_size``, ``policy``, ...), passed as they are;
 - ``policy_kwargs``: a mapping, or RL-Zoo's string form ``"dict(net_arch=[400, 300])"``, read without
   ``eval`` (:func:`parse_kwargs`);
+- the exploration noise of the shipped files: a ``callback:`` entry ``sb3_ad3.NoiseDecayCallback`` with the noise as
+  its keyword arguments (``std``, ``std_units``, ``decay``, ``min_std``), a form stock RL-Zoo passes through
+  (:func:`noise_keys` turns it into the noise keys below);
 - the noise keys (:data:`NOISE_KEYS`): ``noise_type`` (``decaying-normal``, ours, or RL-Zoo's ``normal`` and
   ``ornstein-uhlenbeck``), ``noise_std``, ``noise_std_units`` (``scaled``: a fraction of the half-range, as
   RL-Zoo; ``action``: the env's units, Table 1's), ``noise_decay`` and ``noise_min_std`` (decaying-normal
@@ -266,6 +269,56 @@ def build_callbacks(spec: Any) -> list[BaseCallback]:
     return callbacks
 
 
+#: the class paths of :class:`sb3_ad3.NoiseDecayCallback` an entry's ``callback`` may name
+NOISE_CALLBACKS = ("sb3_ad3.NoiseDecayCallback", "sb3_ad3.common.noise.NoiseDecayCallback")
+#: the callback's keyword arguments -> the noise keys
+_CALLBACK_NOISE_KEYS = {
+    "std": "noise_std",
+    "std_units": "noise_std_units",
+    "decay": "noise_decay",
+    "min_std": "noise_min_std",
+}
+
+
+def noise_keys(entry: Mapping[str, Any], self_decaying: bool = False) -> dict[str, Any]:
+    """``entry`` (a new dict) with the noise of its ``sb3_ad3.NoiseDecayCallback`` entry (keyword arguments with
+    ``std``) as the noise keys: ``noise_type: decaying-normal``, ``noise_std``, ``noise_std_units``,
+    ``noise_decay``, ``noise_min_std``, the values as written. The callback stays, as the plain class path
+    ``sb3_ad3.NoiseDecayCallback`` (it decays the noise), unless ``self_decaying`` (AD3, UAD3, UDDPG and UTD3
+    decay it themselves). An entry without such a callback is returned as it is (a copy)."""
+    result = copy.deepcopy(dict(entry))
+    spec = result.get("callback")
+    items = spec if isinstance(spec, list) else [] if spec is None else [spec]
+    kept, noise = [], None
+    for item in items:
+        if isinstance(item, Mapping) and len(item) == 1 and next(iter(item)) in NOISE_CALLBACKS:
+            kwargs = dict(next(iter(item.values())) or {})
+            if "std" in kwargs:
+                noise = kwargs
+                if not self_decaying:
+                    kept.append(NOISE_CALLBACKS[0])
+                continue
+        kept.append(item)
+    if noise is None:
+        return result
+    unknown = sorted(set(noise) - set(_CALLBACK_NOISE_KEYS))
+    if unknown:
+        raise ValueError(f"callback: NoiseDecayCallback takes {sorted(_CALLBACK_NOISE_KEYS)}, not {unknown}")
+    result.pop("callback")
+    result["noise_type"] = "decaying-normal"
+    result.update({_CALLBACK_NOISE_KEYS[key]: value for key, value in noise.items()})
+    if kept:
+        result["callback"] = kept[0] if len(kept) == 1 else kept
+    return result
+
+
+def decays_noise_itself(algorithm: type) -> bool:
+    """Does ``algorithm`` decay a :class:`DecayingNormalActionNoise` itself (AD3, UAD3, UDDPG, UTD3)?"""
+    from sb3_ad3.ad3 import AD3
+
+    return issubclass(algorithm, AD3) or is_unbiased(algorithm)
+
+
 # --- the builder --------------------------------------------------------------------------------------
 
 
@@ -273,6 +326,7 @@ def model_kwargs(entry: Mapping[str, Any], action_space: spaces.Space) -> tuple[
     """An entry as ``(constructor keyword arguments, callbacks for learn)``: the noise keys become
     ``action_noise`` (for ``action_space``), ``policy_kwargs`` a new dict, ``callback`` the callbacks; the
     run's keys (:data:`RUN_KEYS`) are left out. The entry is not changed."""
+    entry = noise_keys(entry)
     kwargs = {key: value for key, value in entry.items() if key not in RUN_KEYS and key not in NOISE_KEYS}
     callbacks = build_callbacks(kwargs.pop("callback", None))
     if "policy_kwargs" in kwargs:
@@ -286,7 +340,7 @@ def model_kwargs(entry: Mapping[str, Any], action_space: spaces.Space) -> tuple[
 def build_model(algorithm: type, entry: Mapping[str, Any], env: Any, **kwargs: Any) -> tuple[Any, list[BaseCallback]]:
     """``algorithm`` (a class) built from ``entry`` on ``env`` (``kwargs`` override the entry: seed, device,
     ...), and the callbacks the entry names, to pass to ``learn``."""
-    hyperparams, callbacks = model_kwargs(entry, env.action_space)
+    hyperparams, callbacks = model_kwargs(noise_keys(entry, decays_noise_itself(algorithm)), env.action_space)
     policy = hyperparams.pop("policy", "MlpPolicy")
     return algorithm(policy, env, **{**hyperparams, **kwargs}), callbacks
 

@@ -1,226 +1,252 @@
-"""The command line: ``sb3-ad3-zoo COMMAND [RL-Zoo options]``, our defaults put into RL-Zoo's arguments,
-then RL-Zoo's own command (``rl_zoo3.train``, ``rl_zoo3.enjoy``, ...)."""
+"""``sb3-ad3-zoo COMMAND [RL-Zoo options]``: RL-Zoo's own command line (``rl_zoo3.cli``) with our algorithms
+registered, after checks that turn RL-Zoo's tracebacks for a mistyped command line into one-line errors.
+
+The checks read the command line; they change nothing RL-Zoo sees. ``train`` also prints the run's size and an
+estimate of its duration (:mod:`sb3_ad3.zoo.sizing`), and afterwards removes the run folders it made that hold
+nothing (what ``-optimize`` leaves), so that ``enjoy`` finds the newest model.
+"""
 
 from __future__ import annotations
 
 import argparse
-import runpy
+import difflib
+import importlib
+import inspect
+import os
+import shutil
 import sys
-from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import torch as th
 
-from sb3_ad3.common.checkpoint import CheckpointError
-from sb3_ad3.envs import EVAL_MAX_EPISODE_STEPS
-from sb3_ad3.zoo.checkpointing import RunInterrupted
-from sb3_ad3.zoo.config import (
-    PAPER_EVAL_EPISODES,
-    PAPER_EVAL_FREQ,
-    ZooError,
-    docs_page,
-    plain_text,
-    train_command,
-    uses_paper_protocol,
-    warn,
-)
-from sb3_ad3.zoo.registry import inference_loading, register
+from sb3_ad3.__main__ import versions
+from sb3_ad3.common.yaml_entry import RUN_KEYS, hyperparams_path, is_unbiased
+from sb3_ad3.zoo import PAPER_ALGOS
 
-_COMMANDS = ("train", "enjoy", "record_video", "plot_train", "plot_from_file", "all_plots")
+PROG = "sb3-ad3-zoo"
+#: RL-Zoo's commands (``rl_zoo3.cli``)
+COMMANDS = ("train", "enjoy", "plot_train", "plot_from_file", "all_plots")
+#: keys of an entry that RL-Zoo reads itself, beside the algorithm's constructor arguments
+ENTRY_KEYS = frozenset((*RUN_KEYS, "callback", "noise_type", "noise_std", "policy"))
 
 
-def _peek(argv: Sequence[str]) -> argparse.Namespace:
-    """The few options our defaults depend on, spelled in full (RL-Zoo parses everything itself)."""
+class UsageError(ValueError):
+    """A mistake in the command line, reported in one line."""
+
+
+def peek(argv: list[str]) -> argparse.Namespace:
+    """The options the checks read (RL-Zoo parses the command line itself, with these defaults)."""
     parser = argparse.ArgumentParser(add_help=False, allow_abbrev=False)
     parser.add_argument("--algo", default="ppo")
     parser.add_argument("--env", default="CartPole-v1")
     parser.add_argument("-conf", "--conf-file", default=None)
+    parser.add_argument("-params", "--hyperparams", nargs="+", default=[])
+    parser.add_argument("--env-kwargs", nargs="+", default=[])
+    parser.add_argument("--eval-env-kwargs", nargs="+", default=None)
+    parser.add_argument("--gym-packages", nargs="+", default=[])
+    parser.add_argument("-n", "--n-timesteps", type=int, default=-1)
+    parser.add_argument("--num-threads", type=int, default=-1)
+    parser.add_argument("--eval-freq", type=int, default=25000)
+    parser.add_argument("--eval-episodes", type=int, default=5)
+    parser.add_argument("--n-evaluations", type=int, default=None)
     parser.add_argument("-optimize", "--optimize-hyperparameters", action="store_true")
-    parser.add_argument("-f", "--folder", "--log-folder", dest="folder", default=None)
-    parser.add_argument("--env-kwargs", nargs="+", default=None)
-    return parser.parse_known_args(list(argv))[0]
+    parser.add_argument("-i", "--trained-agent", default="")
+    parser.add_argument("-f", "--log-folder", "--folder", dest="folder", default=None)
+    parser.add_argument("--exp-id", type=int, default=0)
+    parser.add_argument("--load-best", action="store_true")
+    parser.add_argument("--load-checkpoint", type=int, default=None)
+    parser.add_argument("--load-last-checkpoint", action="store_true")
+    return parser.parse_known_args(argv)[0]
 
 
-#: the front end's own flag of ``train`` (not passed to RL-Zoo)
-ALLOW_NO_UPDATES = "--allow-no-updates"
-#: torch threads unless ``--num-threads`` says otherwise
-DEFAULT_NUM_THREADS = 1
+def nearest(word: str, choices: Any) -> str:
+    close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.5)
+    return f"; did you mean {close[0]}?" if close else ""
 
 
-def train_argv(argv: Sequence[str]) -> list[str]:
-    """``train``'s arguments with our defaults prepended, so that the user's own options (later on the
-    line) win: one torch thread, and the paper's evaluation protocol on its tasks."""
-    peek = _peek(argv)
-    defaults = ["--num-threads", str(DEFAULT_NUM_THREADS)]
-    if uses_paper_protocol(peek.algo, peek.env, peek.conf_file) and not peek.optimize_hyperparameters:
-        defaults += ["--eval-freq", str(PAPER_EVAL_FREQ), "--eval-episodes", str(PAPER_EVAL_EPISODES)]
-    return [*defaults, *argv]
+def check_env(options: argparse.Namespace) -> None:
+    import gymnasium as gym
+
+    for module in options.gym_packages:
+        importlib.import_module(module)
+    if options.env not in gym.registry:
+        raise UsageError(f"--env {options.env} is not a registered environment{nearest(options.env, gym.registry)}")
 
 
-def enjoy_argv(argv: Sequence[str], threads: bool = True) -> list[str]:
-    """``enjoy``/``record_video``: models from ``logs`` (where ``train`` writes; RL-Zoo's default,
-    ``rl-trained-agents``, is its Hugging Face download folder), one torch thread (``threads``: enjoy
-    has the option, record_video not), and on the paper's tasks episodes of at most Runout steps, the
-    paper's evaluation length, unless ``--env-kwargs max_episode_steps:N`` says otherwise."""
-    argv = list(argv)
-    peek = _peek(argv)
-    if peek.folder is None:
-        argv = ["--folder", "logs", *argv]
-    if threads:
-        argv = ["--num-threads", str(DEFAULT_NUM_THREADS), *argv]
-    user_sets_limit = any(item.startswith("max_episode_steps:") for item in peek.env_kwargs or [])
-    if peek.env in EVAL_MAX_EPISODE_STEPS and not user_sets_limit:
-        limit = f"max_episode_steps:{EVAL_MAX_EPISODE_STEPS[peek.env]}"
-        if peek.env_kwargs is None:
-            argv += ["--env-kwargs", limit]
-        else:  # into the user's own --env-kwargs (a second one would replace it)
-            position = len(argv) - 1 - argv[::-1].index("--env-kwargs")
-            argv.insert(position + 1, limit)
-    return argv
+def parse_value(option: str, item: str) -> tuple[str, Any]:
+    """``key:value`` of ``-params``/``--env-kwargs``, its value evaluated as RL-Zoo's ``StoreDict`` does."""
+    import rl_zoo3.utils
 
-
-def describe_episodes(argv: Sequence[str]) -> str:
-    """How long the episodes of ``enjoy``/``record_video`` with these (final) arguments are."""
-    peek = _peek(argv)
-    limits = [item.split(":", 1)[1] for item in peek.env_kwargs or [] if item.startswith("max_episode_steps:")]
-    if limits and peek.env in EVAL_MAX_EPISODE_STEPS and limits[-1] == str(EVAL_MAX_EPISODE_STEPS[peek.env]):
-        return (
-            f"Episodes of at most {limits[-1]} steps (Table 1's Runout, the paper's evaluation length; "
-            "--env-kwargs max_episode_steps:N to change)"
-        )
-    if limits:
-        return f"Episodes of at most {limits[-1]} steps (--env-kwargs)"
-    return "Episodes as long as the run's training env allows (its env_kwargs, else the env's own limit)"
-
-
-def _run(prog: str, argv: list[str], target: Any, help_epilog: str | None = None) -> None:
-    saved = sys.argv
-    sys.argv = [prog, *argv]
+    key, colon, text = item.partition(":")
+    if not colon:
+        guess = item.replace("=", ":", 1) if "=" in item else f"{item}:VALUE"
+        raise UsageError(f"{option} {item}: an entry is key:value; did you mean {guess}?")
     try:
-        target()
-    except SystemExit:
-        if help_epilog is not None and ("-h" in argv or "--help" in argv):
-            print(help_epilog)
-        raise
-    finally:
-        sys.argv = saved
-
-
-_TRAIN_HELP = f"""
-sb3-ad3-zoo train, on top of RL-Zoo's options above:
-  --num-threads N       torch threads; default here {DEFAULT_NUM_THREADS} (much faster on these small networks);
-                        -1 keeps torch's default
-  {ALLOW_NO_UPDATES}    run even if -n is at most learning_starts (the model would never be updated)
-  --checkpoint-every N  checkpoint the run every N updates into <run folder>/checkpoints/
-  --resume-checkpoint PATH  continue the run of a checkpoint (file or folder) exactly
-  Ctrl-C                stops at the end of the iteration with a checkpoint, saves the model, prints the
-                        command that resumes the run, and exits with status 130 (a second Ctrl-C: at once)
-  defaults on the paper's tasks: --eval-freq {PAPER_EVAL_FREQ} --eval-episodes {PAPER_EVAL_EPISODES}, eval episodes
-  of at most Runout steps; before training it prints the run's size and an estimated duration
-  guides: {docs_page("zoo")}, {docs_page("checkpoints")}"""
-_ENJOY_HELP = f"""
-sb3-ad3-zoo enjoy / record_video, on top of RL-Zoo's options above: --folder logs, {DEFAULT_NUM_THREADS} torch thread
-  (enjoy: --num-threads N), episodes of at most Runout steps on the paper's tasks (--env-kwargs max_episode_steps:N)"""
-
-
-def main(argv: Sequence[str] | None = None) -> None:
-    """``sb3-ad3-zoo COMMAND [RL-Zoo options]`` (``python -m sb3_ad3.zoo`` is the same)."""
-    argv = list(sys.argv[1:] if argv is None else argv)
-    if not argv or argv[0] in ("-h", "--help"):
-        print(plain_text(sys.modules[__package__].__doc__ or ""))  # the package's docstring: its manual
-        print(f"Commands: {', '.join(_COMMANDS)}; each takes RL-Zoo's options (COMMAND --help).")
-        print("sb3-ad3-zoo --version: the version of sb3-ad3.")
-        return
-    if argv[0] in ("-V", "--version"):
-        from sb3_ad3 import __version__
-
-        print(f"sb3-ad3-zoo {__version__}")
-        return
-    command, rest = argv[0], argv[1:]
-    if command not in _COMMANDS:
-        raise SystemExit(f"unknown command {command!r}; use one of {', '.join(_COMMANDS)}")
-    register()
-    prog = f"sb3-ad3-zoo {command}"
-    if command == "train":
-        _train(prog, rest)
-    elif command == "enjoy":
-        from rl_zoo3.enjoy import enjoy
-
-        args = enjoy_argv(rest)
-        print(describe_episodes(args))
-        with inference_loading():
-            _run(prog, args, enjoy, _ENJOY_HELP)
-    elif command == "record_video":
-        args = enjoy_argv(rest, threads=False)
-        print(describe_episodes(args))
-        threads = th.get_num_threads()
-        th.set_num_threads(DEFAULT_NUM_THREADS)
+        return key, eval(text, vars(rl_zoo3.utils))
+    except Exception as error:
+        fixed = text.translate(str.maketrans("oOlI", "0011"))
         try:
-            with inference_loading():
-                _run(prog, args, lambda: runpy.run_module("rl_zoo3.record_video", run_name="__main__"), _ENJOY_HELP)
-        finally:
-            th.set_num_threads(threads)
-    else:
-        _disable_broken_rliable()
-        from rl_zoo3 import plots
-
-        _run(prog, rest, getattr(plots, command))
+            eval(fixed, {})
+            guess = f"{key}:{fixed}"
+        except Exception:
+            guess = f'{key}:"{text}" (a string)'
+        raise UsageError(
+            f"{option} {item}: {text!r} is not a Python value ({type(error).__name__}); did you mean {guess}?"
+        ) from None
 
 
-def _train(prog: str, argv: list[str]) -> None:
-    from rl_zoo3.train import train
-
-    from sb3_ad3.zoo.manager import ZooExperimentManager  # imports RL-Zoo: only when a run starts
-
-    rest, (every, resume) = checkpoint_options(argv)
-    command = [*rest, *([CHECKPOINT_EVERY, str(every)] if every else [])]  # as typed, for the hints
-    options = ZooExperimentManager.front_end_options(ALLOW_NO_UPDATES in rest, every, resume, command)
-    try:
-        with options:
-            _run(prog, train_argv([arg for arg in rest if arg != ALLOW_NO_UPDATES]), train, _TRAIN_HELP)
-    except (ZooError, CheckpointError) as error:
-        raise SystemExit(f"{prog}: error: {error}") from None
-    except RunInterrupted as stop:
-        print(resume_hint(rest, every, stop.checkpoint), flush=True)
-        raise SystemExit(130) from None  # the status of a command stopped by Ctrl-C
+def check_params(options: argparse.Namespace, algorithm: type) -> dict[str, Any]:
+    """The ``-params`` entries as a dict; a key that neither the algorithm nor RL-Zoo takes is refused."""
+    params = dict(parse_value("-params", item) for item in options.hyperparams)
+    for item in options.env_kwargs + (options.eval_env_kwargs or []):
+        parse_value("--env-kwargs", item)
+    parameters = inspect.signature(algorithm).parameters
+    if any(parameter.kind is inspect.Parameter.VAR_KEYWORD for parameter in parameters.values()):
+        return params
+    known = (set(parameters) | ENTRY_KEYS) - {"self", "env"}
+    for key in params:
+        if key not in known:
+            raise UsageError(f"-params {key}: {algorithm.__name__} has no hyperparameter {key!r}{nearest(key, known)}")
+    return params
 
 
-def resume_hint(argv: Sequence[str], every: int, checkpoint: Path | None) -> str:
-    """What to say after Ctrl-C: the command that resumes the run from ``checkpoint``."""
-    if checkpoint is None:
-        return (
-            "Interrupted. The run has no checkpoint to resume from (only off-policy algorithms write them): "
-            "start it again to train it"
-        )
-    args = [*argv, *([CHECKPOINT_EVERY, str(every)] if every else []), RESUME_CHECKPOINT, str(checkpoint)]
-    return f"Interrupted. Resume the run from its checkpoint {checkpoint} with:\n  {train_command(args)}"
+def read_entry(options: argparse.Namespace, params: dict[str, Any]) -> dict[str, Any] | None:
+    """The run's entry (of ``--conf-file``, with ``-params``), or None when RL-Zoo is to say what is wrong."""
+    import yaml
+
+    conf = options.conf_file
+    if conf is None:
+        import rl_zoo3
+
+        conf = str(Path(rl_zoo3.__file__).parent / "hyperparams" / f"{options.algo}.yml")
+        ours = Path(hyperparams_path(options.algo)) if options.algo in (*PAPER_ALGOS, "td3", "ddpg") else None
+        shipped = yaml.safe_load(Path(conf).read_text()) if Path(conf).is_file() else {}
+        if ours is not None and options.env not in shipped and "default" not in shipped:
+            where = "no entry for it" if Path(conf).is_file() else f"no {options.algo}.yml"
+            raise UsageError(f"--algo {options.algo} needs --conf-file: RL-Zoo has {where}; Table 1's is -conf {ours}")
+    if not conf.endswith((".yml", ".yaml")) or not Path(conf).is_file():
+        return None
+    entries = yaml.safe_load(Path(conf).read_text())
+    entry = entries.get(options.env, entries.get("default"))
+    return None if entry is None else {**entry, **params}
 
 
-CHECKPOINT_EVERY = "--checkpoint-every"
-RESUME_CHECKPOINT = "--resume-checkpoint"
-
-
-def checkpoint_options(argv: Sequence[str]) -> tuple[list[str], tuple[int, str | None]]:
-    """Take ``--checkpoint-every N`` (updates) and ``--resume-checkpoint PATH`` out of ``train``'s arguments."""
-    parser = argparse.ArgumentParser(add_help=False)
-    parser.add_argument(CHECKPOINT_EVERY, type=int, default=0, dest="every")
-    parser.add_argument(RESUME_CHECKPOINT, default=None, dest="resume")
-    options, rest = parser.parse_known_args(list(argv))
-    if options.every < 0:
-        raise SystemExit(f"sb3-ad3-zoo train: error: {CHECKPOINT_EVERY} must be >= 0, got {options.every}")
-    return rest, (options.every, options.resume)
-
-
-def _disable_broken_rliable() -> None:
-    """RL-Zoo's plots use rliable when it imports; an installed but broken rliable (e.g. its ``arch``
-    dependency against a newer pandas raises TypeError on import) would stop every plotting command."""
-    try:
-        import rliable.library  # noqa: F401
-    except ImportError:
+def check_optimize(options: argparse.Namespace, algorithm: type, entry: dict[str, Any] | None) -> None:
+    """RL-Zoo counts ``--n-evaluations`` in callback calls: once per iteration for UAD3, UDDPG and UTD3."""
+    if not (options.optimize_hyperparameters and is_unbiased(algorithm)):
         return
-    except Exception as error:  # a broken install, not a missing one
-        warn(f"rliable fails to import ({type(error).__name__}: {error}); plotting without rliable's plots")
-        for name in ("rliable", "rliable.library", "rliable.metrics", "rliable.plot_utils"):
-            # None in sys.modules: an import of it raises ImportError (typeshed types the values as modules)
-            sys.modules[name] = None  # type: ignore[assignment]
+    n_samples = int((entry or {}).get("n_samples", inspect.signature(algorithm).parameters["n_samples"].default))
+    if options.n_evaluations is None or options.n_evaluations % n_samples:
+        raise UsageError(
+            f"-optimize with {options.algo}: RL-Zoo counts --n-evaluations in callback calls, one per iteration of "
+            f"n_samples={n_samples} timesteps here; pass --n-evaluations {n_samples} (one evaluation a trial) or "
+            f"k x {n_samples}"
+        )
+
+
+def run_folders(options: argparse.Namespace) -> tuple[Path, str]:
+    """The folder of the algorithm's runs and the runs' name prefix (RL-Zoo's ``<env>_<id>``)."""
+    from huggingface_sb3 import EnvironmentName
+
+    folder = options.folder or "logs"
+    return Path(folder) / options.algo, str(EnvironmentName(options.env))
+
+
+def remove_empty_runs(options: argparse.Namespace, before: set[Path]) -> None:
+    """After ``-optimize``: remove the run folders made since ``before`` that hold nothing but a monitor file
+    without an episode (RL-Zoo makes one for the study, which never uses it), so that ``enjoy`` finds the newest
+    run with a model."""
+    root, name = run_folders(options)
+    for folder in sorted(set(root.glob(f"{name}_*")) - before):
+        files = [path for path in folder.rglob("*") if not path.is_dir()]
+        if all(path.name.endswith("monitor.csv") and len(path.read_text().splitlines()) <= 2 for path in files):
+            shutil.rmtree(folder, ignore_errors=True)
+            print(f"Removed {folder}: the study's run folder, which holds no model")
+
+
+def check_enjoy(options: argparse.Namespace) -> None:
+    """A model to load where RL-Zoo's ``enjoy`` will look, else one line naming a run that has one."""
+    from huggingface_sb3 import EnvironmentName
+    from rl_zoo3.utils import get_latest_run_id, get_model_path
+
+    name, algo = EnvironmentName(options.env), options.algo
+    picks = (options.load_best, options.load_checkpoint, options.load_last_checkpoint)
+
+    def runs_with_a_model(folder: str) -> tuple[int, list[int]]:
+        latest = options.exp_id or get_latest_run_id(os.path.join(folder, algo), name)
+        found = []
+        for exp_id in range(latest, 0, -1):
+            try:
+                get_model_path(exp_id, folder, algo, name, *picks)
+                found.append(exp_id)
+            except (AssertionError, ValueError):
+                pass
+        return latest, found
+
+    if options.exp_id < 0:  # RL-Zoo's "no run folder"
+        return
+    folder = options.folder or "rl-trained-agents"
+    latest, found = runs_with_a_model(folder)
+    if found[:1] == [latest]:
+        return
+    if found:
+        raise UsageError(
+            f"{folder}/{algo}/{name}_{latest} holds no model to load; the newest run with one is {name}_{found[0]}: "
+            f"pass --exp-id {found[0]}"
+        )
+    if options.folder is None and runs_with_a_model("logs")[1]:
+        raise UsageError(
+            f"no {algo} model for {options.env} in rl-trained-agents/ (RL-Zoo's default); train wrote "
+            "to logs/: pass -f logs"
+        )
+    hub = (
+        ""
+        if algo in PAPER_ALGOS
+        else f" (RL-Zoo's own: python -m rl_zoo3.load_from_hub --algo {algo} --env {options.env} -orga sb3 -f "
+        "rl-trained-agents/)"
+    )
+    raise UsageError(f"no run of {algo} on {options.env} with a model in {folder}/{algo}/{hub}")
+
+
+def main() -> None:
+    """``sb3-ad3-zoo COMMAND [RL-Zoo options]`` (``python -m sb3_ad3.zoo`` is the same), from ``sys.argv``."""
+    argv = sys.argv[1:]
+    if not argv or argv[0] in ("-h", "--help"):
+        print(sys.modules["sb3_ad3.zoo"].__doc__)
+        print(f"Commands: {', '.join(COMMANDS)}; each takes RL-Zoo's options (COMMAND --help).")
+        return
+    if "--version" in argv or argv[0] == "-V":
+        print(versions())
+        return
+    command, options = argv[0], peek(argv[1:])
+    if command not in COMMANDS:
+        raise SystemExit(f"{PROG}: error: unknown command {command!r}{nearest(command, COMMANDS)} (one of {COMMANDS})")
+    import rl_zoo3.cli
+    from rl_zoo3.utils import ALGOS
+
+    # small networks on a CPU: one torch thread is several times faster than torch's default
+    th.set_num_threads(options.num_threads if options.num_threads > 0 else 1)
+    help_asked = "-h" in argv or "--help" in argv
+    before: set[Path] = set()
+    try:
+        if command in ("train", "enjoy") and not help_asked:
+            check_env(options)
+            if options.algo in ALGOS and command == "train":
+                entry = read_entry(options, check_params(options, ALGOS[options.algo]))
+                check_optimize(options, ALGOS[options.algo], entry)
+                root, name = run_folders(options)
+                before = set(root.glob(f"{name}_*"))
+                if entry is not None and not options.optimize_hyperparameters and not options.trained_agent:
+                    from sb3_ad3.zoo.sizing import announce
+
+                    announce(options, ALGOS[options.algo], entry)
+            elif options.algo in ALGOS:
+                check_enjoy(options)
+    except UsageError as error:
+        raise SystemExit(f"{PROG} {command}: error: {error}") from None
+    try:
+        rl_zoo3.cli.main()  # RL-Zoo takes the command out of sys.argv and runs it
+    finally:
+        if command == "train" and options.optimize_hyperparameters and not help_asked:
+            remove_empty_runs(options, before)

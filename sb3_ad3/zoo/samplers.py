@@ -1,16 +1,18 @@
 """Optuna search spaces of AD3, UAD3, UDDPG and UTD3 for RL-Zoo's ``-optimize``.
 
-Each algorithm has a sampler, ``sample_<algo>_params(trial, n_actions, n_envs, additional_args)``
-(RL-Zoo's ``HYPERPARAMS_SAMPLER`` signature), and a converter, ``convert_<algo>_params(params)``
-(RL-Zoo's ``HYPERPARAMS_CONVERTER``), which turns a trial's raw parameters into constructor
-hyperparameters. The sampler is the converter plus the noise object, so a trial reloaded with
-``--trial-id`` builds exactly the model that was tuned.
+Each algorithm has a sampler, ``sample_<algo>_params(trial, n_actions, n_envs, additional_args)`` (RL-Zoo's
+``HYPERPARAMS_SAMPLER``), and a converter, ``convert_<algo>_params(params)`` (``HYPERPARAMS_CONVERTER``),
+which turns a trial's raw parameters into the hyperparameters of a file entry, so that ``--trial-id`` rebuilds
+the model that was tuned: the trial's noise as the entry's ``callback:`` ``sb3_ad3.NoiseDecayCallback``
+(the sampler hands the constructor the noise itself).
 
-The spaces are centred on Table 1 (learning rates 1e-3, tau 0.01, gamma 0.9, batch 200,
-Sample 200, Var_dr 0.9995). ``noise_std`` is tuned in SB3's scaled action space ([-1, 1]: a
-fraction of the half-range of each action), so one space fits every task; Table 1's "Initial
-variance" of 10.0 on an action range of +-1 is ``noise_std`` 10 there, on Pendulum (+-2) it is 5.
-Each sampled trial prints its own noise (``Trial N: exploration noise ...``).
+The spaces are centred on Table 1 (learning rates 1e-3, tau 0.01, gamma 0.9, batch 200, Var_dr 0.9995).
+``noise_std`` is tuned in SB3's scaled action space ([-1, 1]: a fraction of the half-range of each action), so
+one space fits every task; Table 1's "Initial variance" of 10.0 on an action range of +-1 is ``noise_std`` 10
+there, on Pendulum (+-2) it is 5. Each trial prints its noise (``Trial N: exploration noise ...``). UAD3, UDDPG
+and UTD3 keep the file's ``n_samples``: RL-Zoo counts ``--n-evaluations`` in callback calls, one per
+iteration of ``n_samples`` timesteps for them, so a fixed ``n_samples`` makes the evaluations of every trial
+the same (``sb3-ad3-zoo`` asks for ``--n-evaluations`` as a multiple of it).
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from sb3_ad3.common.noise import DecayingNormalActionNoise
+from sb3_ad3.common.yaml_entry import NOISE_CALLBACKS
 
 if TYPE_CHECKING:  # for the annotations only: this module does not import optuna
     import optuna
@@ -31,32 +34,26 @@ NET_ARCH: dict[str, list[int]] = {"small": [64, 64], "medium": [256, 256], "big"
 WEIGHT_NET_ARCH: dict[str, list[int]] = {"tiny": [32], "small": [64, 64], "medium": [256, 256]}
 
 
-def _sample_common(trial: optuna.Trial) -> dict[str, Any]:
-    """The search space shared by the three algorithms."""
-    one_minus_gamma = trial.suggest_float("one_minus_gamma", 0.005, 0.2, log=True)  # gamma in [0.8, 0.995]
-    trial.set_user_attr("gamma", 1.0 - one_minus_gamma)
-    return {
+def _sample(trial: optuna.Trial, weight_head: bool) -> dict[str, Any]:
+    """The space shared by the four algorithms, and the weight head's (AD3 and UAD3)."""
+    params = {
         "learning_rate": trial.suggest_float("learning_rate", 1e-4, 3e-3, log=True),
         "tau": trial.suggest_float("tau", 1e-3, 0.05, log=True),
-        "one_minus_gamma": one_minus_gamma,
+        "one_minus_gamma": trial.suggest_float("one_minus_gamma", 0.005, 0.2, log=True),  # gamma in [0.8, 0.995]
         "net_arch": trial.suggest_categorical("net_arch", list(NET_ARCH)),
         "noise_std": trial.suggest_float("noise_std", 0.05, 10.0, log=True),
         "noise_decay": trial.suggest_categorical("noise_decay", [0.999, 0.9995, 0.9999, 1.0]),
     }
+    if weight_head:
+        params["weight_learning_rate"] = trial.suggest_float("weight_learning_rate", 1e-4, 3e-3, log=True)
+        params["weight_net_arch"] = trial.suggest_categorical("weight_net_arch", list(WEIGHT_NET_ARCH))
+        params["weight_type"] = trial.suggest_categorical("weight_type", ["state", "scalar"])
+        params["weight_squash"] = trial.suggest_categorical("weight_squash", ["clip", "sigmoid"])
+    return params
 
 
-def _sample_weight_head(trial: optuna.Trial) -> dict[str, Any]:
-    """LR_lambda and the options of the weight head (AD3 and UAD3)."""
-    return {
-        "weight_learning_rate": trial.suggest_float("weight_learning_rate", 1e-4, 3e-3, log=True),
-        "weight_net_arch": trial.suggest_categorical("weight_net_arch", list(WEIGHT_NET_ARCH)),
-        "weight_type": trial.suggest_categorical("weight_type", ["state", "scalar"]),
-        "weight_squash": trial.suggest_categorical("weight_squash", ["clip", "sigmoid"]),
-    }
-
-
-def _convert_common(params: dict[str, Any]) -> dict[str, Any]:
-    """Raw trial parameters -> hyperparameters, with the noise as YAML-style keys for the zoo's preprocessing."""
+def _convert(params: dict[str, Any]) -> dict[str, Any]:
+    """Raw trial parameters -> hyperparameters of an entry, the noise as its ``callback:``."""
     hyperparams = dict(params)
     hyperparams["gamma"] = 1.0 - hyperparams.pop("one_minus_gamma")
     policy_kwargs: dict[str, Any] = {"net_arch": list(NET_ARCH[hyperparams.pop("net_arch")])}
@@ -66,14 +63,9 @@ def _convert_common(params: dict[str, Any]) -> dict[str, Any]:
         if key in hyperparams:
             policy_kwargs[key] = hyperparams.pop(key)
     hyperparams["policy_kwargs"] = policy_kwargs
-    hyperparams["noise_type"] = "decaying-normal"
-    hyperparams["noise_std_units"] = "scaled"  # overrides the "action" units of our YAML files
-    hyperparams["noise_min_std"] = None  # and a floor the YAML entry might set
+    noise = {"std": hyperparams.pop("noise_std"), "decay": hyperparams.pop("noise_decay")}  # scaled, no floor
+    hyperparams["callback"] = [{NOISE_CALLBACKS[0]: noise}]
     return hyperparams
-
-
-def trial_noise_line(trial: optuna.Trial, description: str) -> str:
-    return f"Trial {trial.number}: exploration noise {description}"
 
 
 def print_line(line: str) -> None:
@@ -82,67 +74,45 @@ def print_line(line: str) -> None:
     sys.stdout.flush()
 
 
-def _with_noise_object(hyperparams: dict[str, Any], n_actions: int, trial: optuna.Trial) -> dict[str, Any]:
-    """What the sampler hands to the constructor: the noise keys replaced by the noise itself."""
+def _for_the_constructor(hyperparams: dict[str, Any], n_actions: int, trial: optuna.Trial) -> dict[str, Any]:
+    """What the sampler hands to the constructor: the noise itself in place of the callback."""
     hyperparams = dict(hyperparams)
-    std = hyperparams.pop("noise_std")
-    decay = hyperparams.pop("noise_decay")
-    noise = f"decaying-normal, std {std:.3g} in scaled units (a fraction of the half-range); std x {decay:g} per update"
-    print_line(trial_noise_line(trial, noise))
-    del hyperparams["noise_type"], hyperparams["noise_std_units"], hyperparams["noise_min_std"]
+    ((_, noise),) = hyperparams.pop("callback")[0].items()
+    std, decay = noise["std"], noise["decay"]
+    print_line(
+        f"Trial {trial.number}: exploration noise decaying-normal, std {std:.3g} in scaled units "
+        f"(a fraction of the half-range); std x {decay:g} per update"
+    )
     hyperparams["action_noise"] = DecayingNormalActionNoise(sigma=np.full(n_actions, std), decay=decay)
     return hyperparams
 
 
 def convert_ad3_params(params: dict[str, Any]) -> dict[str, Any]:
-    return _convert_common(params)
+    return _convert(params)
 
 
-def convert_uad3_params(params: dict[str, Any]) -> dict[str, Any]:
-    return _convert_common(params)
-
-
-def convert_uddpg_params(params: dict[str, Any]) -> dict[str, Any]:
-    return _convert_common(params)
-
-
-def convert_utd3_params(params: dict[str, Any]) -> dict[str, Any]:
-    return _convert_common(params)
+convert_uad3_params = convert_uddpg_params = convert_utd3_params = convert_ad3_params
 
 
 def sample_ad3_params(trial: optuna.Trial, n_actions: int, n_envs: int, additional_args: dict) -> dict[str, Any]:
     """AD3: the shared space, the weight head, and the minibatch size (Table 1 "Batch" = 200).
-    The replay memory and learning_starts stay those of the YAML entry (or ``-params``)."""
-    params = {
-        **_sample_common(trial),
-        **_sample_weight_head(trial),
-        "batch_size": trial.suggest_categorical("batch_size", [64, 128, 200, 256, 512]),
-    }
-    return _with_noise_object(convert_ad3_params(params), n_actions, trial)
+    The replay memory and learning_starts stay those of the entry (or ``-params``)."""
+    params = {**_sample(trial, True), "batch_size": trial.suggest_categorical("batch_size", [64, 128, 200, 256, 512])}
+    return _for_the_constructor(convert_ad3_params(params), n_actions, trial)
 
 
 def sample_uad3_params(trial: optuna.Trial, n_actions: int, n_envs: int, additional_args: dict) -> dict[str, Any]:
-    """UAD3: the shared space, the weight head, and the number of virtual agents (Table 1 "Sample" = 200).
-    ``n_timesteps`` counts transitions, so a trial with fewer agents gets more updates."""
-    params = {
-        **_sample_common(trial),
-        **_sample_weight_head(trial),
-        "n_samples": trial.suggest_categorical("n_samples", [50, 100, 200, 400]),
-    }
-    return _with_noise_object(convert_uad3_params(params), n_actions, trial)
+    """UAD3: the shared space and the weight head (``n_samples``, Table 1's Sample, stays the entry's)."""
+    return _for_the_constructor(convert_uad3_params(_sample(trial, True)), n_actions, trial)
 
 
 def sample_uddpg_params(trial: optuna.Trial, n_actions: int, n_envs: int, additional_args: dict) -> dict[str, Any]:
-    """UDDPG: the shared space and the number of virtual agents (no weight head)."""
-    params = {**_sample_common(trial), "n_samples": trial.suggest_categorical("n_samples", [50, 100, 200, 400])}
-    return _with_noise_object(convert_uddpg_params(params), n_actions, trial)
+    """UDDPG and UTD3: the shared space (no weight head; UTD3's policy_delay and target smoothing stay the
+    entry's)."""
+    return _for_the_constructor(convert_uddpg_params(_sample(trial, False)), n_actions, trial)
 
 
-def sample_utd3_params(trial: optuna.Trial, n_actions: int, n_envs: int, additional_args: dict) -> dict[str, Any]:
-    """UTD3: as UDDPG (TD3's policy_delay and target smoothing stay those of the YAML entry)."""
-    params = {**_sample_common(trial), "n_samples": trial.suggest_categorical("n_samples", [50, 100, 200, 400])}
-    return _with_noise_object(convert_utd3_params(params), n_actions, trial)
-
+sample_utd3_params = sample_uddpg_params
 
 SAMPLERS = {
     "ad3": sample_ad3_params,
