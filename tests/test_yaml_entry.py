@@ -12,7 +12,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch as th
-import yaml
 from gymnasium import spaces
 from stable_baselines3 import TD3
 from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
@@ -22,9 +21,11 @@ from sb3_ad3.common.yaml_entry import (
     build_action_noise,
     build_callbacks,
     build_model,
+    hyperparams_path,
     is_unbiased,
     load_entry,
     model_kwargs,
+    noise_keys,
     parse_kwargs,
 )
 from sb3_ad3.envs import make_train_env
@@ -127,6 +128,38 @@ def test_entry_to_kwargs_and_callbacks():
         build_callbacks("NoiseDecayCallback")
 
 
+def test_the_noise_callback_entry():
+    """Table 1's noise as the shipped files write it: a NoiseDecayCallback entry, read as the noise keys."""
+    noise = {"std": 10.0, "std_units": "action", "decay": 0.9995, "min_std": 0.2}
+    entry = {"gamma": 0.9, "callback": [{"sb3_ad3.NoiseDecayCallback": noise}]}
+    assert noise_keys(entry) == {
+        "gamma": 0.9,
+        "noise_type": "decaying-normal",
+        "noise_std": 10.0,
+        "noise_std_units": "action",
+        "noise_decay": 0.9995,
+        "noise_min_std": 0.2,
+        "callback": "sb3_ad3.NoiseDecayCallback",
+    }
+    assert (
+        "callback" not in noise_keys(entry, self_decaying=True) and entry["callback"][0]["sb3_ad3.NoiseDecayCallback"]
+    )
+    kwargs, callbacks = model_kwargs(entry, PENDULUM)
+    made = NoiseDecayCallback(**noise).make_noise(PENDULUM)
+    for built in (kwargs["action_noise"], made):
+        assert np.allclose(built._initial_sigma, 5.0) and np.allclose(built._min_sigma, 0.1) and built._decay == 0.9995
+    assert [type(callback) for callback in callbacks] == [NoiseDecayCallback]
+    # in learn(): a model without noise gets the callback's, a model with one keeps it (a trial's, a resumed one)
+    model = TD3("MlpPolicy", "Pendulum-v1", learning_starts=10, buffer_size=100, policy_kwargs={"net_arch": [8]})
+    model.learn(20, callback=NoiseDecayCallback(**noise))
+    assert isinstance(model.action_noise, DecayingNormalActionNoise) and model.action_noise.num_updates == 9
+    own = model.action_noise
+    model.learn(5, callback=NoiseDecayCallback(std=0.1), reset_num_timesteps=False)
+    assert model.action_noise is own and np.allclose(own.sigma, 5.0 * 0.9995**14)
+    with pytest.raises(ValueError, match="NoiseDecayCallback takes"):
+        noise_keys({"callback": [{"sb3_ad3.NoiseDecayCallback": {"std": 1.0, "sigma": 2.0}}]})
+
+
 def test_unbiased_algorithms():
     assert [is_unbiased(cls) for cls in (AD3, UAD3, UDDPG, UTD3, TD3)] == [False, True, True, True, False]
     assert is_unbiased(UDDPG("MlpPolicy", "Pendulum-v1", n_samples=4)) and not is_unbiased(object())
@@ -177,40 +210,42 @@ def _hyperparameters(model):
 
 @pytest.mark.parametrize("algorithm", ["ad3", "td3", "uad3"])
 def test_zoo_and_benchmarks_build_the_same_model(tmp_path, algorithm):
+    """RL-Zoo's own manager on the shipped file (the preset's changes as -params) and the benchmark runner on the
+    preset's settings: the same model once learn() has started its callbacks (the entry's callback makes the
+    noise in RL-Zoo; the runner builds it with the model)."""
     pytest.importorskip("rl_zoo3")
+    import argparse
+
+    from rl_zoo3.exp_manager import ExperimentManager
+
+    import sb3_ad3.zoo  # noqa: F401  (registers the algorithms)
     from benchmarks.presets import PRESETS, run_settings
     from benchmarks.run import build_model as runner_model
-    from sb3_ad3 import zoo
 
     task = "Pendulum-v1"
     settings = run_settings(PRESETS["quick"], algorithm, task)
-    entry = {key: value for key, value in settings.items() if key != "updates"}
-    entry["policy_kwargs"] = "dict(" + ", ".join(f"{k}={v!r}" for k, v in entry["policy_kwargs"].items()) + ")"
-    config = tmp_path / f"{algorithm}.yml"
-    config.write_text(yaml.safe_dump({task: entry}))
-    zoo.register()
-    import argparse
-
-    exp = zoo.ZooExperimentManager(
+    overrides = {key: settings[key] for key in ("learning_starts",) if key in settings}
+    overrides["policy_kwargs"] = settings["policy_kwargs"]
+    exp = ExperimentManager(
         argparse.Namespace(),
         algorithm,
         task,
         str(tmp_path / "logs"),
-        config=str(config),
         eval_freq=-1,
         seed=0,
+        config=hyperparams_path(algorithm),
+        hyperparams=overrides,
         verbose=0,
     )
     zoo_model, _ = exp.setup_experiment()
-    runner, callbacks = runner_model(algorithm, task, {**entry, "updates": settings["updates"]}, 0)
+    for callback in exp.callbacks:
+        callback.init_callback(zoo_model)  # what learn() does first
+    runner, callbacks = runner_model(algorithm, task, settings, 0)
     assert _hyperparameters(zoo_model) == _hyperparameters(runner)
     assert _hyperparameters(runner)["net_arch"] == [64, 64]  # the preset's
     assert runner.learning_starts == (0 if algorithm == "uad3" else 1000) and runner.gamma == 0.9  # Table 1's
-    assert (
-        [type(c) for c in exp.callbacks]
-        == [type(c) for c in callbacks]
-        == ([NoiseDecayCallback] if algorithm == "td3" else [])
-    )
+    assert [type(c) for c in exp.callbacks] == [NoiseDecayCallback]
+    assert [type(c) for c in callbacks] == ([NoiseDecayCallback] if algorithm == "td3" else [])
     assert zoo_model.env.envs[0].spec.max_episode_steps == runner.env.envs[0].spec.max_episode_steps == 200
 
 

@@ -1,16 +1,16 @@
-"""The RL-Zoo layer: registration, the Table 1 files, the commands, Optuna, the rough edges fixed on our side."""
+"""The RL-Zoo layer: registration (not replacement), the Table 1 files in stock keys, RL-Zoo's own train and
+enjoy, Optuna, and the launcher's one-line errors."""
 
 from __future__ import annotations
 
 import argparse
-import contextlib
-import importlib.util
-import io
+import ast
+import inspect
 import math
 import re
-import shlex
+import subprocess
+import sys
 from pathlib import Path
-from types import ModuleType
 from typing import Any
 
 import numpy as np
@@ -21,25 +21,23 @@ import yaml
 
 pytest.importorskip("rl_zoo3")
 
-from gymnasium import spaces
+import rl_zoo3.callbacks
+import rl_zoo3.exp_manager
+import rl_zoo3.hyperparams_opt
+import rl_zoo3.train
+from rl_zoo3.exp_manager import ExperimentManager
 from rl_zoo3.hyperparams_opt import HYPERPARAMS_CONVERTER, HYPERPARAMS_SAMPLER
 from rl_zoo3.utils import ALGOS
-from stable_baselines3.common.noise import NormalActionNoise
 
-from sb3_ad3 import (
-    AD3,
-    UAD3,
-    UDDPG,
-    UTD3,
-    DecayingNormalActionNoise,
-    zoo,
-)
-from sb3_ad3.common.virtual_agents import VirtualAgentsMixin
+import sb3_ad3.zoo as zoo
+from sb3_ad3 import AD3, UAD3, DecayingNormalActionNoise, NoiseDecayCallback
+from sb3_ad3.common.utils import load_class
 from sb3_ad3.envs import EVAL_MAX_EPISODE_STEPS, TRAIN_MAX_EPISODE_STEPS
+from sb3_ad3.zoo import sizing
 from sb3_ad3.zoo.samplers import CONVERTERS, SAMPLERS
 
 th.set_num_threads(1)
-zoo.register()
+ROOT = Path(__file__).resolve().parents[1]
 
 # Table 1, written out again here (not read from the package): (initial variance, memory, Train_num)
 TABLE_1 = {
@@ -50,18 +48,8 @@ TABLE_1 = {
     "MountainCarContinuous-v0": (10.0, 10_000, 800_000),
     "Pendulum-v1": (10.0, 30_000, 800_000),
 }
-MAX_EPS = {
-    **{f"AD3/Maze{k}-v1": 500 for k in (1, 2, 3)},
-    **{f"AD3/RobotArm{k}-v{v}": 200 for k in range(2, 8) for v in (0, 1)},
-    "AD3/CartPoleContinuous-v0": 500,
-    "AD3/AcrobotContinuous-v0": 500,
-    "MountainCarContinuous-v0": 500,
-    "Pendulum-v1": 200,
-}
 REPLAY_ALGOS = ("ad3", "td3", "ddpg")
-UNBIASED_ALGOS = ("uad3", "uddpg", "utd3")
-ALL_FILES = REPLAY_ALGOS + UNBIASED_ALGOS
-# Every key of our files that the paper does not give, and how its comment must say so
+ALL_FILES = (*REPLAY_ALGOS, "uad3", "uddpg", "utd3")
 NOT_FROM_PAPER = (
     "net_arch",
     "weight_net_arch",
@@ -71,6 +59,21 @@ NOT_FROM_PAPER = (
     "target_noise_clip",
     "sign_rule",
 )
+#: the keys of an entry RL-Zoo reads itself (beside the algorithm's constructor arguments)
+RL_ZOO_KEYS = {
+    "n_timesteps",
+    "policy",
+    "env_kwargs",
+    "n_envs",
+    "normalize",
+    "callback",
+    "noise_type",
+    "noise_std",
+    "frame_stack",
+    "env_wrapper",
+    "vec_env_wrapper",
+    "monitor_kwargs",
+}
 
 
 def load_yaml(algo: str) -> dict[str, Any]:
@@ -78,148 +81,83 @@ def load_yaml(algo: str) -> dict[str, Any]:
         return yaml.safe_load(file)
 
 
-def manager(tmp_path: Path, algo: str, env_id: str, hyperparams: dict[str, Any] | None = None, **kwargs: Any):
-    """Our experiment manager as rl_zoo3.train builds it (argparse namespace aside)."""
-    manager_class = zoo.ZooExperimentManager
-    kwargs.setdefault("n_timesteps", 32)
-    kwargs.setdefault("eval_freq", -1)
-    kwargs.setdefault("seed", 0)
-    kwargs.setdefault("verbose", 0)
-    kwargs.setdefault("log_interval", -1)  # rl_zoo3.train passes -1 (no change)
-    exp = manager_class(argparse.Namespace(), algo, env_id, str(tmp_path), hyperparams=hyperparams, **kwargs)
-    exp.allow_no_updates = True  # most tests here shrink -n below the file's learning_starts
-    exp.estimate_duration = False
-    return exp
+def algorithm(algo: str) -> type:
+    return ALGOS[algo]
 
 
-def run_zoo(command_line: str) -> None:
-    """``sb3-ad3-zoo COMMAND_LINE``, in this process."""
-    zoo.main(shlex.split(command_line))
+def run_zoo(monkeypatch: pytest.MonkeyPatch, command_line: str) -> None:
+    """``sb3-ad3-zoo COMMAND_LINE`` in this process (the launcher reads ``sys.argv``, as RL-Zoo does)."""
+    monkeypatch.setattr(sys, "argv", ["sb3-ad3-zoo", *command_line.split()])
+    zoo.main()
 
 
-def config_of(run_folder: Path, env_id: str) -> dict[str, Any]:
-    with open(run_folder / env_id.replace("/", "-") / "config.yml") as file:
-        return dict(yaml.load(file, Loader=yaml.UnsafeLoader))
+def zoo_error(monkeypatch: pytest.MonkeyPatch, command_line: str) -> str:
+    with pytest.raises(SystemExit) as stop:
+        run_zoo(monkeypatch, command_line)
+    return str(stop.value.code)
 
 
-# --- registration and defaults -------------------------------------------------------------------
+# --- registration, not replacement ---------------------------------------------------------------
 
 
-def test_registered_in_rl_zoo():
-    assert ALGOS["ad3"] is AD3 and ALGOS["uad3"] is UAD3 and ALGOS["uddpg"] is UDDPG and ALGOS["utd3"] is UTD3
-    for algo in ("ad3", "uad3", "uddpg", "utd3"):
-        assert HYPERPARAMS_SAMPLER[algo] is SAMPLERS[algo]
-        assert HYPERPARAMS_CONVERTER[algo] is CONVERTERS[algo]
-    import rl_zoo3.train
-
-    assert rl_zoo3.train.ExperimentManager is zoo.ZooExperimentManager
-    zoo.register()  # idempotent: the baselines' wrappers are not stacked
-    assert not getattr(HYPERPARAMS_CONVERTER["td3"].__wrapped__, "_sb3_ad3", False)
-
-
-def test_which_hyperparameter_file():
-    ours = zoo.hyperparams_path
-    assert zoo.resolve_config("ad3", "Pendulum-v1", None) == (ours("ad3"), True)
-    assert zoo.resolve_config("uad3", "AD3/Maze1-v1", None) == (ours("uad3"), True)
-    assert zoo.resolve_config("ad3", "LunarLanderContinuous-v3", None) == (ours("ad3"), True)
-    # td3/ddpg: ours on the paper's tasks, RL-Zoo's elsewhere; an explicit choice wins
-    assert zoo.resolve_config("td3", "AD3/RobotArm3-v0", None) == (ours("td3"), True)
-    assert zoo.resolve_config("td3", "Pendulum-v1", None) == (ours("td3"), True)
-    assert zoo.resolve_config("td3", "HalfCheetah-v4", None) == (None, False)
-    assert zoo.resolve_config("td3", "Pendulum-v1", "zoo") == (None, False)
-    assert zoo.resolve_config("ddpg", "HalfCheetah-v4", "paper") == (ours("ddpg"), True)
-    assert zoo.resolve_config("ad3", "Pendulum-v1", "my.yml") == ("my.yml", False)
-    assert Path(ours("ad3")).parent.name == "hyperparams" and Path(ours("ad3")).is_file()
+def test_registration_adds_to_rl_zoos_tables_and_replaces_nothing():
+    assert {name: ALGOS[name] for name in zoo.PAPER_ALGOS} == zoo.PAPER_ALGOS
+    assert all(HYPERPARAMS_SAMPLER[name] is SAMPLERS[name] for name in SAMPLERS)
+    assert all(HYPERPARAMS_CONVERTER[name] is CONVERTERS[name] for name in CONVERTERS)
+    assert (
+        rl_zoo3.train.ExperimentManager is ExperimentManager and ExperimentManager.__module__ == "rl_zoo3.exp_manager"
+    )
+    assert rl_zoo3.exp_manager.TrialEvalCallback is rl_zoo3.callbacks.TrialEvalCallback
+    for name in ("td3", "ddpg"):
+        assert HYPERPARAMS_SAMPLER[name] is rl_zoo3.hyperparams_opt.sample_td3_params
+        assert HYPERPARAMS_CONVERTER[name] is rl_zoo3.hyperparams_opt.convert_offpolicy_params
+        assert (
+            HYPERPARAMS_SAMPLER[name].__module__ == HYPERPARAMS_CONVERTER[name].__module__ == "rl_zoo3.hyperparams_opt"
+        )
+    zoo.register()  # idempotent
+    assert ALGOS["ad3"] is AD3
 
 
-def test_paper_protocol_defaults():
-    argv = zoo.train_argv(["--algo", "ad3", "--env", "Pendulum-v1", "--eval-freq", "100"])
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--eval-freq", type=int)
-    parser.add_argument("--eval-episodes", type=int)
-    parsed, _ = parser.parse_known_args(argv)
-    assert parsed.eval_freq == 100 and parsed.eval_episodes == 100  # the user's value wins, the rest is the paper's
-    one_thread = ["--num-threads", "1"]
-    assert zoo.train_argv(["--algo", "td3", "--env", "HalfCheetah-v4"]) == [
-        *one_thread,
-        "--algo",
-        "td3",
-        "--env",
-        "HalfCheetah-v4",
-    ]
-    assert "--eval-freq" not in zoo.train_argv(["--algo", "td3", "--env", "Pendulum-v1", "--conf-file", "zoo"])
-    assert "--eval-episodes" not in zoo.train_argv(["--algo", "ad3", "--env", "Pendulum-v1", "-optimize"])
-    assert zoo.enjoy_argv(["--algo", "ad3"], threads=False)[:2] == ["--folder", "logs"]
-    assert zoo.enjoy_argv(["--algo", "ad3", "-f", "x"], threads=False) == ["--algo", "ad3", "-f", "x"]
+def test_the_front_end_sets_nothing_of_rl_zoo_nor_sys():
+    """No assignment to sys.argv, sys.modules or an attribute of an RL-Zoo module, no private RL-Zoo name."""
+    for path in sorted((ROOT / "sb3_ad3" / "zoo").glob("*.py")):
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            targets = node.targets if isinstance(node, ast.Assign) else [getattr(node, "target", None)]
+            for target in targets if isinstance(node, (ast.Assign, ast.AugAssign, ast.AnnAssign)) else []:
+                text = ast.unparse(target)
+                assert not text.startswith(("sys.argv", "sys.modules", "rl_zoo3")), f"{path.name}: {text}"
+            if isinstance(node, ast.Attribute) and ast.unparse(node).startswith("rl_zoo3"):
+                private = node.attr.startswith("_") and not node.attr.endswith("__")
+                assert not private, f"{path.name}: {ast.unparse(node)}"
 
 
-def test_one_torch_thread_unless_told_otherwise():
-    """rl_zoo3's own parsers read the final arguments: 1 thread by default, the user's --num-threads wins."""
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--num-threads", type=int, default=-1)  # rl_zoo3.train's and rl_zoo3.enjoy's option
-    for build in (zoo.train_argv, zoo.enjoy_argv):
-        assert parser.parse_known_args(build(["--algo", "ad3", "--env", "Pendulum-v1"]))[0].num_threads == 1
-        assert parser.parse_known_args(build(["--algo", "ad3", "--num-threads", "3"]))[0].num_threads == 3
-        assert parser.parse_known_args(build(["--algo", "ad3", "--num-threads", "-1"]))[0].num_threads == -1
+# --- the hyperparameter files, in stock keys ------------------------------------------------------
 
 
-def test_help_documents_the_front_ends_defaults(capsys):
-    with pytest.raises(SystemExit):
-        run_zoo("train --help")
-    out = capsys.readouterr().out
-    assert "--n-timesteps" in out  # RL-Zoo's own help, then ours
-    assert re.search(r"--num-threads N\s+torch threads; default here 1", out) and "--allow-no-updates" in out
-    run_zoo("--help")
-    out = capsys.readouterr().out
-    assert "One torch thread" in out and "sb3_ad3/hyperparams/" in out
-    assert "record_video --algo ad3 --env Pendulum-v1 -n 200" in out
-
-
-def test_enjoy_episodes_are_runout_on_the_papers_tasks():
-    def limit(argv):
-        parsed = zoo._peek(zoo.enjoy_argv(argv))
-        return parsed.env_kwargs
-
-    assert limit(["--algo", "ad3", "--env", "Pendulum-v1"]) == ["max_episode_steps:100"]  # Runout, not gym's 200
-    assert limit(["--env", "AD3/CartPoleContinuous-v0"]) == ["max_episode_steps:1000"]
-    # the user's other env kwargs are kept (a second --env-kwargs would replace them), the user's limit wins
-    assert limit(["--env", "Pendulum-v1", "--env-kwargs", "g:9.0", "-n", "5"]) == ["max_episode_steps:100", "g:9.0"]
-    assert limit(["--env", "Pendulum-v1", "--env-kwargs", "max_episode_steps:7"]) == ["max_episode_steps:7"]
-    assert limit(["--env", "HalfCheetah-v4"]) is None
-    assert "Runout" in zoo.describe_episodes(zoo.enjoy_argv(["--env", "Pendulum-v1"]))
-    assert "at most 7 steps" in zoo.describe_episodes(["--env", "Pendulum-v1", "--env-kwargs", "max_episode_steps:7"])
-
-
-def test_eval_env_has_runout_limit(tmp_path):
-    exp = manager(tmp_path, "ad3", "MountainCarContinuous-v0")
-    exp.read_hyperparameters()
-    train_env = exp.create_envs(1, no_log=True)
-    eval_env = exp.create_envs(1, eval_env=True)
-    assert eval_env.envs[0].spec.max_episode_steps == EVAL_MAX_EPISODE_STEPS["MountainCarContinuous-v0"] == 500
-    assert train_env.envs[0].spec.max_episode_steps == 999  # the YAML's env_kwargs apply in setup_experiment
-    assert exp.env_kwargs == {}  # the training env's kwargs were not touched
-    user = manager(tmp_path, "ad3", "Pendulum-v1", eval_env_kwargs={"max_episode_steps": 7})
-    assert user.create_envs(1, eval_env=True).envs[0].spec.max_episode_steps == 7
-    other = manager(tmp_path, "td3", "Pendulum-v1", config="zoo")
-    assert other.create_envs(1, eval_env=True).envs[0].spec.max_episode_steps == 200  # gymnasium's own
-
-
-# --- the hyperparameter files --------------------------------------------------------------------
+@pytest.mark.parametrize("algo", ALL_FILES)
+def test_every_key_is_one_stock_rl_zoo_reads(algo):
+    """Each key is RL-Zoo's or the algorithm's constructor's; the noise is a callback entry whose keyword
+    arguments NoiseDecayCallback takes (no key only a patched RL-Zoo would understand)."""
+    parameters = set(inspect.signature(algorithm(algo)).parameters)
+    for env_id, entry in load_yaml(algo).items():
+        unknown = set(entry) - parameters - RL_ZOO_KEYS
+        assert not unknown, (env_id, unknown)
+        assert "noise_type" not in entry and "noise_std" not in entry, env_id
+        ((path, kwargs),) = entry["callback"][0].items()
+        assert load_class(path) is NoiseDecayCallback, env_id
+        inspect.signature(NoiseDecayCallback).bind(**kwargs)
 
 
 @pytest.mark.parametrize("algo", ALL_FILES)
 def test_file_is_table_1(algo):
     entries = load_yaml(algo)
-    assert set(entries) == set(TABLE_1) == set(zoo.PAPER_ENV_IDS)
+    assert set(entries) == set(TABLE_1) == set(EVAL_MAX_EPISODE_STEPS)
     for env_id, entry in entries.items():
         variance, memory, train_num = TABLE_1[env_id]
+        noise = entry["callback"][0]["sb3_ad3.NoiseDecayCallback"]
         assert entry["learning_rate"] == 0.001 and entry["tau"] == 0.01 and entry["gamma"] == 0.9, env_id
-        assert (entry["noise_type"], entry["noise_std"], entry["noise_std_units"]) == (
-            "decaying-normal",
-            variance,
-            "action",
-        ), env_id
-        assert entry["noise_decay"] == 0.9995, env_id
+        assert (noise["std"], noise["std_units"], noise["decay"]) == (variance, "action", 0.9995), env_id
         if algo in ("ad3", "uad3"):
             assert entry["weight_learning_rate"] == 0.001, env_id
             assert entry["policy_delay"] == 1 and entry["target_policy_noise"] == 0.0, env_id
@@ -228,621 +166,377 @@ def test_file_is_table_1(algo):
             assert entry["buffer_size"] == entry["learning_starts"] == memory, env_id
             assert entry["n_timesteps"] == memory + train_num, env_id
             assert entry["batch_size"] == 200 and entry["train_freq"] == 1 and entry["gradient_steps"] == 1, env_id
-            assert entry["env_kwargs"]["max_episode_steps"] == MAX_EPS[env_id] == TRAIN_MAX_EPISODE_STEPS[env_id]
+            assert entry["env_kwargs"]["max_episode_steps"] == TRAIN_MAX_EPISODE_STEPS[env_id], env_id
         else:
-            assert entry["n_samples"] == 200, env_id
-            assert entry["n_timesteps"] == train_num * 200, env_id
+            assert entry["n_samples"] == 200 and entry["n_timesteps"] == train_num * 200, env_id
             assert not {"buffer_size", "batch_size", "learning_starts"} & set(entry), env_id
-        if algo in ("td3", "ddpg"):
-            assert entry["callback"] == "sb3_ad3.NoiseDecayCallback", env_id
-        else:
-            assert "callback" not in entry, env_id  # they decay the noise themselves
         if algo in ("td3", "utd3"):
             assert (entry["policy_delay"], entry["target_policy_noise"], entry["target_noise_clip"]) == (2, 0.2, 0.5)
 
 
 @pytest.mark.parametrize("algo", ALL_FILES)
 def test_values_not_from_the_paper_are_marked(algo):
-    text = Path(zoo.hyperparams_path(algo)).read_text()
-    for line in text.splitlines():
+    for line in Path(zoo.hyperparams_path(algo)).read_text().splitlines():
         key = line.split(":")[0].strip()
         if key in NOT_FROM_PAPER:
             assert re.search(r"our choice|not from the paper", line), line
-        if key == "noise_std" and float(line.split(":")[1].split("#")[0]) >= 10.0:
+        if key == "std" and float(line.split(":")[1].split("#")[0]) >= 10.0:
             assert "Initial variance" in line
 
 
 @pytest.mark.parametrize("algo", ALL_FILES)
-def test_every_entry_builds_and_trains(tmp_path, algo):
-    """Each entry of each file through the zoo's preprocessing into a model that learns a few steps:
-    a typo in a key or a value fails here. Sizes are shrunk; everything else is the file's."""
+def test_every_entry_builds_and_trains_in_rl_zoos_own_manager(tmp_path, algo):
+    """Each entry through RL-Zoo's own ExperimentManager into a model that learns a few steps, its noise made by
+    the entry's callback: Table 1's std in action units, decayed per update. Sizes are shrunk."""
     small = {"buffer_size": 64, "learning_starts": 16, "batch_size": 8} if algo in REPLAY_ALGOS else {"n_samples": 8}
     for env_id in load_yaml(algo):
-        exp = manager(tmp_path / env_id.replace("/", "-"), algo, env_id, hyperparams=dict(small))
-        model, saved = exp.setup_experiment()
-        assert isinstance(model.action_noise, DecayingNormalActionNoise), env_id
-        expected_sigma = TABLE_1[env_id][0] / ((model.action_space.high - model.action_space.low) / 2)
-        assert np.allclose(model.action_noise._initial_sigma, expected_sigma), env_id
-        assert saved["noise_std"] == TABLE_1[env_id][0]
+        exp = ExperimentManager(
+            argparse.Namespace(),
+            algo,
+            env_id,
+            str(tmp_path),
+            n_timesteps=32,
+            eval_freq=-1,
+            hyperparams=dict(small),
+            config=zoo.hyperparams_path(algo),
+            seed=0,
+            verbose=0,
+            log_interval=-1,  # rl_zoo3.train passes -1 (SB3's default)
+        )
+        model, _ = exp.setup_experiment()
+        assert model.action_noise is None, env_id  # RL-Zoo builds no noise: the callback does
         exp.learn(model)
         assert model._n_updates > 0, env_id
-        # Var_dr decay per update; NoiseDecayCallback (td3, ddpg) sets it before each step, so the last
-        # update is counted at the next step
-        assert 0 <= model._n_updates - model.action_noise.num_updates <= (algo in ("td3", "ddpg")), env_id
-        if algo in REPLAY_ALGOS:
-            assert model.env.envs[0].spec.max_episode_steps == MAX_EPS[env_id], env_id
+        noise = model.action_noise
+        assert isinstance(noise, DecayingNormalActionNoise), env_id
+        half_range = (model.action_space.high - model.action_space.low) / 2
+        assert np.allclose(noise._initial_sigma, TABLE_1[env_id][0] / half_range), env_id
+        assert 0 <= model._n_updates - noise.num_updates <= 1, env_id  # the last update is counted at the next step
 
 
-# --- noise in YAML -------------------------------------------------------------------------------
+# --- RL-Zoo's own train and enjoy -----------------------------------------------------------------
 
 
-def test_noise_keys(tmp_path):
-    exp = manager(
-        tmp_path,
-        "td3",
-        "Pendulum-v1",
-        hyperparams={
-            "noise_type": "normal",
-            "noise_std": 1.0,
-            "noise_decay": None,
-            "noise_min_std": None,
-            "buffer_size": 64,
-            "learning_starts": 16,
-        },
-    )
-    model, _ = exp.setup_experiment()
-    assert isinstance(model.action_noise, NormalActionNoise)
-    assert np.allclose(model.action_noise._sigma, 0.5)  # 1.0 in action units on [-2, 2]
-    exp = manager(
-        tmp_path,
+def test_stock_rl_zoo_train_reads_our_files(tmp_path):
+    """The front door alone: RL-Zoo's train() after the import trains ad3 from our file; stock RL-Zoo (its
+    own module, envs from --gym-packages) trains td3 from ours."""
+    common = ["-n", "300", "-params", "learning_starts:100", "--eval-freq", "-1", "--seed", "0", "--num-threads", "1"]
+    ad3 = [
+        sys.executable,
+        "-c",
+        "import sb3_ad3.zoo; from rl_zoo3.train import train; train()",
+        "--algo",
         "ad3",
-        "Pendulum-v1",
-        hyperparams={"noise_std": 0.2, "noise_std_units": "scaled", "noise_min_std": 0.1, "noise_decay": 0.5},
-    )
-    model, _ = exp.setup_experiment()
-    noise = model.action_noise
-    assert np.allclose(noise.sigma, 0.2) and noise._decay == 0.5
-    noise.set_num_updates(10)
-    assert np.allclose(noise.sigma, 0.1)
-    with pytest.raises(ValueError, match="noise_std_units"):
-        manager(tmp_path, "ad3", "Pendulum-v1", hyperparams={"noise_std_units": "volts"}).setup_experiment()
-    with pytest.raises(ValueError, match="decaying-normal"):
-        manager(tmp_path, "ad3", "Pendulum-v1", hyperparams={"noise_type": "normal"}).setup_experiment()
-
-
-# --- before a run: its size, its duration, and no run without updates ------------------------------
-
-
-def test_run_size_of_table_1_budgets(tmp_path):
-    """Counted from the files: AD3 on Pendulum-v1 (memory 30,000 + Train_num 800,000) and UTD3 on a maze
-    (800,000 iterations of 200 agents), both with the paper's evaluation (every 500 updates, 100 episodes)."""
-    exp = manager(tmp_path / "ad3", "ad3", "Pendulum-v1", n_timesteps=-1, eval_freq=500, n_eval_episodes=100)
-    model, _ = exp.setup_experiment()
-    size = exp.announce_run(model)
-    assert (size.timesteps, size.warmup_steps, size.update_steps, size.updates) == (830_000, 30_000, 800_000, 800_000)
-    assert (size.evaluations, size.eval_episodes, size.eval_episode_steps) == (1660, 100, 100)  # Runout
-    assert size.train_episode_steps == 200 and size.max_eval_steps == 16_600_000  # Max_EPS
-    exp = manager(tmp_path / "utd3", "utd3", "AD3/Maze1-v1", n_timesteps=-1, eval_freq=500, n_eval_episodes=100)
-    model, _ = exp.setup_experiment()
-    size = exp.announce_run(model)
-    assert (size.timesteps, size.warmup_steps, size.updates, size.n_samples) == (160_000_000, 0, 800_000, 200)
-    assert (size.evaluations, size.eval_episode_steps) == (1600, 100)
-    assert "800,000 iterations of 200 virtual agents" in size.describe()
-    # a duration from rates: 30,000 x 1 ms + 800,000 x 2 ms training, 16.6 M x 0.1 ms evaluation at most
-    ad3_size = zoo.run_size(
-        AD3("MlpPolicy", "Pendulum-v1", learning_starts=30_000, buffer_size=1), 830_000, 500, 100, 100
-    )
-    assert zoo.Rates(1e-3, 2e-3, 1e-4).estimate(ad3_size) == pytest.approx((30.0 + 1600.0, 1660.0))
-    description = zoo.Rates(1e-3, 2e-3, 1e-4).describe(ad3_size)
-    assert description.startswith("about 55 min: training 27 min, evaluation at most 28 min")
-
-
-def test_run_size_of_a_resumed_run_counts_what_is_left():
-    """From timestep 50 of a run with learning_starts 100: 50 more warm-up steps, then updates; the evaluations
-    on the run's schedule (every 100 calls: at 100, 200, 300)."""
-    model = AD3("MlpPolicy", "Pendulum-v1", learning_starts=100, buffer_size=1)
-    size = zoo.run_size(model, 250, 100, 1, 100, done_timesteps=50)
-    assert (size.timesteps, size.warmup_steps, size.update_steps, size.updates) == (250, 50, 200, 200)
-    assert size.evaluations == 3 and size.done_timesteps == 50
-    assert size.describe().startswith(
-        "resumed at timestep 50 of 300 (0 updates done); the remaining 250 timesteps = "
-        "50 steps filling the replay memory"
-    )
-
-    class VirtualAgents(VirtualAgentsMixin):  # what run_size reads of UAD3, UDDPG, UTD3
-        n_samples = 100
-
-        def __init__(self):  # no host algorithm to build
-            pass
-
-    virtual = zoo.run_size(VirtualAgents(), 2000, 20, 3, 100, done_timesteps=2500)
-    assert (virtual.updates, virtual.evaluations) == (20, 1)  # iterations 26..45: the evaluation at 40
-
-
-def test_size_and_estimate_print_before_the_first_update(tmp_path, capsys, monkeypatch):
-    """The file's full budget: the size and a probed duration are printed before learn() starts, and the
-    probe leaves the model and the global random generators as they were."""
-    exp = manager(tmp_path, "ad3", "Pendulum-v1", n_timesteps=-1, eval_freq=500, n_eval_episodes=100)
-    exp.estimate_duration, exp.probe_seconds = True, 0.3
-    model, _ = exp.setup_experiment()
-    capsys.readouterr()
-    printed_before_learning = []
-    original = AD3.learn
-
-    def learn(self, *args, **kwargs):
-        if self is not model:  # the probe's copy
-            return original(self, *args, **kwargs)
-        printed_before_learning.append(capsys.readouterr().out)
-
-    monkeypatch.setattr(AD3, "learn", learn)
-    parameters = [p.clone() for p in model.policy.parameters()]
-    rng = th.get_rng_state(), np.random.get_state()[1].copy()
-    exp.learn(model)
-    (out,) = printed_before_learning
-    assert "Run size: 830,000 timesteps" in out
-    estimate = re.search(
-        r"Estimated duration: about ([\d.]+) (s|min|h|days): training .*, evaluation at most .* "
-        r"\(([\d.]+) ms per step with an update, (\d+) us per evaluation step\), on this machine "
-        r"with 1 torch thread\(s\), from a timed probe",
-        out,
-    )
-    assert estimate, out
-    assert 0.05 < float(estimate.group(3)) < 1000 and 1 <= int(estimate.group(4)) < 100_000
-    assert th.equal(th.get_rng_state(), rng[0]) and (np.random.get_state()[1] == rng[1]).all()
-    assert all(th.equal(p, q) for p, q in zip(model.policy.parameters(), parameters, strict=True))
-    assert model.num_timesteps == 0 and model.replay_buffer.size() == 0 and model.action_noise.num_updates == 0
-
-
-def test_a_seeded_run_is_the_same_with_and_without_the_probe(tmp_path, capsys):
-    def final_actor(probe: bool, folder: str):
-        exp = manager(
-            tmp_path / folder,
-            "td3",
-            "Pendulum-v1",
-            n_timesteps=400,
-            hyperparams={
-                "learning_starts": 100,
-                "buffer_size": 2000,
-                "batch_size": 32,
-                "policy_kwargs": "dict(net_arch=[16])",
-            },
-        )
-        exp.estimate_duration, exp.probe_seconds, exp.short_run_updates = probe, 0.1, 100
-        model, _ = exp.setup_experiment()
-        exp.learn(model)  # 300 updates: more than a short run here, so it is probed
-        return [p.detach().clone() for p in model.actor.parameters()]
-
-    with_probe, without = final_actor(True, "a"), final_actor(False, "b")
-    assert "Estimated duration: about" in capsys.readouterr().out
-    assert all(th.equal(p, q) for p, q in zip(with_probe, without, strict=True))
-
-
-def test_the_estimate_never_stops_a_run(tmp_path, capsys, monkeypatch):
-    """A failing probe warns and the run goes on; RL-Zoo's on-policy algorithms train without a size line."""
-
-    def broken(*args, **kwargs):
-        raise RuntimeError("no probe today")
-
-    monkeypatch.setattr(zoo.sizing, "probe_rates", broken)
-    exp = manager(
-        tmp_path / "td3",
+        "--env",
+        "AD3/Maze1-v1",
+        "-conf",
+        zoo.hyperparams_path("ad3"),
+        "-f",
+        str(tmp_path),
+        *common,
+    ]
+    td3 = [
+        sys.executable,
+        "-m",
+        "rl_zoo3.train",
+        "--gym-packages",
+        "sb3_ad3",
+        "--algo",
         "td3",
-        "Pendulum-v1",
-        n_timesteps=150,
-        hyperparams={
-            "learning_starts": 100,
-            "buffer_size": 200,
-            "batch_size": 8,
-            "policy_kwargs": "dict(net_arch=[4])",
-        },
-    )
-    exp.estimate_duration, exp.short_run_updates = True, 10
-    model, _ = exp.setup_experiment()
-    exp.learn(model)
-    assert model._n_updates == 50
-    assert "no duration estimate, the probe failed (RuntimeError: no probe today)" in capsys.readouterr().err
-    run_zoo(
-        f"train --algo ppo --env Pendulum-v1 -n 64 -params n_steps:32 batch_size:32 n_envs:1 --eval-freq -1 "
-        f"-f {tmp_path}"
-    )
-    assert "Run size" not in capsys.readouterr().out
-    assert (tmp_path / "ppo" / "Pendulum-v1_1" / "Pendulum-v1.zip").is_file()
+        "--env",
+        "AD3/Maze1-v1",
+        "-conf",
+        zoo.hyperparams_path("td3"),
+        "-f",
+        str(tmp_path),
+        *common,
+    ]
+    for command in (ad3, td3):
+        done = subprocess.run(command, capture_output=True, text=True, timeout=300, cwd=tmp_path)
+        assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    model = AD3.load(tmp_path / "ad3" / "AD3-Maze1-v1_1" / "AD3-Maze1-v1.zip")
+    assert model._n_updates == 200 and model.learning_starts == 100
+    assert np.allclose(model.action_noise.sigma, 10.0 * 0.9995**200) and np.allclose(model.action_noise._min_sigma, 0.3)
+    from stable_baselines3 import TD3
 
-
-def test_refuses_a_run_without_updates(tmp_path, capsys):
-    with pytest.raises(SystemExit, match=r"-n 1000 is at most learning_starts=30000 .* -params learning_starts:100\b"):
-        run_zoo(f"train --algo ad3 --env Pendulum-v1 -n 1000 --eval-freq -1 -f {tmp_path}")
-    with pytest.raises(SystemExit, match=r"-n 100 is less than one iteration of utd3 \(n_samples=200"):
-        run_zoo(f"train --algo utd3 --env AD3/Maze1-v1 -n 100 --eval-freq -1 -f {tmp_path}")
-    assert not (tmp_path / "ad3").exists() or not list((tmp_path / "ad3").glob("*/*.zip"))
-    # asked for explicitly: it runs, with a warning
-    run_zoo(
-        f"train --algo td3 --env Pendulum-v1 -n 50 -params buffer_size:100 --eval-freq -1 -f {tmp_path} "
-        "--allow-no-updates"
-    )
-    assert "running anyway (--allow-no-updates)" in capsys.readouterr().err
-    assert ALGOS["td3"].load(tmp_path / "td3" / "Pendulum-v1_1" / "Pendulum-v1.zip")._n_updates == 0
-    assert zoo.ZooExperimentManager.allow_no_updates is False  # for this run only
-
-
-def test_a_discrete_action_space_is_named(tmp_path):
-    for algo in ("ad3", "td3", "uad3"):
-        with pytest.raises(
-            SystemExit,
-            match=rf"{algo} needs a continuous \(Box\) action space; CartPole-v1 has "
-            r"Discrete\(2\)$",
-        ):
-            run_zoo(f"train --algo {algo} --env CartPole-v1 -n 1000 --eval-freq -1 -f {tmp_path}")
-    assert not (tmp_path / "ad3").exists()
-
-
-def test_a_run_failing_before_training_leaves_no_run_folder(tmp_path, capsys):
-    """A run that fails in the constructor (here a policy_kwargs key TD3's policy lacks) leaves no empty run
-    folder, so enjoy still finds the last run; a typo in a -params key is named before anything is made."""
-    common = f"--algo td3 --env Pendulum-v1 -n 50 --eval-freq -1 -f {tmp_path} --allow-no-updates"
-    run_zoo(f"train {common} -params buffer_size:100 policy_kwargs:dict(net_arch=[4])")
-    with pytest.raises(TypeError, match="net_arc"):
-        run_zoo(f"train {common} -params buffer_size:100 policy_kwargs:dict(net_arc=[4])")
-    assert sorted(path.name for path in (tmp_path / "td3").iterdir()) == ["Pendulum-v1_1"]
-    assert "Pendulum-v1_2 is removed" in capsys.readouterr().err
-    with pytest.raises(SystemExit, match=r"has no hyperparameter 'learning_rat' \(did you mean 'learning_rate'\?\)"):
-        run_zoo(f"train {common} -params buffer_size:100 learning_rat:0.001")
-    assert sorted(path.name for path in (tmp_path / "td3").iterdir()) == ["Pendulum-v1_1"]
-    run_zoo(f"enjoy --algo td3 --env Pendulum-v1 -f {tmp_path} --no-render -n 100")
-    assert "Episode Reward" in capsys.readouterr().out
-
-
-def test_a_failing_best_model_save_leaves_the_previous_best_model(tmp_path, monkeypatch):
-    """The zoo's evaluations write best_model.zip whole or not at all (a save that raises, e.g. on an
-    unpicklable attribute, used to leave a truncated or empty file)."""
-    import pickle
-
-    from stable_baselines3.common.callbacks import EvalCallback
-    from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.logger import configure
-
-    from sb3_ad3.zoo.checkpointing import save_best_model_atomically
-
-    model = AD3("MlpPolicy", "Pendulum-v1", learning_starts=10, buffer_size=100, policy_kwargs={"net_arch": [4]})
-    eval_env = make_vec_env("Pendulum-v1", env_kwargs={"max_episode_steps": 5})
-    evaluation = EvalCallback(eval_env, best_model_save_path=str(tmp_path), eval_freq=1, n_eval_episodes=1, verbose=0)
-    save_best_model_atomically(evaluation)
-    model.set_logger(configure(None, []))
-    evaluation.init_callback(model)
-    best = tmp_path / "best_model.zip"
-    best.write_bytes(b"the previous best model")
-    original = AD3.save
-
-    def failing_save(self, path, *args, **kwargs):
-        if hasattr(path, "write"):
-            path.write(b"the first bytes")
-        else:
-            Path(f"{path}.zip").write_bytes(b"")  # what a save in place leaves
-        raise pickle.PicklingError("Cannot pickle files that are not opened for reading")
-
-    monkeypatch.setattr(AD3, "save", failing_save)
-    with pytest.raises(pickle.PicklingError):
-        evaluation.on_step()  # an evaluation, a new best: the model is saved
-    assert best.read_bytes() == b"the previous best model" and list(tmp_path.iterdir()) == [best]
-    monkeypatch.setattr(AD3, "save", original)
-    evaluation.best_mean_reward = -np.inf
-    evaluation.on_step()
-    assert AD3.load(best).policy.state_dict().keys() == model.policy.state_dict().keys()
-
-
-def test_noise_is_described_once_in_its_own_units():
-    box = spaces.Box(-2, 2, (1,))
-    assert zoo.describe_noise("decaying-normal", 10.0, "action", box, 0.9995) == (
-        "decaying-normal, std 10 in action units, actions in [-2, 2]; std x 0.9995 per update"
-    )
-    assert zoo.describe_noise("normal", [0.1, 0.2], "scaled", spaces.Box(-1, 1, (2,))) == (
-        "normal, std [0.1, 0.2] in scaled units (a fraction of the half-range), actions in [-1, 1]"
-    )
-    floor = zoo.describe_noise("decaying-normal", 1.0, "scaled", box, None, 0.1)
-    assert floor.endswith("x 0.9995 per update, floor 0.1")
-
-
-# --- the commands, end to end --------------------------------------------------------------------
+    td3_model = TD3.load(tmp_path / "td3" / "AD3-Maze1-v1_1" / "AD3-Maze1-v1.zip")
+    assert isinstance(td3_model.action_noise, DecayingNormalActionNoise)
+    assert np.allclose(td3_model.action_noise.sigma, 10.0 * 0.9995**199)  # decayed before each step
 
 
 @pytest.fixture(scope="module")
-def ad3_run(tmp_path_factory) -> Path:
-    """``train --algo ad3 --env Pendulum-v1`` from our YAML, short, with the paper's evaluation."""
+def ad3_run(tmp_path_factory):
+    """A short AD3 run on Pendulum-v1 through sb3-ad3-zoo, its output kept."""
     logs = tmp_path_factory.mktemp("logs")
-    out = io.StringIO()
-    with contextlib.redirect_stdout(out):
-        run_zoo(
-            "train --algo ad3 --env Pendulum-v1 -n 600 -params learning_starts:100 buffer_size:600 "
-            f"--eval-freq 300 --eval-episodes 2 --seed 0 -f {logs}"
-        )
+    with pytest.MonkeyPatch.context() as patch:
+        import contextlib
+        import io
+
+        out = io.StringIO()
+        with contextlib.redirect_stdout(out):
+            run_zoo(
+                patch,
+                f"train --algo ad3 --env Pendulum-v1 -conf {zoo.hyperparams_path('ad3')} -n 600 -params "
+                f"learning_starts:100 buffer_size:600 --eval-freq 300 --eval-episodes 2 --seed 0 -f {logs}",
+            )
     (logs / "stdout.txt").write_text(out.getvalue())
     return logs
 
 
-def test_train_ad3_from_our_yaml(ad3_run):
+def test_train_prints_the_size_and_the_papers_protocol_first(ad3_run):
     out = (ad3_run / "stdout.txt").read_text()
-    # the size before training; a short run is not probed
-    assert (
+    assert out.startswith(
         "Run size: 600 timesteps = 100 steps filling the replay memory (learning_starts) + 500 steps with 500 updates; "
-        "training episodes of at most 200 steps; 2 evaluations x 2 episodes of at most 100 steps "
-        "(up to 400 evaluation steps)\nA short run (1 torch thread(s)): no duration probe"
-    ) in out
-    assert out.index("Run size") < out.index("Eval num_timesteps=300")
-    # the noise, once, in the file's units
-    noise = (
-        "Exploration noise: decaying-normal, std 10 in action units, actions in [-2, 2]; std x 0.9995 per update, "
-        "floor 0.2\n"
-    )
-    assert out.count(noise) == 1
-    assert "DecayingNormalActionNoise(" not in out and "Applying" not in out
+        "training episodes of at most 200 steps; 2 evaluation(s) x 2 episodes of at most 200 steps (up to 800 "
+        "evaluation steps)\nThe paper's evaluation protocol: --eval-freq 500 --eval-episodes 100 --eval-env-kwargs "
+        "max_episode_steps:100\nA short run: no duration estimate\n"
+    ), out[:1000]
     run = ad3_run / "ad3" / "Pendulum-v1_1"
-    assert (run / "Pendulum-v1.zip").is_file()
-    config = config_of(run, "Pendulum-v1")
-    assert config["batch_size"] == 200 and config["noise_std"] == 10.0 and config["learning_starts"] == 100
-    evaluations = np.load(run / "evaluations.npz")
-    assert list(evaluations["timesteps"]) == [300, 600]
-    assert (evaluations["ep_lengths"] == EVAL_MAX_EPISODE_STEPS["Pendulum-v1"]).all()  # Runout, not Max_EPS
-    model = AD3.load(run / "Pendulum-v1.zip")
-    assert model._n_updates == 500 and model.action_noise.num_updates == 500
+    assert list(np.load(run / "evaluations.npz")["timesteps"]) == [300, 600]
+    assert AD3.load(run / "Pendulum-v1.zip")._n_updates == 500
 
 
-def test_enjoy_loads_ad3_with_one_slot_buffer(ad3_run, monkeypatch, capsys):
-    seen: dict[str, Any] = {}
-    original = AD3.load.__func__
-
-    def spy(cls, path, *args, **kwargs):
-        seen.update(kwargs)
-        model = original(cls, path, *args, **kwargs)
-        seen["buffer"] = model.replay_buffer.buffer_size
-        return model
-
-    monkeypatch.setattr(AD3, "load", classmethod(spy))
-    run_zoo(f"enjoy --algo ad3 --env Pendulum-v1 -f {ad3_run} --no-render -n 250")
-    assert seen["buffer_size"] == 1 and seen["buffer"] == 1  # RL-Zoo does this only for the algorithms it lists
-    out = capsys.readouterr().out
-    assert "Episode Reward" in out and "Mean reward" in out
-    # the paper's evaluation episodes (Runout 100), as in train's evaluations, not gymnasium's 200
-    assert out.startswith("Episodes of at most 100 steps (Table 1's Runout, the paper's evaluation length")
-    assert out.count("Episode Length 100") == 2
-    assert ALGOS["ad3"] is AD3  # restored after enjoy
-
-
-def test_record_video_of_ad3(ad3_run, tmp_path):
-    pytest.importorskip("moviepy")
-    pytest.importorskip("pygame")
-    run_zoo(f"record_video --algo ad3 --env Pendulum-v1 -f {ad3_run} -n 30 -o {tmp_path}")
-    assert [path.suffix for path in tmp_path.iterdir()] == [".mp4"]
-
-
-def test_train_uad3_maze_without_conf_file(tmp_path, capsys):
+def test_the_estimate_of_a_longer_run(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(sizing, "SHORT_RUN_UPDATES", 10)
     run_zoo(
-        "train --algo uad3 --env AD3/Maze1-v1 -n 4000 -params n_samples:100 --eval-freq 20 --eval-episodes 3 "
-        f"--seed 0 -f {tmp_path} --num-threads 1"
+        monkeypatch,
+        f"train --algo uad3 --env AD3/Maze1-v1 -conf {zoo.hyperparams_path('uad3')} -n 2000 "
+        f"-params n_samples:100 --eval-freq 10 --eval-episodes 2 --seed 0 -f {tmp_path}",
     )
     out = capsys.readouterr().out
-    assert f"Loading hyperparameters from: {zoo.hyperparams_path('uad3')}" in out
-    run = tmp_path / "uad3" / "AD3-Maze1-v1_1"
-    config = config_of(run, "AD3/Maze1-v1")
-    assert config["n_samples"] == 100 and config["noise_std"] == 10.0
-    evaluations = np.load(run / "evaluations.npz")
-    # eval_freq counts iterations (= updates) of 100 transitions: every 20 updates = 2000 timesteps
-    assert list(evaluations["timesteps"]) == [2000, 4000]
+    assert "Run size: 2,000 timesteps = 20 iterations of 100 virtual agents, one update each; 2 evaluation(s)" in out
+    assert re.search(
+        r"Estimated duration: about \d+ s: training \d+ s, evaluation at most \d+ s \(\d+\.\d\d ms per "
+        r"iteration\), here with 1 torch thread\(s\), from a timed probe",
+        out,
+    ), out
+    assert out.index("Estimated duration") < out.index("Eval num_timesteps")
+    assert UAD3.load(tmp_path / "uad3" / "AD3-Maze1-v1_1" / "AD3-Maze1-v1.zip")._n_updates == 20
+
+
+def test_paper_protocol_flags_give_the_papers_evaluations(tmp_path, monkeypatch):
+    """The printed flags: every 500 updates (UAD3: iterations), 100 episodes of at most Runout steps."""
+    run_zoo(
+        monkeypatch,
+        f"train --algo uad3 --env AD3/Maze1-v1 -conf {zoo.hyperparams_path('uad3')} -n 10000 "
+        "-params n_samples:10 --eval-freq 500 --eval-episodes 100 --eval-env-kwargs "
+        f"max_episode_steps:100 --seed 0 -f {tmp_path}",
+    )
+    evaluations = np.load(tmp_path / "uad3" / "AD3-Maze1-v1_1" / "evaluations.npz")
+    assert list(evaluations["timesteps"]) == [5000, 10000] and evaluations["results"].shape == (2, 100)
     assert (evaluations["ep_lengths"] <= EVAL_MAX_EPISODE_STEPS["AD3/Maze1-v1"]).all()
-    model = UAD3.load(run / "AD3-Maze1-v1.zip")
-    assert model._n_updates == 40
-    # RL-Zoo's plots from evaluations.npz (run folders spell the id with "-")
-    run_zoo(f"all_plots -a uad3 -e AD3-Maze1-v1 -f {tmp_path} --no-display -o {tmp_path}/plot")
-    assert (tmp_path / "plot.pkl").is_file()
-    run_zoo(f"enjoy --algo uad3 --env AD3/Maze1-v1 -f {tmp_path} --no-render -n 120 --env-kwargs max_episode_steps:50")
+
+
+def test_enjoy_and_plots(ad3_run, monkeypatch, capsys):
+    run_zoo(monkeypatch, f"enjoy --algo ad3 --env Pendulum-v1 -f {ad3_run} --no-render -n 250")
     assert "Episode Reward" in capsys.readouterr().out
+    run_zoo(monkeypatch, f"all_plots -a ad3 -e Pendulum-v1 -f {ad3_run} --no-display -o {ad3_run}/plot")
+    assert (ad3_run / "plot.pkl").is_file()
 
 
-# --- Optuna --------------------------------------------------------------------------------------
+def test_enjoy_after_optimize_and_without_a_model(ad3_run, monkeypatch, capsys):
+    """-optimize leaves no model-less run folder behind; one made otherwise is named with the run to load."""
+    run_zoo(
+        monkeypatch,
+        f"train --algo ad3 --env Pendulum-v1 -conf {zoo.hyperparams_path('ad3')} -n 150 -optimize "
+        "--n-trials 1 --no-optim-plots --eval-episodes 1 -params learning_starts:100 buffer_size:150 "
+        f"-f {ad3_run}",
+    )
+    assert sorted(path.name for path in (ad3_run / "ad3").iterdir() if path.is_dir()) == ["Pendulum-v1_1"]
+    assert "Removed " in capsys.readouterr().out
+    run_zoo(monkeypatch, f"enjoy --algo ad3 --env Pendulum-v1 -f {ad3_run} --no-render -n 50")
+    (ad3_run / "ad3" / "Pendulum-v1_2").mkdir()
+    try:
+        message = zoo_error(monkeypatch, f"enjoy --algo ad3 --env Pendulum-v1 -f {ad3_run} --no-render")
+    finally:
+        (ad3_run / "ad3" / "Pendulum-v1_2").rmdir()
+    assert message == (
+        f"sb3-ad3-zoo enjoy: error: {ad3_run}/ad3/Pendulum-v1_2 holds no model to load; the newest run with one is "
+        "Pendulum-v1_1: pass --exp-id 1"
+    )
+
+
+def test_ctrl_c_saves_the_model_and_i_continues_the_run(tmp_path, monkeypatch, capsys):
+    """RL-Zoo's own: Ctrl-C saves the model (and with --save-replay-buffer its memory); -i continues it, the
+    noise's decay from its count of updates."""
+    original = AD3.train
+
+    def train(self, *args, **kwargs):
+        original(self, *args, **kwargs)
+        if self._n_updates == 50:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(AD3, "train", train)
+    common = f"--algo ad3 --env Pendulum-v1 -conf {zoo.hyperparams_path('ad3')} --eval-freq -1 --save-replay-buffer"
+    run_zoo(monkeypatch, f"train {common} -n 300 -params learning_starts:100 -f {tmp_path}")
+    first = tmp_path / "ad3" / "Pendulum-v1_1"
+    assert AD3.load(first / "Pendulum-v1.zip")._n_updates == 50 and (first / "replay_buffer.pkl").is_file()
+    monkeypatch.setattr(AD3, "train", original)
+    run_zoo(
+        monkeypatch, f"train {common} -n 100 -params learning_starts:0 -i {first / 'Pendulum-v1.zip'} -f {tmp_path}"
+    )
+    model = AD3.load(tmp_path / "ad3" / "Pendulum-v1_2" / "Pendulum-v1.zip")
+    assert model._n_updates == 150 and model.action_noise.num_updates in (149, 150)
+    assert np.allclose(model.action_noise._initial_sigma, 5.0)  # the resumed noise, not a fresh one
+
+
+# --- one-line errors and the version ---------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("command_line", "message"),
+    [
+        (
+            "train --algo ad3 --env Pendulm-v1",
+            "train: error: --env Pendulm-v1 is not a registered environment; did you mean Pendulum-v1?",
+        ),
+        (
+            "enjoy --algo ad3 --env Pendulm-v1",
+            "enjoy: error: --env Pendulm-v1 is not a registered environment; did you mean Pendulum-v1?",
+        ),
+        (
+            "train --algo ad3 --env Pendulum-v1 -params learning_starts=1000",
+            "train: error: -params learning_starts=1000: an entry is key:value; did you mean learning_starts:1000?",
+        ),
+        (
+            "train --algo ad3 --env Pendulum-v1 -params learning_starts:1o00",
+            "train: error: -params "
+            "learning_starts:1o00: '1o00' is not a Python value (SyntaxError); did you mean learning_starts:1000?",
+        ),
+        (
+            "train --algo td3 --env Pendulum-v1 -params learning_startz:500",
+            "train: error: -params learning_startz: "
+            "TD3 has no hyperparameter 'learning_startz'; did you mean learning_starts?",
+        ),
+        (
+            "train --algo uad3 --env AD3/Maze1-v1 -conf CONF -optimize",
+            "train: error: -optimize with uad3: RL-Zoo "
+            "counts --n-evaluations in callback calls, one per iteration of n_samples=200 timesteps here; pass "
+            "--n-evaluations 200 (one evaluation a trial) or k x 200",
+        ),
+        (
+            "enjoy --algo td3 --env Pendulum-v1 -f LOGS",
+            "enjoy: error: no run of td3 on Pendulum-v1 with a model in "
+            "LOGS/td3/ (RL-Zoo's own: python -m rl_zoo3.load_from_hub --algo td3 --env Pendulum-v1 -orga sb3 -f "
+            "rl-trained-agents/)",
+        ),
+    ],
+)
+def test_mistakes_are_one_line_errors(monkeypatch, tmp_path, command_line, message):
+    command_line = command_line.replace("CONF", zoo.hyperparams_path("uad3")).replace("LOGS", str(tmp_path))
+    message = message.replace("LOGS", str(tmp_path))
+    assert zoo_error(monkeypatch, command_line) == f"sb3-ad3-zoo {message}"
+    assert not (tmp_path / "td3").exists()
+
+
+def test_a_missing_conf_file_names_ours(monkeypatch):
+    assert zoo_error(monkeypatch, "train --algo ad3 --env Pendulum-v1") == (
+        f"sb3-ad3-zoo train: error: --algo ad3 needs --conf-file: RL-Zoo has no ad3.yml; Table 1's is -conf "
+        f"{zoo.hyperparams_path('ad3')}"
+    )
+    assert "RL-Zoo has only a 'default' entry for it" in zoo_error(monkeypatch, "train --algo td3 --env AD3/Maze1-v1")
+
+
+def test_version_names_the_libraries(monkeypatch, capsys):
+    from importlib import metadata
+
+    import stable_baselines3
+
+    for command_line in ("--version", "train --version"):
+        run_zoo(monkeypatch, command_line)
+        assert capsys.readouterr().out.strip() == (
+            f"sb3-ad3 {metadata.version('sb3-ad3')} (stable-baselines3 {stable_baselines3.__version__}, torch "
+            f"{metadata.version('torch')}, rl_zoo3 {metadata.version('rl_zoo3')})"
+        )
+
+
+def test_help_is_the_manual(monkeypatch, capsys):
+    run_zoo(monkeypatch, "--help")
+    out = capsys.readouterr().out
+    assert "import sb3_ad3.zoo; from rl_zoo3.train import train; train()" in out and "docs/zoo.md" in out
+
+
+# --- Optuna ----------------------------------------------------------------------------------------
 
 
 def test_samplers_match_converters():
-    """A trial reloaded with --trial-id (converter) builds the model that was tuned (sampler)."""
-    for algo, sample in SAMPLERS.items():
-        trial = optuna.trial.FixedTrial(
-            {
-                "one_minus_gamma": 0.1,
-                "learning_rate": 1e-3,
-                "tau": 0.01,
-                "net_arch": "big",
-                "noise_std": 5.0,
-                "noise_decay": 0.9995,
-                "weight_learning_rate": 2e-3,
-                "weight_net_arch": "small",
-                "weight_type": "state",
-                "weight_squash": "sigmoid",
-                "batch_size": 200,
-                "n_samples": 200,
-            }
-        )
-        sampled = sample(trial, 2, 1, {})
-        converted = CONVERTERS[algo](trial.params)
-        noise = sampled.pop("action_noise")
-        assert np.allclose(noise.sigma, [5.0, 5.0]) and noise._decay == 0.9995
-        assert converted.pop("noise_type") == "decaying-normal" and converted.pop("noise_std_units") == "scaled"
-        assert converted.pop("noise_std") == 5.0 and converted.pop("noise_decay") == 0.9995
-        assert converted.pop("noise_min_std") is None
-        assert converted == sampled, algo
-        assert math.isclose(sampled["gamma"], 0.9)
-        assert sampled["policy_kwargs"]["net_arch"] == [400, 300]
-        ctor = {"ad3": AD3, "uad3": UAD3, "uddpg": UDDPG, "utd3": UTD3}[algo]
-        ctor("MlpPolicy", "AD3/Maze1-v1", **sampled)  # every key is a constructor argument
-
-
-def _journal(path: Path) -> optuna.storages.JournalStorage:
-    return optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(str(path)))
-
-
-def test_optimize_two_jobs_journal_and_reload(tmp_path, capsys):
-    """-optimize with two parallel jobs on a journal file; UAD3 trials are evaluated (its callbacks run
-    once per iteration); the best trial reloads with --trial-id."""
-    storage = tmp_path / "study.log"
-    run_zoo(
-        "train --algo uad3 --env AD3/Maze1-v1 -n 1600 -optimize --n-trials 4 --n-jobs 2 "
-        f"--storage {storage} --study-name maze --seed 1 --no-optim-plots -f {tmp_path}/logs --num-threads 1 "
-        "--eval-episodes 2"
-    )
-    out = capsys.readouterr().out
-    study = optuna.load_study(storage=_journal(storage), study_name="maze")
-    complete = study.get_trials(states=[optuna.trial.TrialState.COMPLETE])
-    assert len(complete) == 4
-    assert all(np.isfinite(trial.value) for trial in complete)  # evaluated, not RL-Zoo's -inf
-    best = study.best_trial
-    assert f"Best trial number: {best.number}" in out
-    # the hint evaluates as the trials were: once in the run, here 1,600 / n_samples iterations in
-    assert f"--eval-freq {1600 // best.params['n_samples']} --eval-episodes 2 --storage" in out
-    # the study's size first; the file's noise said to be the file's; each trial's own noise
-    assert "Study: 4 trials, 2 at a time; each trial (the file's settings, trials sample their own): 1,600 " in out
-    assert "Exploration noise of the file: decaying-normal, std 10 in action units" in out
-    for trial in complete:
-        std = trial.params["noise_std"]
-        assert f"Trial {trial.number}: exploration noise decaying-normal, std {std:.3g} in scaled units" in out
-    run_zoo(
-        f"train --algo uad3 --env AD3/Maze1-v1 -n 800 --storage {storage} --study-name maze "
-        f"--trial-id {best.number} --eval-freq -1 -f {tmp_path}/reload --num-threads 1"
-    )
-    config = config_of(tmp_path / "reload" / "uad3" / "AD3-Maze1-v1_1", "AD3/Maze1-v1")
-    for key in ("learning_rate", "weight_learning_rate", "tau", "n_samples", "noise_std", "noise_decay"):
-        assert config[key] == best.params[key], key
-    assert config["policy_kwargs"]["weight_type"] == best.params["weight_type"]
-    model = UAD3.load(tmp_path / "reload" / "uad3" / "AD3-Maze1-v1_1" / "AD3-Maze1-v1.zip")
-    assert np.allclose(model.action_noise._initial_sigma, best.params["noise_std"])  # scaled units
-
-
-def test_optimize_in_memory_two_jobs(tmp_path, capsys):
-    """-optimize with RL-Zoo's default storage (in memory) and two parallel jobs, UDDPG's sampler."""
-    run_zoo(
-        "train --algo uddpg --env Pendulum-v1 -n 800 -optimize --n-trials 2 --n-jobs 2 --seed 2 "
-        f"--no-optim-plots -f {tmp_path} --num-threads 1 --eval-episodes 1"
-    )
-    out = capsys.readouterr().out
-    assert "Number of finished trials:  2" in out and "Best trial number:" in out
-    assert "The study was in memory and ends here. To train with its best trial, run it with a storage" in out
-    assert "Value:  -inf" not in out
-
-
-def test_optimize_hint_trains_what_was_tuned(tmp_path, capsys):
-    """The command printed after -optimize starts with an executable that exists (not a bare name that may
-    not be on PATH) and carries the study's -n, -params and --env-kwargs (not Table 1's budget), less the
-    -params keys the trial sets (the sampled value won in the study); pasted, it trains the best trial so."""
-    storage = tmp_path / "study.log"
-    run_zoo(
-        "train --algo td3 --env Pendulum-v1 -n 40 -params buffer_size:100 learning_starts:20 gamma:0.5 "
-        "--env-kwargs max_episode_steps:30 -optimize --n-trials 1 --no-optim-plots --eval-episodes 1 "
-        f"--storage {storage} --study-name hint --seed 0 -f {tmp_path}/logs"
-    )
-    out = capsys.readouterr().out
-    hint = next(line for line in out.splitlines() if line.startswith("Train with it: "))
-    words = shlex.split(hint.removeprefix("Train with it: "))
-    executable, args = words[: words.index("train")], words[words.index("train") + 1 :]
-    assert Path(executable[0]).is_file(), hint
-    assert Path(executable[0]).name == "sb3-ad3-zoo" or executable[1:] == ["-m", "sb3_ad3.zoo"], hint
-    line = shlex.join(args)
-    # the trials' evaluations (-n / --n-evaluations steps apart, --eval-episodes each), not Table 1's protocol
-    for part in (
-        "--algo td3",
-        "--env Pendulum-v1",
-        "-n 40",
-        "-params buffer_size:100 learning_starts:20",
-        "--env-kwargs max_episode_steps:30",
-        f"--storage {storage}",
-        "--study-name hint",
-        "--trial-id 0",
-        "--eval-freq 40 --eval-episodes 1",
-    ):
-        assert part in line, (part, hint)
-    for study_only in ("gamma:0.5", "-optimize", "--n-trials", "--no-optim-plots"):
-        assert study_only not in args, (study_only, hint)
-    best = optuna.load_study(storage=_journal(storage), study_name="hint").best_trial
-    run_zoo(shlex.join(["train", *args]))
-    (model_path,) = (tmp_path / "logs" / "td3").glob("Pendulum-v1_*/Pendulum-v1.zip")
-    model = ALGOS["td3"].load(model_path)
-    with open(model_path.parent / "Pendulum-v1" / "args.yml") as file:
-        run_args = dict(yaml.load(file, Loader=yaml.UnsafeLoader))
-    assert run_args["n_timesteps"] == 40 and run_args["env_kwargs"] == {"max_episode_steps": 30}
-    assert run_args["eval_freq"] == 40 and run_args["eval_episodes"] == 1
-    assert "(it evaluates as the trials were: 1 x 1 episodes;" in out
-    assert model.buffer_size == 100 and model.learning_starts == 20
-    assert math.isclose(model.gamma, 1 - best.params["one_minus_gamma"])  # the trial's, not -params'
-
-
-def test_command_name_is_how_the_process_started(monkeypatch):
-    """The hints name the front end as it was started, also while a command runs (the front end then
-    sets sys.argv to RL-Zoo's), and otherwise by a path or interpreter that exists."""
-    monkeypatch.setattr(zoo.config.sys, "argv", ["sb3-ad3-zoo train", "--algo", "ad3"])
-    script = ModuleType("__main__")
-    script.__file__ = "/somewhere/.venv/bin/sb3-ad3-zoo"
-    monkeypatch.setitem(zoo.config.sys.modules, "__main__", script)
-    monkeypatch.setattr(zoo.config.sys, "orig_argv", ["python", ".venv/bin/sb3-ad3-zoo", "train"])
-    assert zoo.config.command_name() == ".venv/bin/sb3-ad3-zoo"
-    module = ModuleType("__main__")
-    module.__spec__ = importlib.util.find_spec("sb3_ad3.zoo.__main__")
-    monkeypatch.setitem(zoo.config.sys.modules, "__main__", module)
-    monkeypatch.setattr(zoo.config.sys, "orig_argv", [".venv/bin/python", "-m", "sb3_ad3.zoo", "train"])
-    assert zoo.config.command_name() == ".venv/bin/python -m sb3_ad3.zoo"
-    monkeypatch.setitem(zoo.config.sys.modules, "__main__", ModuleType("__main__"))  # called from Python
-    first = shlex.split(zoo.config.command_name())[0]
-    assert Path(first).is_file() and first != "sb3-ad3-zoo"
-
-
-def test_reload_td3_trials_with_and_without_noise(tmp_path):
-    """RL-Zoo's td3 sampler draws noise_type None; reloading such a trial used to pass noise_std to TD3.
-    Trial 0 also checks that --trial-id 0 is not ignored (RL-Zoo skips a falsy id)."""
-    storage = tmp_path / "td3.log"
-    study = optuna.create_study(storage=_journal(storage), study_name="td3", direction="maximize")
-    distributions = {
-        "one_minus_gamma": optuna.distributions.FloatDistribution(0.0001, 0.03, log=True),
-        "batch_size_pow": optuna.distributions.IntDistribution(2, 11),
-        "learning_rate": optuna.distributions.FloatDistribution(1e-5, 0.002, log=True),
-        "train_freq": optuna.distributions.IntDistribution(1, 10),
-        "tau": optuna.distributions.FloatDistribution(0.001, 0.08, log=True),
-        "noise_type": optuna.distributions.CategoricalDistribution(["ornstein-uhlenbeck", "normal", None]),
-        "noise_std": optuna.distributions.FloatDistribution(0, 0.5),
-        "net_arch": optuna.distributions.CategoricalDistribution(["small", "medium", "big"]),
-    }
-    for number, noise_type in enumerate(("normal", None)):
+    """A trial reloaded with --trial-id builds what was tuned: the converter's callback entry is the sampler's
+    noise (scaled units, the trial's decay, no floor)."""
+    for algo, sampler in SAMPLERS.items():
         params = {
-            "one_minus_gamma": 0.01,
-            "batch_size_pow": 5,
-            "learning_rate": [3e-4, 5e-4][number],
-            "train_freq": 1,
-            "tau": 0.02,
-            "noise_type": noise_type,
-            "noise_std": 0.3,
-            "net_arch": "small",
-        }
-        study.add_trial(optuna.trial.create_trial(params=params, distributions=distributions, value=float(number)))
-    for number in (0, 1):
-        logs = tmp_path / f"logs{number}"
-        run_zoo(
-            f"train --algo td3 --env Pendulum-v1 -n 40 --storage {storage} --study-name td3 --trial-id {number} "
-            f"-params buffer_size:100 learning_starts:20 --eval-freq -1 -f {logs} --num-threads 1 --seed 0"
-        )
-        model_path = logs / "td3" / "Pendulum-v1_1" / "Pendulum-v1.zip"
-        model = ALGOS["td3"].load(model_path)
-        assert model.lr_schedule(1.0) == [3e-4, 5e-4][number] and model.batch_size == 32
-        if number == 0:
-            assert isinstance(model.action_noise, NormalActionNoise)
-            assert np.allclose(model.action_noise._sigma, 0.3)  # the trial's scaled std, not our YAML's
-        else:
-            assert model.action_noise is None
-
-
-def test_td3_sampler_without_noise_tunes_without_noise():
-    trial = optuna.trial.FixedTrial(
-        {
-            "one_minus_gamma": 0.01,
-            "batch_size_pow": 5,
             "learning_rate": 1e-3,
-            "train_freq": 1,
             "tau": 0.01,
-            "noise_type": None,
-            "noise_std": 0.1,
-            "net_arch": "small",
+            "one_minus_gamma": 0.1,
+            "net_arch": "big",
+            "noise_std": 5.0,
+            "noise_decay": 0.9995,
         }
+        if algo in ("ad3", "uad3"):
+            params.update(weight_learning_rate=1e-3, weight_net_arch="small", weight_type="state", weight_squash="clip")
+        if algo == "ad3":
+            params["batch_size"] = 200
+        sampled = sampler(optuna.trial.FixedTrial(params), 2, 1, {})
+        converted = CONVERTERS[algo](params)
+        noise = sampled.pop("action_noise")
+        ((_, kwargs),) = converted.pop("callback")[0].items()
+        made = NoiseDecayCallback(**kwargs).make_noise(__import__("gymnasium").spaces.Box(-2, 2, (2,)))
+        assert np.allclose(noise.sigma, made.sigma) and noise._decay == made._decay == 0.9995
+        assert converted == sampled, algo
+        assert math.isclose(sampled["gamma"], 0.9) and sampled["policy_kwargs"]["net_arch"] == [400, 300]
+
+
+def test_optimize_journal_and_reload(tmp_path, monkeypatch, capsys):
+    storage = tmp_path / "study.log"
+    common = (
+        f"--algo ad3 --env Pendulum-v1 -conf {zoo.hyperparams_path('ad3')} -params learning_starts:50 buffer_size:200"
     )
-    assert HYPERPARAMS_SAMPLER["td3"](trial, 1, 1, {"using_her_replay_buffer": False})["action_noise"] is None
+    run_zoo(
+        monkeypatch,
+        f"train {common} -n 150 -optimize --n-trials 2 --n-jobs 2 --no-optim-plots --eval-episodes 1 "
+        f"--storage {storage} --study-name s -f {tmp_path}",
+    )
+    study = optuna.load_study(
+        storage=optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(str(storage))), study_name="s"
+    )
+    complete = study.get_trials(states=[optuna.trial.TrialState.COMPLETE])
+    assert len(complete) == 2 and all(np.isfinite(trial.value) for trial in complete)
+    out = capsys.readouterr().out
+    for trial in complete:
+        assert f"Trial {trial.number}: exploration noise decaying-normal, std {trial.params['noise_std']:.3g}" in out
+    best = next(trial for trial in complete if trial.number == 1)  # RL-Zoo loads no trial 0 (refused below)
+    run_zoo(
+        monkeypatch,
+        f"train {common} -n 60 --storage {storage} --study-name s --trial-id {best.number} "
+        f"--eval-freq -1 -f {tmp_path / 'reload'}",
+    )
+    model = AD3.load(tmp_path / "reload" / "ad3" / "Pendulum-v1_1" / "Pendulum-v1.zip")
+    assert (
+        math.isclose(model.gamma, 1 - best.params["one_minus_gamma"]) and model.batch_size == best.params["batch_size"]
+    )
+    assert np.allclose(model.action_noise._initial_sigma, best.params["noise_std"])  # scaled units
+    assert model.action_noise._decay == best.params["noise_decay"] and np.allclose(model.action_noise._min_sigma, 0)
+    message = zoo_error(monkeypatch, f"train {common} --storage {storage} --study-name s --trial-id 0")
+    assert message.startswith("sb3-ad3-zoo train: error: --trial-id 0: RL-Zoo reads 0 as no trial")
+
+
+# --- HER ---------------------------------------------------------------------------------------------
+
+
+def test_ad3_learns_with_her():
+    """AD3 with SB3's HerReplayBuffer and MultiInputPolicy on a goal-conditioned env (docs/zoo.md)."""
+    from stable_baselines3 import HerReplayBuffer
+    from stable_baselines3.common.envs import BitFlippingEnv
+
+    env = BitFlippingEnv(n_bits=4, continuous=True, max_steps=4)
+    model = AD3(
+        "MultiInputPolicy",
+        env,
+        replay_buffer_class=HerReplayBuffer,
+        learning_starts=50,
+        batch_size=32,
+        replay_buffer_kwargs={"n_sampled_goal": 4, "goal_selection_strategy": "future"},
+        seed=0,
+    )
+    model.learn(300)
+    assert model._n_updates > 0 and isinstance(model.replay_buffer, HerReplayBuffer)
+    assert model.predict(env.reset()[0], deterministic=True)[0].shape == (4,)

@@ -35,8 +35,8 @@ class UsageError(ValueError):
     """A mistake in the command line, reported in one line."""
 
 
-def peek(argv: list[str]) -> argparse.Namespace:
-    """The options the checks read (RL-Zoo parses the command line itself, with these defaults)."""
+def peek_parser() -> argparse.ArgumentParser:
+    """The options of RL-Zoo's train and enjoy that the checks read, with RL-Zoo's defaults."""
     parser = argparse.ArgumentParser(add_help=False, allow_abbrev=False)
     parser.add_argument("--algo", default="ppo")
     parser.add_argument("--env", default="CartPole-v1")
@@ -52,12 +52,18 @@ def peek(argv: list[str]) -> argparse.Namespace:
     parser.add_argument("--n-evaluations", type=int, default=None)
     parser.add_argument("-optimize", "--optimize-hyperparameters", action="store_true")
     parser.add_argument("-i", "--trained-agent", default="")
+    parser.add_argument("--trial-id", type=int, default=None)
     parser.add_argument("-f", "--log-folder", "--folder", dest="folder", default=None)
     parser.add_argument("--exp-id", type=int, default=0)
     parser.add_argument("--load-best", action="store_true")
     parser.add_argument("--load-checkpoint", type=int, default=None)
     parser.add_argument("--load-last-checkpoint", action="store_true")
-    return parser.parse_known_args(argv)[0]
+    return parser
+
+
+def peek(argv: list[str]) -> argparse.Namespace:
+    """The options the checks read (RL-Zoo parses the command line itself)."""
+    return peek_parser().parse_known_args(argv)[0]
 
 
 def nearest(word: str, choices: Any) -> str:
@@ -122,8 +128,9 @@ def read_entry(options: argparse.Namespace, params: dict[str, Any]) -> dict[str,
         conf = str(Path(rl_zoo3.__file__).parent / "hyperparams" / f"{options.algo}.yml")
         ours = Path(hyperparams_path(options.algo)) if options.algo in (*PAPER_ALGOS, "td3", "ddpg") else None
         shipped = yaml.safe_load(Path(conf).read_text()) if Path(conf).is_file() else {}
-        if ours is not None and options.env not in shipped and "default" not in shipped:
-            where = "no entry for it" if Path(conf).is_file() else f"no {options.algo}.yml"
+        if ours is not None and options.env not in shipped:
+            where = "only a 'default' entry for it" if "default" in shipped else "no entry for it"
+            where = where if Path(conf).is_file() else f"no {options.algo}.yml"
             raise UsageError(f"--algo {options.algo} needs --conf-file: RL-Zoo has {where}; Table 1's is -conf {ours}")
     if not conf.endswith((".yml", ".yaml")) or not Path(conf).is_file():
         return None
@@ -134,6 +141,8 @@ def read_entry(options: argparse.Namespace, params: dict[str, Any]) -> dict[str,
 
 def check_optimize(options: argparse.Namespace, algorithm: type, entry: dict[str, Any] | None) -> None:
     """RL-Zoo counts ``--n-evaluations`` in callback calls: once per iteration for UAD3, UDDPG and UTD3."""
+    if options.trial_id == 0:
+        raise UsageError("--trial-id 0: RL-Zoo reads 0 as no trial; pass trial 0's values with -params")
     if not (options.optimize_hyperparameters and is_unbiased(algorithm)):
         return
     n_samples = int((entry or {}).get("n_samples", inspect.signature(algorithm).parameters["n_samples"].default))
