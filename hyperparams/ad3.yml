@@ -3,13 +3,14 @@
 # Values marked "Table 1" are the paper's ("Deep Reinforcement Learning with Adaptive Combined Critics",
 # Table 1: LR 0.001, tau 0.01, gamma 0.9, Var_dr 0.9995 for every task); values the paper does not give are
 # marked "our choice". The paper's evaluation protocol (every 500 updates, 100 test episodes of at most
-# Table 1's Runout steps, undiscounted returns) is not a hyperparameter: sb3-ad3-zoo sets it as the default
-# of --eval-freq / --eval-episodes and of the eval env's max_episode_steps (docs/zoo.md).
+# Table 1's Runout steps, undiscounted returns) is not a hyperparameter: RL-Zoo's --eval-freq 500
+# --eval-episodes 100 --eval-env-kwargs max_episode_steps:<Runout> (docs/zoo.md).
 #
 # Counting: train_freq=1 and gradient_steps=1 (one update per env step) and learning_starts = buffer_size
 # (Algorithm 1, line 9: learning starts when the replay memory R is full), so
 #   n_timesteps = memory + Train_num        (Train_num = number of updates in Table 1).
-# Exploration: sb3_ad3.DecayingNormalActionNoise, through the zoo's noise_type: decaying-normal.
+# Exploration: sb3_ad3.DecayingNormalActionNoise, made and decayed per update by the callback entry
+# sb3_ad3.NoiseDecayCallback (std, std_units, decay, min_std): RL-Zoo's noise_type/noise_std keys make a constant noise.
 
 # Maze, 1 line of barriers: Table 1 Max_EPS 500, Runout 100, memory 10000, Train_num 800000
 AD3/Maze1-v1:

@@ -3,15 +3,16 @@
 # Values marked "Table 1" are the paper's ("Deep Reinforcement Learning with Adaptive Combined Critics",
 # Table 1: LR 0.001, tau 0.01, gamma 0.9, Var_dr 0.9995 for every task); values the paper does not give are
 # marked "our choice". The paper's evaluation protocol (every 500 updates, 100 test episodes of at most
-# Table 1's Runout steps, undiscounted returns) is not a hyperparameter: sb3-ad3-zoo sets it as the default
-# of --eval-freq / --eval-episodes and of the eval env's max_episode_steps (docs/zoo.md).
+# Table 1's Runout steps, undiscounted returns) is not a hyperparameter: RL-Zoo's --eval-freq 500
+# --eval-episodes 100 --eval-env-kwargs max_episode_steps:<Runout> (docs/zoo.md).
 #
 # Counting: one iteration samples n_samples = Table 1 "Sample" IID states (virtual agents), steps each once
 # and does one update on those transitions; it counts n_samples timesteps, so
 #   n_timesteps = Train_num * n_samples     (Train_num = number of updates in Table 1).
 # There is no replay memory (no buffer_size, batch_size, learning_starts) and no training episode: the env
 # is used for its spaces and for evaluation only, so Table 1's Max_EPS does not apply. --eval-freq and
-# --save-freq count iterations (= updates). Exploration: sb3_ad3.DecayingNormalActionNoise, decayed per update.
+# --save-freq count iterations (= updates). Exploration: sb3_ad3.DecayingNormalActionNoise,
+# made by the callback entry sb3_ad3.NoiseDecayCallback, decayed per update.
 
 # Maze, 1 line of barriers: Table 1 Runout 100, Train_num 800000
 AD3/Maze1-v1:

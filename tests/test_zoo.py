@@ -417,8 +417,7 @@ def test_ctrl_c_saves_the_model_and_i_continues_the_run(tmp_path, monkeypatch, c
         (
             "enjoy --algo td3 --env Pendulum-v1 -f LOGS",
             "enjoy: error: no run of td3 on Pendulum-v1 with a model in "
-            "LOGS/td3/ (RL-Zoo's own: python -m rl_zoo3.load_from_hub --algo td3 --env Pendulum-v1 -orga sb3 -f "
-            "rl-trained-agents/)",
+            "LOGS/td3/ (RL-Zoo's own agents: python -m rl_zoo3.load_from_hub)",
         ),
     ],
 )

@@ -9,10 +9,10 @@ nothing (what ``-optimize`` leaves), so that ``enjoy`` finds the newest model.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import difflib
 import importlib
 import inspect
-import os
 import shutil
 import sys
 from pathlib import Path
@@ -40,23 +40,19 @@ def peek_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(add_help=False, allow_abbrev=False)
     parser.add_argument("--algo", default="ppo")
     parser.add_argument("--env", default="CartPole-v1")
-    parser.add_argument("-conf", "--conf-file", default=None)
-    parser.add_argument("-params", "--hyperparams", nargs="+", default=[])
-    parser.add_argument("--env-kwargs", nargs="+", default=[])
-    parser.add_argument("--eval-env-kwargs", nargs="+", default=None)
-    parser.add_argument("--gym-packages", nargs="+", default=[])
-    parser.add_argument("-n", "--n-timesteps", type=int, default=-1)
-    parser.add_argument("--num-threads", type=int, default=-1)
-    parser.add_argument("--eval-freq", type=int, default=25000)
-    parser.add_argument("--eval-episodes", type=int, default=5)
-    parser.add_argument("--n-evaluations", type=int, default=None)
-    parser.add_argument("-optimize", "--optimize-hyperparameters", action="store_true")
+    parser.add_argument("-conf", "--conf-file")
     parser.add_argument("-i", "--trained-agent", default="")
-    parser.add_argument("--trial-id", type=int, default=None)
-    parser.add_argument("-f", "--log-folder", "--folder", dest="folder", default=None)
-    parser.add_argument("--exp-id", type=int, default=0)
+    parser.add_argument("-f", "--log-folder", "--folder", dest="folder")
+    parser.add_argument("-params", "--hyperparams", nargs="+", default=[])
+    for name in ("--env-kwargs", "--eval-env-kwargs", "--gym-packages"):
+        parser.add_argument(name, nargs="+", default=[])
+    for name, default in (("--num-threads", -1), ("--eval-freq", 25000), ("--eval-episodes", 5), ("--exp-id", 0)):
+        parser.add_argument(name, type=int, default=default)
+    for name in ("--n-evaluations", "--trial-id", "--load-checkpoint"):
+        parser.add_argument(name, type=int)
+    parser.add_argument("-n", "--n-timesteps", type=int, default=-1)
+    parser.add_argument("-optimize", "--optimize-hyperparameters", dest="optimize", action="store_true")
     parser.add_argument("--load-best", action="store_true")
-    parser.add_argument("--load-checkpoint", type=int, default=None)
     parser.add_argument("--load-last-checkpoint", action="store_true")
     return parser
 
@@ -143,7 +139,7 @@ def check_optimize(options: argparse.Namespace, algorithm: type, entry: dict[str
     """RL-Zoo counts ``--n-evaluations`` in callback calls: once per iteration for UAD3, UDDPG and UTD3."""
     if options.trial_id == 0:
         raise UsageError("--trial-id 0: RL-Zoo reads 0 as no trial; pass trial 0's values with -params")
-    if not (options.optimize_hyperparameters and is_unbiased(algorithm)):
+    if not (options.optimize and is_unbiased(algorithm)):
         return
     n_samples = int((entry or {}).get("n_samples", inspect.signature(algorithm).parameters["n_samples"].default))
     if options.n_evaluations is None or options.n_evaluations % n_samples:
@@ -154,12 +150,11 @@ def check_optimize(options: argparse.Namespace, algorithm: type, entry: dict[str
         )
 
 
-def run_folders(options: argparse.Namespace) -> tuple[Path, str]:
-    """The folder of the algorithm's runs and the runs' name prefix (RL-Zoo's ``<env>_<id>``)."""
+def run_folders(options: argparse.Namespace, folder: str = "logs") -> tuple[Path, Any]:
+    """The folder of the algorithm's runs and their name (RL-Zoo's ``<folder>/<algo>/<env>_<id>``)."""
     from huggingface_sb3 import EnvironmentName
 
-    folder = options.folder or "logs"
-    return Path(folder) / options.algo, str(EnvironmentName(options.env))
+    return Path(options.folder or folder) / options.algo, EnvironmentName(options.env)
 
 
 def remove_empty_runs(options: argparse.Namespace, before: set[Path]) -> None:
@@ -176,46 +171,29 @@ def remove_empty_runs(options: argparse.Namespace, before: set[Path]) -> None:
 
 def check_enjoy(options: argparse.Namespace) -> None:
     """A model to load where RL-Zoo's ``enjoy`` will look, else one line naming a run that has one."""
-    from huggingface_sb3 import EnvironmentName
     from rl_zoo3.utils import get_latest_run_id, get_model_path
 
-    name, algo = EnvironmentName(options.env), options.algo
-    picks = (options.load_best, options.load_checkpoint, options.load_last_checkpoint)
-
     def runs_with_a_model(folder: str) -> tuple[int, list[int]]:
-        latest = options.exp_id or get_latest_run_id(os.path.join(folder, algo), name)
-        found = []
+        root, name = run_folders(options, folder)
+        latest, found = options.exp_id or get_latest_run_id(str(root), name), []
         for exp_id in range(latest, 0, -1):
-            try:
-                get_model_path(exp_id, folder, algo, name, *picks)
+            with contextlib.suppress(AssertionError, ValueError):
+                get_model_path(exp_id, str(root.parent), options.algo, name, options.load_best,
+                               options.load_checkpoint, options.load_last_checkpoint)  # fmt: skip
                 found.append(exp_id)
-            except (AssertionError, ValueError):
-                pass
         return latest, found
 
-    if options.exp_id < 0:  # RL-Zoo's "no run folder"
-        return
-    folder = options.folder or "rl-trained-agents"
+    folder, (root, name) = options.folder or "rl-trained-agents", run_folders(options, "rl-trained-agents")
     latest, found = runs_with_a_model(folder)
-    if found[:1] == [latest]:
+    if options.exp_id < 0 or found[:1] == [latest]:  # -1: RL-Zoo's "no run folder"
         return
     if found:
-        raise UsageError(
-            f"{folder}/{algo}/{name}_{latest} holds no model to load; the newest run with one is {name}_{found[0]}: "
-            f"pass --exp-id {found[0]}"
-        )
+        raise UsageError(f"{root}/{name}_{latest} holds no model to load; the newest run with one is "
+                         f"{name}_{found[0]}: pass --exp-id {found[0]}")  # fmt: skip
     if options.folder is None and runs_with_a_model("logs")[1]:
-        raise UsageError(
-            f"no {algo} model for {options.env} in rl-trained-agents/ (RL-Zoo's default); train wrote "
-            "to logs/: pass -f logs"
-        )
-    hub = (
-        ""
-        if algo in PAPER_ALGOS
-        else f" (RL-Zoo's own: python -m rl_zoo3.load_from_hub --algo {algo} --env {options.env} -orga sb3 -f "
-        "rl-trained-agents/)"
-    )
-    raise UsageError(f"no run of {algo} on {options.env} with a model in {folder}/{algo}/{hub}")
+        raise UsageError(f"no model in {root}/ (RL-Zoo's default folder); train wrote to logs/: pass -f logs")
+    hub = "" if options.algo in PAPER_ALGOS else " (RL-Zoo's own agents: python -m rl_zoo3.load_from_hub)"
+    raise UsageError(f"no run of {options.algo} on {options.env} with a model in {root}/{hub}")
 
 
 def main() -> None:
@@ -246,7 +224,7 @@ def main() -> None:
                 check_optimize(options, ALGOS[options.algo], entry)
                 root, name = run_folders(options)
                 before = set(root.glob(f"{name}_*"))
-                if entry is not None and not options.optimize_hyperparameters and not options.trained_agent:
+                if entry is not None and not options.optimize and not options.trained_agent:
                     from sb3_ad3.zoo.sizing import announce
 
                     announce(options, ALGOS[options.algo], entry)
@@ -257,5 +235,5 @@ def main() -> None:
     try:
         rl_zoo3.cli.main()  # RL-Zoo takes the command out of sys.argv and runs it
     finally:
-        if command == "train" and options.optimize_hyperparameters and not help_asked:
+        if command == "train" and options.optimize and not help_asked:
             remove_empty_runs(options, before)

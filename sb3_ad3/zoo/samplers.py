@@ -68,20 +68,14 @@ def _convert(params: dict[str, Any]) -> dict[str, Any]:
     return hyperparams
 
 
-def print_line(line: str) -> None:
-    """One write per line: the trials of ``--n-jobs K`` run in threads and would interleave print's parts."""
-    sys.stdout.write(line + "\n")
-    sys.stdout.flush()
-
-
 def _for_the_constructor(hyperparams: dict[str, Any], n_actions: int, trial: optuna.Trial) -> dict[str, Any]:
     """What the sampler hands to the constructor: the noise itself in place of the callback."""
     hyperparams = dict(hyperparams)
     ((_, noise),) = hyperparams.pop("callback")[0].items()
     std, decay = noise["std"], noise["decay"]
-    print_line(
+    sys.stdout.write(  # one write: the trials of --n-jobs K run in threads, print would interleave its parts
         f"Trial {trial.number}: exploration noise decaying-normal, std {std:.3g} in scaled units "
-        f"(a fraction of the half-range); std x {decay:g} per update"
+        f"(a fraction of the half-range); std x {decay:g} per update\n"
     )
     hyperparams["action_noise"] = DecayingNormalActionNoise(sigma=np.full(n_actions, std), decay=decay)
     return hyperparams
@@ -113,16 +107,5 @@ def sample_uddpg_params(trial: optuna.Trial, n_actions: int, n_envs: int, additi
 
 
 sample_utd3_params = sample_uddpg_params
-
-SAMPLERS = {
-    "ad3": sample_ad3_params,
-    "uad3": sample_uad3_params,
-    "uddpg": sample_uddpg_params,
-    "utd3": sample_utd3_params,
-}
-CONVERTERS = {
-    "ad3": convert_ad3_params,
-    "uad3": convert_uad3_params,
-    "uddpg": convert_uddpg_params,
-    "utd3": convert_utd3_params,
-}
+SAMPLERS = {name: globals()[f"sample_{name}_params"] for name in ("ad3", "uad3", "uddpg", "utd3")}
+CONVERTERS = {name: globals()[f"convert_{name}_params"] for name in ("ad3", "uad3", "uddpg", "utd3")}
