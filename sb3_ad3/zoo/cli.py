@@ -224,7 +224,8 @@ def main() -> None:
                 check_optimize(options, ALGOS[options.algo], entry)
                 root, name = run_folders(options)
                 before = set(root.glob(f"{name}_*"))
-                if entry is not None and not options.optimize and not options.trained_agent:
+                sized = options.algo in (*PAPER_ALGOS, "td3", "ddpg") and not options.trained_agent
+                if entry is not None and sized and not options.optimize:
                     from sb3_ad3.zoo.sizing import announce
 
                     announce(options, ALGOS[options.algo], entry)
