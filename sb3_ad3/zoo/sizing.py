@@ -109,6 +109,7 @@ def announce(options: argparse.Namespace, algorithm: type, entry: dict[str, Any]
     ``--env-kwargs``, else none). A failure here is a warning: RL-Zoo reports what is wrong with the run."""
     import gymnasium as gym
     import torch as th
+    from stable_baselines3.common.monitor import Monitor
 
     from sb3_ad3.zoo.cli import parse_value
 
@@ -118,7 +119,8 @@ def announce(options: argparse.Namespace, algorithm: type, entry: dict[str, Any]
     made: list[Any] = []
     try:
         made.append(gym.make(options.env, **(kwargs(options.env_kwargs) or dict(entry.get("env_kwargs") or {}))))
-        made.append(gym.make(options.env, **(kwargs(options.eval_env_kwargs) or kwargs(options.env_kwargs))))
+        eval_kwargs = kwargs(options.eval_env_kwargs) or kwargs(options.env_kwargs)
+        made.append(Monitor(gym.make(options.env, **eval_kwargs)))  # as RL-Zoo's eval env
         env, eval_env = made
         n_timesteps = options.n_timesteps if options.n_timesteps > 0 else int(entry["n_timesteps"])
         model, _ = build_model(algorithm, entry, env, verbose=0, device="auto")
