@@ -1,10 +1,6 @@
 """``sb3-ad3-zoo COMMAND [RL-Zoo options]``: RL-Zoo's own command line (``rl_zoo3.cli``) with our algorithms
-registered, after checks that turn RL-Zoo's tracebacks for a mistyped command line into one-line errors.
-
-The checks read the command line; they change nothing RL-Zoo sees. ``train`` also prints the run's size and an
-estimate of its duration (:mod:`sb3_ad3.zoo.sizing`), and afterwards removes the run folders it made that hold
-nothing (what ``-optimize`` leaves), so that ``enjoy`` finds the newest model.
-"""
+registered, after checks that read the command line (and change nothing RL-Zoo sees) and turn RL-Zoo's
+tracebacks for a mistake in it into one-line errors; ``train`` prints the run's size and estimated duration."""
 
 from __future__ import annotations
 
@@ -139,15 +135,12 @@ def check_optimize(options: argparse.Namespace, algorithm: type, entry: dict[str
     """RL-Zoo counts ``--n-evaluations`` in callback calls: once per iteration for UAD3, UDDPG and UTD3."""
     if options.trial_id == 0:
         raise UsageError("--trial-id 0: RL-Zoo reads 0 as no trial; pass trial 0's values with -params")
-    if not (options.optimize and is_unbiased(algorithm)):
-        return
-    n_samples = int((entry or {}).get("n_samples", inspect.signature(algorithm).parameters["n_samples"].default))
-    if options.n_evaluations is None or options.n_evaluations % n_samples:
-        raise UsageError(
-            f"-optimize with {options.algo}: RL-Zoo counts --n-evaluations in callback calls, one per iteration of "
-            f"n_samples={n_samples} timesteps here; pass --n-evaluations {n_samples} (one evaluation a trial) or "
-            f"k x {n_samples}"
-        )
+    default = inspect.signature(algorithm).parameters.get("n_samples")
+    n_samples = int((entry or {}).get("n_samples", getattr(default, "default", 1)))
+    if options.optimize and is_unbiased(algorithm) and (options.n_evaluations or 1) % n_samples:
+        raise UsageError(f"-optimize with {options.algo}: RL-Zoo counts --n-evaluations in callback calls, one per "
+                         f"iteration of n_samples={n_samples} timesteps here; pass --n-evaluations {n_samples} (one "
+                         f"evaluation a trial) or k x {n_samples}")  # fmt: skip
 
 
 def run_folders(options: argparse.Namespace, folder: str = "logs") -> tuple[Path, Any]:
@@ -200,13 +193,12 @@ def main() -> None:
     """``sb3-ad3-zoo COMMAND [RL-Zoo options]`` (``python -m sb3_ad3.zoo`` is the same), from ``sys.argv``."""
     argv = sys.argv[1:]
     if not argv or argv[0] in ("-h", "--help"):
-        print(sys.modules["sb3_ad3.zoo"].__doc__)
-        print(f"Commands: {', '.join(COMMANDS)}; each takes RL-Zoo's options (COMMAND --help).")
+        print(f"{sys.modules['sb3_ad3.zoo'].__doc__}\nCommands: {', '.join(COMMANDS)} (COMMAND --help: RL-Zoo's)")
         return
     if "--version" in argv or argv[0] == "-V":
         print(versions())
         return
-    command, options = argv[0], peek(argv[1:])
+    command, options, checked = argv[0], peek(argv[1:]), not {"-h", "--help"} & set(argv)
     if command not in COMMANDS:
         raise SystemExit(f"{PROG}: error: unknown command {command!r}{nearest(command, COMMANDS)} (one of {COMMANDS})")
     import rl_zoo3.cli
@@ -214,27 +206,25 @@ def main() -> None:
 
     # small networks on a CPU: one torch thread is several times faster than torch's default
     th.set_num_threads(options.num_threads if options.num_threads > 0 else 1)
-    help_asked = "-h" in argv or "--help" in argv
-    before: set[Path] = set()
+    root, name = run_folders(options)
+    before = set(root.glob(f"{name}_*"))
     try:
-        if command in ("train", "enjoy") and not help_asked:
+        if command in ("train", "enjoy") and checked:
             check_env(options)
-            if options.algo in ALGOS and command == "train":
-                entry = read_entry(options, check_params(options, ALGOS[options.algo]))
-                check_optimize(options, ALGOS[options.algo], entry)
-                root, name = run_folders(options)
-                before = set(root.glob(f"{name}_*"))
-                sized = options.algo in (*PAPER_ALGOS, "td3", "ddpg") and not options.trained_agent
-                if entry is not None and sized and not options.optimize:
-                    from sb3_ad3.zoo.sizing import announce
+        if command == "train" and checked and options.algo in ALGOS:
+            entry = read_entry(options, check_params(options, ALGOS[options.algo]))
+            check_optimize(options, ALGOS[options.algo], entry)
+            ours = options.algo in (*PAPER_ALGOS, "td3", "ddpg") and not options.trained_agent
+            if entry is not None and ours and not options.optimize:
+                from sb3_ad3.zoo.sizing import announce
 
-                    announce(options, ALGOS[options.algo], entry)
-            elif options.algo in ALGOS:
-                check_enjoy(options)
+                announce(options, ALGOS[options.algo], entry)
+        elif command == "enjoy" and checked and options.algo in ALGOS:
+            check_enjoy(options)
     except UsageError as error:
         raise SystemExit(f"{PROG} {command}: error: {error}") from None
     try:
         rl_zoo3.cli.main()  # RL-Zoo takes the command out of sys.argv and runs it
     finally:
-        if command == "train" and options.optimize and not help_asked:
+        if command == "train" and options.optimize and checked:
             remove_empty_runs(options, before)

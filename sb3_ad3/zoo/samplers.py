@@ -1,7 +1,7 @@
 """Optuna search spaces of AD3, UAD3, UDDPG and UTD3 for RL-Zoo's ``-optimize``.
 
-Each algorithm has a sampler, ``sample_<algo>_params(trial, n_actions, n_envs, additional_args)`` (RL-Zoo's
-``HYPERPARAMS_SAMPLER``), and a converter, ``convert_<algo>_params(params)`` (``HYPERPARAMS_CONVERTER``),
+Each algorithm has a sampler, ``SAMPLERS[algo](trial, n_actions, n_envs, additional_args)`` (RL-Zoo's
+``HYPERPARAMS_SAMPLER``), and a converter, ``CONVERTERS[algo](params)`` (``HYPERPARAMS_CONVERTER``),
 which turns a trial's raw parameters into the hyperparameters of a file entry, so that ``--trial-id`` rebuilds
 the model that was tuned: the trial's noise as the entry's ``callback:`` ``sb3_ad3.NoiseDecayCallback``
 (the sampler hands the constructor the noise itself).
@@ -81,31 +81,19 @@ def _for_the_constructor(hyperparams: dict[str, Any], n_actions: int, trial: opt
     return hyperparams
 
 
-def convert_ad3_params(params: dict[str, Any]) -> dict[str, Any]:
-    return _convert(params)
+def _sampler(weight_head: bool, batch_size: bool) -> Any:
+    """A sampler: the shared space, the weight head (AD3 and UAD3), the minibatch size (AD3, Table 1's Batch
+    200). The replay memory, learning_starts, ``n_samples`` and UTD3's delay and smoothing stay the entry's."""
+
+    def sample(trial: optuna.Trial, n_actions: int, n_envs: int, additional_args: dict) -> dict[str, Any]:
+        params = _sample(trial, weight_head)
+        if batch_size:
+            params["batch_size"] = trial.suggest_categorical("batch_size", [64, 128, 200, 256, 512])
+        return _for_the_constructor(_convert(params), n_actions, trial)
+
+    return sample
 
 
-convert_uad3_params = convert_uddpg_params = convert_utd3_params = convert_ad3_params
-
-
-def sample_ad3_params(trial: optuna.Trial, n_actions: int, n_envs: int, additional_args: dict) -> dict[str, Any]:
-    """AD3: the shared space, the weight head, and the minibatch size (Table 1 "Batch" = 200).
-    The replay memory and learning_starts stay those of the entry (or ``-params``)."""
-    params = {**_sample(trial, True), "batch_size": trial.suggest_categorical("batch_size", [64, 128, 200, 256, 512])}
-    return _for_the_constructor(convert_ad3_params(params), n_actions, trial)
-
-
-def sample_uad3_params(trial: optuna.Trial, n_actions: int, n_envs: int, additional_args: dict) -> dict[str, Any]:
-    """UAD3: the shared space and the weight head (``n_samples``, Table 1's Sample, stays the entry's)."""
-    return _for_the_constructor(convert_uad3_params(_sample(trial, True)), n_actions, trial)
-
-
-def sample_uddpg_params(trial: optuna.Trial, n_actions: int, n_envs: int, additional_args: dict) -> dict[str, Any]:
-    """UDDPG and UTD3: the shared space (no weight head; UTD3's policy_delay and target smoothing stay the
-    entry's)."""
-    return _for_the_constructor(convert_uddpg_params(_sample(trial, False)), n_actions, trial)
-
-
-sample_utd3_params = sample_uddpg_params
-SAMPLERS = {name: globals()[f"sample_{name}_params"] for name in ("ad3", "uad3", "uddpg", "utd3")}
-CONVERTERS = {name: globals()[f"convert_{name}_params"] for name in ("ad3", "uad3", "uddpg", "utd3")}
+SAMPLERS = {"ad3": _sampler(True, True), "uad3": _sampler(True, False), "uddpg": _sampler(False, False)}
+SAMPLERS["utd3"] = SAMPLERS["uddpg"]
+CONVERTERS = dict.fromkeys(SAMPLERS, _convert)
