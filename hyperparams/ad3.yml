@@ -3,13 +3,14 @@
 # Values marked "Table 1" are the paper's ("Deep Reinforcement Learning with Adaptive Combined Critics",
 # Table 1: LR 0.001, tau 0.01, gamma 0.9, Var_dr 0.9995 for every task); values the paper does not give are
 # marked "our choice". The paper's evaluation protocol (every 500 updates, 100 test episodes of at most
-# Table 1's Runout steps, undiscounted returns) is not a hyperparameter: sb3-ad3-zoo sets it as the default
-# of --eval-freq / --eval-episodes and of the eval env's max_episode_steps (docs/zoo.md).
+# Table 1's Runout steps, undiscounted returns) is not a hyperparameter: RL-Zoo's --eval-freq 500
+# --eval-episodes 100 --eval-env-kwargs max_episode_steps:<Runout> (docs/zoo.md).
 #
 # Counting: train_freq=1 and gradient_steps=1 (one update per env step) and learning_starts = buffer_size
 # (Algorithm 1, line 9: learning starts when the replay memory R is full), so
 #   n_timesteps = memory + Train_num        (Train_num = number of updates in Table 1).
-# Exploration: sb3_ad3.DecayingNormalActionNoise, through the zoo's noise_type: decaying-normal.
+# Exploration: sb3_ad3.DecayingNormalActionNoise, made and decayed per update by the callback entry
+# sb3_ad3.NoiseDecayCallback (std, std_units, decay, min_std): RL-Zoo's noise_type/noise_std keys make a constant noise.
 
 # Maze, 1 line of barriers: Table 1 Max_EPS 500, Runout 100, memory 10000, Train_num 800000
 AD3/Maze1-v1:
@@ -24,11 +25,12 @@ AD3/Maze1-v1:
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.3           # our choice: floor of the decayed std, 0.3 x the half-range, best of 0/0.1/0.3 on Maze1 for UAD3, UDDPG, AD3 (Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.3           # our choice: floor of the decayed std, 0.3 x the half-range, best of 0/0.1/0.3 on Maze1 for UAD3, UDDPG, AD3 (Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   env_kwargs:
@@ -57,11 +59,12 @@ AD3/Maze2-v1:
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.3           # our choice: floor of the decayed std, 0.3 x the half-range, best of 0/0.1/0.3 on Maze1 for UAD3, UDDPG, AD3 (Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.3           # our choice: floor of the decayed std, 0.3 x the half-range, best of 0/0.1/0.3 on Maze1 for UAD3, UDDPG, AD3 (Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   env_kwargs:
@@ -90,11 +93,12 @@ AD3/Maze3-v1:
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.3           # our choice: floor of the decayed std, 0.3 x the half-range, best of 0/0.1/0.3 on Maze1 for UAD3, UDDPG, AD3 (Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.3           # our choice: floor of the decayed std, 0.3 x the half-range, best of 0/0.1/0.3 on Maze1 for UAD3, UDDPG, AD3 (Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   env_kwargs:
@@ -123,11 +127,12 @@ AD3/RobotArm2-v0: &RobotArm2
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   env_kwargs:
     max_episode_steps: 200     # Table 1: Max_EPS, steps per training episode
@@ -155,11 +160,12 @@ AD3/RobotArm3-v0: &RobotArm3
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   env_kwargs:
     max_episode_steps: 200     # Table 1: Max_EPS, steps per training episode
@@ -187,11 +193,12 @@ AD3/RobotArm4-v0: &RobotArm4
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   env_kwargs:
     max_episode_steps: 200     # Table 1: Max_EPS, steps per training episode
@@ -219,11 +226,12 @@ AD3/RobotArm5-v0: &RobotArm5
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   env_kwargs:
     max_episode_steps: 200     # Table 1: Max_EPS, steps per training episode
@@ -251,11 +259,12 @@ AD3/RobotArm6-v0: &RobotArm6
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   env_kwargs:
     max_episode_steps: 200     # Table 1: Max_EPS, steps per training episode
@@ -283,11 +292,12 @@ AD3/RobotArm7-v0: &RobotArm7
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   env_kwargs:
     max_episode_steps: 200     # Table 1: Max_EPS, steps per training episode
@@ -315,11 +325,12 @@ AD3/CartPoleContinuous-v0:
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-10, 10])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 1             # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-10, 10])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 1             # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   env_kwargs:
     max_episode_steps: 500     # Table 1: Max_EPS, steps per training episode
@@ -347,11 +358,12 @@ AD3/AcrobotContinuous-v0:
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   env_kwargs:
@@ -380,11 +392,12 @@ MountainCarContinuous-v0:
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   env_kwargs:
@@ -413,11 +426,12 @@ Pendulum-v1:
   gamma: 0.9                   # Table 1
   train_freq: 1                # Algorithm 1: one update per env step
   gradient_steps: 1            # Algorithm 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-2, 2])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.2           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-2, 2])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.2           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std of 5x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~3218 updates.
   env_kwargs:

@@ -3,15 +3,16 @@
 # Values marked "Table 1" are the paper's ("Deep Reinforcement Learning with Adaptive Combined Critics",
 # Table 1: LR 0.001, tau 0.01, gamma 0.9, Var_dr 0.9995 for every task); values the paper does not give are
 # marked "our choice". The paper's evaluation protocol (every 500 updates, 100 test episodes of at most
-# Table 1's Runout steps, undiscounted returns) is not a hyperparameter: sb3-ad3-zoo sets it as the default
-# of --eval-freq / --eval-episodes and of the eval env's max_episode_steps (docs/zoo.md).
+# Table 1's Runout steps, undiscounted returns) is not a hyperparameter: RL-Zoo's --eval-freq 500
+# --eval-episodes 100 --eval-env-kwargs max_episode_steps:<Runout> (docs/zoo.md).
 #
 # Counting: one iteration samples n_samples = Table 1 "Sample" IID states (virtual agents), steps each once
 # and does one update on those transitions; it counts n_samples timesteps, so
 #   n_timesteps = Train_num * n_samples     (Train_num = number of updates in Table 1).
 # There is no replay memory (no buffer_size, batch_size, learning_starts) and no training episode: the env
 # is used for its spaces and for evaluation only, so Table 1's Max_EPS does not apply. --eval-freq and
-# --save-freq count iterations (= updates). Exploration: sb3_ad3.DecayingNormalActionNoise, decayed per update.
+# --save-freq count iterations (= updates). Exploration: sb3_ad3.DecayingNormalActionNoise,
+# made by the callback entry sb3_ad3.NoiseDecayCallback, decayed per update.
 
 # Maze, 1 line of barriers: Table 1 Runout 100, Train_num 800000
 AD3/Maze1-v1:
@@ -21,11 +22,12 @@ AD3/Maze1-v1:
   learning_rate: 0.001         # Table 1: LR_a = LR_c
   tau: 0.01                    # Table 1
   gamma: 0.9                   # Table 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.3           # our choice: floor of the decayed std, 0.3 x the half-range, best of 0/0.1/0.3 on Maze1 for UAD3, UDDPG, AD3 (Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.3           # our choice: floor of the decayed std, 0.3 x the half-range, best of 0/0.1/0.3 on Maze1 for UAD3, UDDPG, AD3 (Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   policy_kwargs:
@@ -39,11 +41,12 @@ AD3/Maze2-v1:
   learning_rate: 0.001         # Table 1: LR_a = LR_c
   tau: 0.01                    # Table 1
   gamma: 0.9                   # Table 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.3           # our choice: floor of the decayed std, 0.3 x the half-range, best of 0/0.1/0.3 on Maze1 for UAD3, UDDPG, AD3 (Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.3           # our choice: floor of the decayed std, 0.3 x the half-range, best of 0/0.1/0.3 on Maze1 for UAD3, UDDPG, AD3 (Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   policy_kwargs:
@@ -57,11 +60,12 @@ AD3/Maze3-v1:
   learning_rate: 0.001         # Table 1: LR_a = LR_c
   tau: 0.01                    # Table 1
   gamma: 0.9                   # Table 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.3           # our choice: floor of the decayed std, 0.3 x the half-range, best of 0/0.1/0.3 on Maze1 for UAD3, UDDPG, AD3 (Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.3           # our choice: floor of the decayed std, 0.3 x the half-range, best of 0/0.1/0.3 on Maze1 for UAD3, UDDPG, AD3 (Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   policy_kwargs:
@@ -75,11 +79,12 @@ AD3/RobotArm2-v0: &RobotArm2
   learning_rate: 0.001         # Table 1: LR_a = LR_c
   tau: 0.01                    # Table 1
   gamma: 0.9                   # Table 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   policy_kwargs:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
@@ -92,11 +97,12 @@ AD3/RobotArm3-v0: &RobotArm3
   learning_rate: 0.001         # Table 1: LR_a = LR_c
   tau: 0.01                    # Table 1
   gamma: 0.9                   # Table 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   policy_kwargs:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
@@ -109,11 +115,12 @@ AD3/RobotArm4-v0: &RobotArm4
   learning_rate: 0.001         # Table 1: LR_a = LR_c
   tau: 0.01                    # Table 1
   gamma: 0.9                   # Table 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   policy_kwargs:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
@@ -126,11 +133,12 @@ AD3/RobotArm5-v0: &RobotArm5
   learning_rate: 0.001         # Table 1: LR_a = LR_c
   tau: 0.01                    # Table 1
   gamma: 0.9                   # Table 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   policy_kwargs:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
@@ -143,11 +151,12 @@ AD3/RobotArm6-v0: &RobotArm6
   learning_rate: 0.001         # Table 1: LR_a = LR_c
   tau: 0.01                    # Table 1
   gamma: 0.9                   # Table 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   policy_kwargs:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
@@ -160,11 +169,12 @@ AD3/RobotArm7-v0: &RobotArm7
   learning_rate: 0.001         # Table 1: LR_a = LR_c
   tau: 0.01                    # Table 1
   gamma: 0.9                   # Table 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 1.0               # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   policy_kwargs:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
@@ -177,11 +187,12 @@ AD3/CartPoleContinuous-v0:
   learning_rate: 0.001         # Table 1: LR_a = LR_c
   tau: 0.01                    # Table 1
   gamma: 0.9                   # Table 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-10, 10])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 1             # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-10, 10])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 1             # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std equal to the half-range: much of the early noise is clipped (the paper's setting, kept).
   policy_kwargs:
     net_arch: [400, 300]       # our choice: widths not in the text (SB3's TD3 default)
@@ -194,11 +205,12 @@ AD3/AcrobotContinuous-v0:
   learning_rate: 0.001         # Table 1: LR_a = LR_c
   tau: 0.01                    # Table 1
   gamma: 0.9                   # Table 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   policy_kwargs:
@@ -212,11 +224,12 @@ MountainCarContinuous-v0:
   learning_rate: 0.001         # Table 1: LR_a = LR_c
   tau: 0.01                    # Table 1
   gamma: 0.9                   # Table 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-1, 1])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.1           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std of 10x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~4604 updates.
   policy_kwargs:
@@ -230,11 +243,12 @@ Pendulum-v1:
   learning_rate: 0.001         # Table 1: LR_a = LR_c
   tau: 0.01                    # Table 1
   gamma: 0.9                   # Table 1
-  noise_type: decaying-normal  # Table 1: Gaussian exploration noise, clipped to the action bounds
-  noise_std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-2, 2])
-  noise_std_units: action      # noise_std in the env's action units (the table's convention)
-  noise_decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
-  noise_min_std: 0.2           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
+  callback:                    # Table 1: Gaussian exploration noise, clipped to the action bounds (sb3_ad3.NoiseDecayCallback)
+    - sb3_ad3.NoiseDecayCallback:
+        std: 10.0              # Table 1 "Initial variance", used as the std, in action units (actions in [-2, 2])
+        std_units: action      # std and min_std in the env's action units (the table's convention)
+        decay: 0.9995          # Table 1: Var_dr, the std is multiplied by it after every update
+        min_std: 0.2           # our choice: floor of the decayed std, 0.1 x the half-range (a common VAR_MIN; not tuned on this task; Table 1 has none; 0 restores it)
   # A std of 5x the half-range saturates the action clip at first (mostly bang-bang
   # exploration): the paper's setting, kept; it falls below the half-range after ~3218 updates.
   policy_kwargs:
