@@ -13,6 +13,7 @@ except ImportError as error:  # pragma: no cover - only where sb3_ad3/envs (a li
         ) from error
     raise
 from sb3_ad3.ad3 import AD3
+from sb3_ad3.ad3.ad3 import td3_parameters
 from sb3_ad3.common.callbacks import OverestimationCallback, ParallelEvalCallback
 from sb3_ad3.common.noise import DecayingNormalActionNoise, NoiseDecayCallback
 from sb3_ad3.common.yaml_entry import paper_hyperparams
@@ -34,4 +35,5 @@ __all__ = [
     "ParallelEvalCallback",
     "__version__",
     "paper_hyperparams",
+    "td3_parameters",
 ]

@@ -445,16 +445,17 @@ def test_nan_in_observations_or_rewards(bad, match):
 
 def test_file_saved_by_another_algorithm(tmp_path):
     TD3("MlpPolicy", "Pendulum-v1", policy_kwargs=dict(net_arch=[8])).save(tmp_path / "td3")
-    with pytest.raises(ValueError, match="saved by another algorithm"):
+    with pytest.raises(ValueError, match="networks \\(TD3Policy\\) are not AD3's"):
         AD3.load(tmp_path / "td3")
 
 
 def test_corrupt_save_file(tmp_path):
+    """A file that is no Stable-Baselines3 archive, or half of one: SB3's own errors (the file is read once)."""
     model = small_ad3()
     model.save(tmp_path / "ad3.zip")
     data = (tmp_path / "ad3.zip").read_bytes()
     (tmp_path / "broken.zip").write_bytes(data[: len(data) // 2])
-    with pytest.raises(ValueError, match="zip"):
+    with pytest.raises((ValueError, AssertionError), match=r"zip|No data found"):
         AD3.load(tmp_path / "broken.zip")
     with pytest.raises(ValueError, match="zip"):
         AD3.load(io.BytesIO(b"not a zip file"))
@@ -468,8 +469,10 @@ def test_a_net_arch_mismatch_is_named_not_called_corrupt(tmp_path):
     with pytest.raises(ValueError, match="do not match") as caught:
         AD3.load(tmp_path / "ad3.zip", custom_objects={"policy_kwargs": dict(net_arch=[5])})
     assert "corrupt" not in str(caught.value) and "size mismatch" in str(caught.value)
+    assert str(caught.value).count("size mismatch for critic.qf0.0.weight") == 1  # the list once, not chained again
+    assert caught.value.__cause__ is None and caught.value.__suppress_context__
     buffer = io.BytesIO((tmp_path / "ad3.zip").read_bytes())
-    assert AD3.load(buffer).policy is not None  # a file-like object is read twice, from where it was
+    assert AD3.load(buffer).policy is not None  # a file-like object loads too
 
 
 # ----- learning (slow, excluded by default: pytest -m slow) -----

@@ -61,25 +61,43 @@ def tiny(algo):
     return algo("MlpPolicy", "Pendulum-v1", device="cpu", seed=0, **kwargs)
 
 
+#: the families: a data source (replay buffer or IID virtual agents) and a kind of networks (weight head or not)
+FAMILY = {AD3: "replay, weight", UAD3: "virtual, weight", UDDPG: "virtual, td3", UTD3: "virtual, td3"}
+
+
 @pytest.mark.parametrize("saver", ALGORITHMS)
 @pytest.mark.parametrize("loader", ALGORITHMS)
-def test_a_file_of_another_class_is_refused_naming_both(tmp_path, saver, loader):
+def test_a_file_loads_into_its_family_and_is_refused_by_another(tmp_path, saver, loader):
     path = tmp_path / "model.zip"
     model = tiny(saver)
     model.save(path)
     assert load_from_zip_file(path)[0]["algorithm_name"] == saver.__name__
-    if loader is saver:
+    if FAMILY[loader] == FAMILY[saver]:  # as SB3's DDPG and TD3 load each other's files
         loaded = loader.load(path, device="cpu")
-        assert type(loaded) is saver and loaded.algorithm_name == saver.__name__
-        obs = np.zeros((2, 3), np.float32)
-        actions = model.predict(obs, deterministic=True)[0]
-        np.testing.assert_array_equal(loaded.predict(obs, deterministic=True)[0], actions)
+        assert type(loaded) is loader
+        if loader is saver:
+            obs = np.zeros((2, 3), np.float32)
+            actions = model.predict(obs, deterministic=True)[0]
+            np.testing.assert_array_equal(loaded.predict(obs, deterministic=True)[0], actions)
         return
-    with pytest.raises(ValueError) as error:
+    with pytest.raises(ValueError, match=f"not.*{loader.__name__}") as error:
         loader.load(path, device="cpu")
-    assert str(error.value).startswith(
-        f"This model was saved by {saver.__name__}, not {loader.__name__}: load it with {saver.__name__}.load"
-    )
+    assert saver.__name__ in str(error.value)  # the file's class, named
+
+
+@pytest.mark.parametrize("parent", [AD3, UAD3])
+def test_a_subclass_loads_its_parents_file_and_back(tmp_path, parent):
+    class Mine(parent):
+        pass
+
+    model = tiny(parent)
+    model.save(tmp_path / "parent")
+    loaded = Mine.load(tmp_path / "parent", device="cpu")
+    assert type(loaded) is Mine
+    obs = np.zeros((2, 3), np.float32)
+    np.testing.assert_array_equal(loaded.predict(obs, deterministic=True)[0], model.predict(obs, deterministic=True)[0])
+    loaded.save(tmp_path / "child")
+    assert type(parent.load(tmp_path / "child", device="cpu")) is parent
 
 
 @pytest.mark.parametrize(
@@ -102,13 +120,41 @@ def test_files_without_the_class_name_are_told_apart_by_their_data_source(tmp_pa
     assert type(saver.load(tmp_path / "old", device="cpu")) is saver  # the class that saved it still loads it
 
 
-def test_sb3_td3_cannot_load_an_ad3_file(tmp_path):
-    """What AD3.load's docstring says: SB3's TD3 has no place for the weight head's optimizer, and its error
-    is the bare KeyError of its DQN patch, raised while handling the one that names the weight."""
-    tiny(AD3).save(tmp_path / "ad3")
+def test_sb3_td3_takes_an_ad3_files_actor_and_critics_through_td3_parameters(tmp_path):
+    """SB3's TD3 has no place for the weight head's optimizer: its own load and set_parameters stop there (SB3's
+    errors, which we cannot change); ``td3_parameters`` hands it the actor and critics."""
+    from sb3_ad3 import td3_parameters
+
+    ad3 = tiny(AD3)
+    ad3.save(tmp_path / "ad3")
     with pytest.raises(KeyError, match=r"policy\.optimizer") as error:
         TD3.load(tmp_path / "ad3", device="cpu")
     assert "weight.optimizer" in str(error.value.__context__)
+    td3 = TD3("MlpPolicy", "Pendulum-v1", buffer_size=10, policy_kwargs=dict(net_arch=[4]), device="cpu")
+    with pytest.raises(ValueError, match=r"weight\.optimizer"):
+        td3.set_parameters(str(tmp_path / "ad3.zip"), exact_match=False)
+    td3.set_parameters(td3_parameters(tmp_path / "ad3.zip"))  # exact: every TD3 key, nothing else
+    obs = np.zeros((2, 3), np.float32)
+    np.testing.assert_array_equal(td3.predict(obs, deterministic=True)[0], ad3.predict(obs, deterministic=True)[0])
+    for key, value in td3.critic.state_dict().items():
+        assert th.equal(value, ad3.critic.state_dict()[key]), key
+    with pytest.raises(ValueError, match="not a file of AD3's family"):
+        td3.save(tmp_path / "td3")
+        td3_parameters(tmp_path / "td3.zip")
+
+
+def test_ad3_takes_a_td3_files_actor_and_critics_and_says_how(tmp_path):
+    td3 = TD3("MlpPolicy", "Pendulum-v1", buffer_size=10, policy_kwargs=dict(net_arch=[4]), device="cpu")
+    td3.save(tmp_path / "td3")
+    with pytest.raises(ValueError, match=r"set_parameters\(path, exact_match=False\)") as error:
+        AD3.load(tmp_path / "td3", device="cpu")
+    assert "TD3Policy" in str(error.value) and "weight head keeps its initial values" in str(error.value)
+    ad3 = tiny(AD3)
+    head = {k: v.clone() for k, v in ad3.weight.state_dict().items()}
+    ad3.set_parameters(str(tmp_path / "td3.zip"), exact_match=False)
+    for key, value in td3.policy.state_dict().items():
+        assert th.equal(ad3.policy.state_dict()[key], value), key
+    assert all(th.equal(v, head[k]) for k, v in ad3.weight.state_dict().items())
 
 
 def test_load_class_reads_both_path_forms_and_refuses_others():

@@ -76,3 +76,12 @@ def test_a_number_of_agents_in_the_learning_rate_slot_is_pointed_out():
         with warnings.catch_warnings():
             warnings.simplefilter("error")
             cls("MlpPolicy", env, 0.5, n_samples=8, device="cpu")
+
+
+@pytest.mark.parametrize("cls", [AD3, UAD3, UDDPG, UTD3])
+def test_load_has_sb3s_signature(cls):
+    """``load`` is SB3's own (``env``, ``device``, ``custom_objects``, ...), as the API pages render it."""
+    assert cls.load.__func__ is TD3.load.__func__  # SB3's BaseAlgorithm.load, not a wrapper
+    assert {"env", "device", "custom_objects", "print_system_info", "force_reset"} <= set(
+        inspect.signature(cls.load).parameters
+    )

@@ -356,7 +356,7 @@ def test_invalid_number_of_samples(algo, n_samples):
 
 @pytest.mark.parametrize("algo", [UAD3, UDDPG])
 def test_non_box_action_space(algo):
-    with pytest.raises(AssertionError, match="only supports"):
+    with pytest.raises(AssertionError, match=r"needs a continuous \(Box\) action space.*Discrete\(2\)"):
         algo("MlpPolicy", "CartPole-v1")
 
 
@@ -382,3 +382,41 @@ def test_uad3_learns_pendulum():
     eval_env.reset(seed=0)
     mean_return, _ = evaluate_policy(model, eval_env, n_eval_episodes=20)
     assert mean_return >= -300
+
+
+# ----- what learn counts, and what there is to save -----
+
+
+@pytest.mark.parametrize("algo", [UAD3, UDDPG])
+@pytest.mark.parametrize(("total", "iterations"), [(120, 3), (49, 1), (100, 2), (101, 3)])
+def test_learn_runs_the_iterations_that_reach_the_total(algo, total, iterations):
+    """``learn(total_timesteps)`` iterates until the count reaches the total: ceil(total / n_samples) updates."""
+    model = small(algo)
+    model.learn(total)
+    assert model._n_updates == iterations == -(-total // 50) and model.num_timesteps == 50 * iterations
+
+
+@pytest.mark.parametrize("algo", [UAD3, UDDPG])
+def test_there_is_no_replay_buffer_to_save_or_load(algo, tmp_path):
+    model = small(algo)
+    with pytest.raises(TypeError, match="no replay buffer to save"):
+        model.save_replay_buffer(tmp_path / "rb")
+    with pytest.raises(TypeError, match="no replay buffer to load"):
+        model.load_replay_buffer(tmp_path / "rb")
+    assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("algo", [UAD3, UDDPG])
+def test_the_noise_std_is_recorded_once_per_iteration(algo, monkeypatch):
+    import sb3_ad3.ad3.ad3 as ad3_module
+    import sb3_ad3.common.virtual_agents as virtual_agents_module
+
+    calls = []
+    for module in (ad3_module, virtual_agents_module):
+        original = module.record_noise_std
+        monkeypatch.setattr(
+            module, "record_noise_std", lambda *args, _original=original: calls.append(1) or _original(*args)
+        )
+    model = small(algo, action_noise=DecayingNormalActionNoise(0.5, decay=0.99))
+    model.learn(50 * 4)
+    assert len(calls) == model._n_updates == 4

@@ -1,7 +1,7 @@
+import io
 import numbers
-import pickle
-import zipfile
-from typing import Any, ClassVar, Literal, NamedTuple, TypeVar
+from pathlib import Path
+from typing import Any, ClassVar, Literal, NamedTuple, TypeVar, cast
 
 import numpy as np
 import torch as th
@@ -18,7 +18,12 @@ from torch.nn import functional as F
 
 from sb3_ad3.ad3 import ablations
 from sb3_ad3.ad3.policies import AD3Policy, CnnPolicy, MlpPolicy, MultiInputPolicy, WeightNetwork
-from sb3_ad3.common.checks import check_hyperparameters, check_saved_by, continuous_actions_only
+from sb3_ad3.common.checks import (
+    NetworkMismatchError,
+    check_family,
+    check_hyperparameters,
+    continuous_action_env,
+)
 from sb3_ad3.common.noise import bind_noise, record_noise_std, set_noise_num_updates
 from sb3_ad3.common.precision import (
     MatmulRouteMixin,
@@ -28,7 +33,7 @@ from sb3_ad3.common.precision import (
     fp32_passes,
     resolve_dtype,
 )
-from sb3_ad3.common.virtual_agents import VirtualAgentBatch, VirtualAgentsMixin
+from sb3_ad3.common.virtual_agents import VirtualAgentsMixin
 
 SelfAD3 = TypeVar("SelfAD3", bound="AD3")
 
@@ -163,6 +168,9 @@ class AD3(MatmulRouteMixin, OffPolicyAlgorithm):
         "CnnPolicy": CnnPolicy,
         "MultiInputPolicy": MultiInputPolicy,
     }
+    #: ``train()`` decays a :class:`~sb3_ad3.DecayingNormalActionNoise` and logs its std (the virtual agents' mixin
+    #: does it for hosts that do not)
+    decays_action_noise: ClassVar[bool] = True
     policy: AD3Policy
     actor: Actor
     actor_target: Actor
@@ -222,33 +230,33 @@ class AD3(MatmulRouteMixin, OffPolicyAlgorithm):
             raise ValueError(f"sign_rule must be one of {SIGN_RULES}, got {sign_rule!r}")
         check_precision(precision)
         check_actor_objective(actor_objective, fixed_weight)
-        with continuous_actions_only(type(self).__name__):
-            super().__init__(
-                policy,
-                env,
-                learning_rate,
-                buffer_size,
-                learning_starts,
-                batch_size,
-                tau,
-                gamma,
-                train_freq,
-                gradient_steps,
-                action_noise=action_noise,
-                replay_buffer_class=replay_buffer_class,
-                replay_buffer_kwargs=replay_buffer_kwargs,
-                optimize_memory_usage=optimize_memory_usage,
-                n_steps=n_steps,
-                policy_kwargs=policy_kwargs,
-                stats_window_size=stats_window_size,
-                tensorboard_log=tensorboard_log,
-                verbose=verbose,
-                device=device,
-                seed=seed,
-                sde_support=False,
-                supported_action_spaces=(spaces.Box,),
-                support_multi_env=True,
-            )
+        env = continuous_action_env(type(self).__name__, env, verbose)
+        super().__init__(
+            policy,
+            env,
+            learning_rate,
+            buffer_size,
+            learning_starts,
+            batch_size,
+            tau,
+            gamma,
+            train_freq,
+            gradient_steps,
+            action_noise=action_noise,
+            replay_buffer_class=replay_buffer_class,
+            replay_buffer_kwargs=replay_buffer_kwargs,
+            optimize_memory_usage=optimize_memory_usage,
+            n_steps=n_steps,
+            policy_kwargs=policy_kwargs,
+            stats_window_size=stats_window_size,
+            tensorboard_log=tensorboard_log,
+            verbose=verbose,
+            device=device,
+            seed=seed,
+            sde_support=False,
+            supported_action_spaces=(spaces.Box,),
+            support_multi_env=True,
+        )
         self.weight_learning_rate = learning_rate if weight_learning_rate is None else weight_learning_rate
         self.policy_delay = policy_delay
         self.target_policy_noise = target_policy_noise
@@ -264,16 +272,8 @@ class AD3(MatmulRouteMixin, OffPolicyAlgorithm):
             self._setup_model()
 
     def _setup_model(self) -> None:
-        check_saved_by(  # a loaded file's class is this one
-            self,
-            trained_on_virtual_agents=isinstance(self, VirtualAgentsMixin),
-            saved_from_virtual_agents=self.replay_buffer_class is VirtualAgentBatch,
-        )
-        if not (isinstance(self.policy_class, type) and issubclass(self.policy_class, AD3Policy)):
-            raise ValueError(
-                f"{type(self).__name__} needs an AD3Policy, got {self.policy_class}: "
-                "was this model saved by another algorithm? Load it with that algorithm's class."
-            )
+        # a file being loaded is one of this family: trained on a replay buffer, with AD3's networks
+        check_family(self, trained_on_virtual_agents=isinstance(self, VirtualAgentsMixin))
         super()._setup_model()
         resolve_dtype(self.precision, self.device)  # a device without native bf16 warns here, at the user's line
         bind_noise(self.action_noise, self.action_space)
@@ -454,9 +454,7 @@ class AD3(MatmulRouteMixin, OffPolicyAlgorithm):
             rows = th.stack([th.stack(list(s[4:])) for s in full_stats]).tolist()
             actor_loss, weight_loss = (float(np.mean([row[k] for row in rows])) for k in (0, 1))
             self.logger.record("train/actor_loss", actor_loss)
-            if self.actor_objective != "adaptive":  # an ablation: no weight is learned
-                record_noise_std(self.logger, self.action_noise, self.action_space)
-                return
+        if full_stats and self.actor_objective == "adaptive":  # (the ablations learn no weight)
             self.logger.record("train/weight_loss", weight_loss)
             # Averaged over all updates since the last dump (not just the last train() call), so that
             # with train_freq=1 the sign's frequency is a frequency, not the last update's 0 or 1: SB3's
@@ -497,35 +495,24 @@ class AD3(MatmulRouteMixin, OffPolicyAlgorithm):
             progress_bar=progress_bar,
         )
 
-    @classmethod
-    def load(cls, path: Any, *args: Any, **kwargs: Any) -> Any:
-        """Load a saved model (see SB3's ``BaseAlgorithm.load``); a corrupt or foreign file gets a
-        ``ValueError`` that names it, and so does a file saved by another algorithm class (UAD3's
-        with ``AD3.load``, AD3's with ``UAD3.load``, ...): the file's data names its class
-        (``algorithm_name``).
-
-        SB3's own classes cannot check this: ``TD3.load`` of an AD3 file fails with SB3's bare
-        ``KeyError: 'policy.optimizer'``, raised while handling ``ValueError: Key weight.optimizer is
-        an invalid object name`` (caused by ``AttributeError: 'TD3' object has no attribute 'weight'``).
-        The weight head's optimizer has nowhere to go in a TD3: load AD3 files with ``AD3.load``.
-        ``stable_baselines3.common.save_util.load_from_zip_file(path)[0]["algorithm_name"]`` says which
-        class saved a file.
-        """
-        _check_readable(cls.__name__, path, kwargs.get("custom_objects"))
+    def set_parameters(
+        self,
+        load_path_or_dict: str | dict[str, th.Tensor],
+        exact_match: bool = True,
+        device: th.device | str = "auto",
+    ) -> None:
+        """SB3's ``set_parameters``. A file's (or dict's) tensors that do not fit these networks give a
+        :class:`~sb3_ad3.common.checks.NetworkMismatchError` (a ``ValueError``) that names the source and lists
+        the mismatches once. A TD3 file's actor and critics load with ``exact_match=False``: the weight head,
+        which TD3 has not, keeps its initial values (``docs/checkpoints.md``)."""
         try:
-            return super().load(path, *args, **kwargs)
-        except ValueError:
-            raise
-        except RuntimeError as error:  # a readable archive whose networks do not fit the model it describes
-            raise ValueError(
-                f"Could not load a {cls.__name__} model from {path!r}: the file's parameters do not match the "
-                f"networks built from its settings (or from the policy_kwargs/custom_objects given to load): {error}"
-            ) from error
-        except (AssertionError, KeyError) as error:
-            raise ValueError(
-                f"Could not load a {cls.__name__} model from {path!r}: the archive is readable, but its contents are "
-                f"not those of a {cls.__name__} model ({type(error).__name__}: {error})"
-            ) from error
+            super().set_parameters(load_path_or_dict, exact_match=exact_match, device=device)
+        except RuntimeError as error:  # torch's load_state_dict: missing, unexpected or differently shaped tensors
+            source = "the saved parameters" if isinstance(load_path_or_dict, dict) else repr(load_path_or_dict)
+            raise NetworkMismatchError(
+                f"Could not load {source} into this {type(self).__name__}: they do not match the networks built from "
+                f"its settings (or from the policy_kwargs/custom_objects given to load): {error}"
+            ) from None
 
     def _excluded_save_params(self) -> list[str]:
         return [
@@ -547,23 +534,22 @@ class AD3(MatmulRouteMixin, OffPolicyAlgorithm):
         return state_dicts, []
 
 
-def _check_readable(name: str, path: Any, custom_objects: dict[str, Any] | None = None) -> None:
-    """Read the archive as SB3's ``load`` will (``load_from_zip_file``): a file that cannot be read is corrupt, or
-    not a Stable-Baselines3 zip archive, and gets a ``ValueError`` that says so. A file-like ``path`` is put back
-    where it was."""
-    position = path.tell() if hasattr(path, "seek") and hasattr(path, "tell") else None
-    try:
-        load_from_zip_file(path, device="cpu", custom_objects=custom_objects, print_system_info=False)
-    except (zipfile.BadZipFile, EOFError, OSError, KeyError, RuntimeError, pickle.UnpicklingError) as error:
-        if isinstance(error, FileNotFoundError):
-            raise
-        raise ValueError(
-            f"Could not load a {name} model from {path!r}: the file is corrupt or not a Stable-Baselines3 zip archive "
-            f"({type(error).__name__}: {error})"
-        ) from error
-    finally:
-        if position is not None:
-            path.seek(position)
+def td3_parameters(path: str | Path | io.BufferedIOBase) -> dict[str, Any]:
+    """The actor's and critics' parameters (and their optimizers') of a file of AD3's family, in the keys of a
+    TD3 policy: ``TD3(...).set_parameters(td3_parameters(path))`` (also DDPG's, with ``exact_match=False``).
+    SB3's ``TD3.set_parameters(path, exact_match=False)`` of the file itself stops at the weight head's optimizer
+    (``ValueError: Key weight.optimizer is an invalid object name``: TD3 has no weight head)."""
+    params = cast(dict[str, Any] | None, load_from_zip_file(path, device="cpu", print_system_info=False)[1])
+    if params is None or "weight.optimizer" not in params:
+        raise ValueError(f"{path!r} is not a file of AD3's family (no weight head's optimizer in it)")
+    policy = {
+        key: value for key, value in params["policy"].items() if not key.startswith(("weight.", "weight_target."))
+    }
+    return {
+        "policy": policy,
+        "actor.optimizer": params["actor.optimizer"],
+        "critic.optimizer": params["critic.optimizer"],
+    }
 
 
 def _check_finite(new_obs: np.ndarray | dict[str, np.ndarray], reward: np.ndarray) -> None:

@@ -1,7 +1,7 @@
 """Networks of AD3: the TD3 actor and twin critics, plus the weight head lambda(s) of eqs. 5-9."""
 
 from collections.abc import Sequence
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import torch as th
 from gymnasium import spaces
@@ -175,6 +175,8 @@ class AD3Policy(TD3Policy):
     :param weight_init: initial lambda
     """
 
+    #: the networks beyond TD3Policy's actor and critics (:func:`sb3_ad3.common.checks.check_family`)
+    extra_networks: ClassVar[tuple[str, ...]] = ("weight",)
     weight: WeightNetwork
     weight_target: WeightNetwork
 

@@ -1,5 +1,5 @@
-"""Checks shared by AD3, UAD3, UDDPG and UTD3: hyperparameters before anything is built, and the
-class that saved a model being loaded.
+"""Checks shared by AD3, UAD3, UDDPG and UTD3: hyperparameters and action spaces before anything is built, and
+the family of a model being loaded.
 
 Each algorithm passes what it has; the arguments it does not take keep harmless values (a
 replay-buffer size of 1, no policy delay, no target noise), so one function gives every
@@ -8,22 +8,24 @@ algorithm the same ranges and the same messages.
 
 from __future__ import annotations
 
-import contextlib
+import inspect
 import sys
 import warnings
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import stable_baselines3
+from gymnasium import spaces
+from stable_baselines3.common.base_class import maybe_make_env
 from stable_baselines3.common.type_aliases import Schedule
 
 __all__ = [
+    "NetworkMismatchError",
     "UnsupportedActionSpaceError",
+    "check_family",
     "check_hyperparameters",
-    "check_saved_by",
-    "continuous_actions_only",
+    "continuous_action_env",
     "warn_user",
 ]
 
@@ -40,10 +42,15 @@ _LIBRARY_FOLDERS = tuple(
 
 
 def warn_user(message: str, category: type[Warning] = UserWarning) -> None:
-    """``warnings.warn`` pointing at the first frame outside the library: the user's own line (an ``AD3(...)``
-    call, an ``AD3.load``), however deep inside the constructors the warning is raised."""
-    frame, level = sys._getframe(1), 2
-    while frame.f_back is not None and str(Path(frame.f_code.co_filename).resolve()).startswith(_LIBRARY_FOLDERS):
+    """``warnings.warn`` pointing at the first line outside the library: the user's own (an ``AD3(...)`` call, an
+    ``AD3.load``). No constant ``stacklevel`` does that: the same warning is raised at different depths (``AD3(...)``,
+    ``UAD3(...)`` through the virtual agents' constructor, ``AD3.load`` through SB3's). Python 3.12+ has
+    ``skip_file_prefixes`` for it; on 3.11 the ``stacklevel`` is counted over the frames of library files."""
+    if sys.version_info >= (3, 12):
+        warnings.warn(message, category, skip_file_prefixes=_LIBRARY_FOLDERS)
+        return
+    frame, level = inspect.currentframe(), 1
+    while frame is not None and frame.f_back is not None and frame.f_code.co_filename.startswith(_LIBRARY_FOLDERS):
         frame, level = frame.f_back, level + 1
     warnings.warn(message, category, stacklevel=level)
 
@@ -53,19 +60,22 @@ class UnsupportedActionSpaceError(ValueError, AssertionError):
     ``AssertionError``, what Stable-Baselines3 raises for the same mistake)."""
 
 
-@contextlib.contextmanager
-def continuous_actions_only(algorithm: str) -> Iterator[None]:
-    """Turns Stable-Baselines3's generic assertion about action spaces, raised while the algorithm is built,
-    into an error that says what is needed."""
-    try:
-        yield
-    except AssertionError as error:
-        if isinstance(error, UnsupportedActionSpaceError) or "as action spaces but" not in str(error):
-            raise
+class NetworkMismatchError(ValueError, RuntimeError):
+    """A file's (or dict's) tensors that do not fit the model's networks (a ``ValueError``; also the
+    ``RuntimeError`` that torch's ``load_state_dict`` raises, so that SB3's ``load`` passes it on unchanged)."""
+
+
+def continuous_action_env(algorithm: str, env: Any, verbose: int = 0) -> Any:
+    """``env`` (made from its id with SB3's ``maybe_make_env``, as SB3 would make it), refused with an error that says
+    what is needed unless its actions are continuous (a ``Box``). ``None`` (a model being loaded) passes."""
+    env = maybe_make_env(env, verbose)
+    space = getattr(env, "action_space", None)
+    if space is not None and not isinstance(space, spaces.Box):
         raise UnsupportedActionSpaceError(
-            f"{algorithm} needs a continuous (Box) action space, as TD3 and DDPG do: {error}. For discrete actions "
-            "use an algorithm made for them (e.g. SB3's DQN or PPO)."
-        ) from error
+            f"{algorithm} needs a continuous (Box) action space, as TD3 and DDPG do; this env's is {space}. For "
+            "discrete actions use an algorithm made for them (e.g. SB3's DQN or PPO)."
+        )
+    return env
 
 
 def check_hyperparameters(
@@ -118,26 +128,45 @@ def check_hyperparameters(
         )
 
 
-def check_saved_by(model: Any, *, trained_on_virtual_agents: bool, saved_from_virtual_agents: bool) -> None:
-    """Refuse to set up ``model`` from a file saved by another algorithm class (SB3 would load it).
+def check_family(model: Any, *, trained_on_virtual_agents: bool) -> None:
+    """Refuse to set up ``model`` from a file of another algorithm family; load any other, as SB3 does (a subclass
+    loads its parent's file and the other way round).
 
-    Our algorithms store their class name in the saved data (``algorithm_name``, set by their
-    constructors); SB3's ``load`` builds the model of the loading class, puts the file's data on
-    it and then sets it up, so here ``algorithm_name`` is the file's. Files saved before the name
-    was stored tell only where their data came from: ``saved_from_virtual_agents`` (their buffer
-    class), to compare with ``trained_on_virtual_agents`` (the loading class's).
+    A family is a data source and a kind of networks. The data source of the file is its buffer class (the
+    virtual agents' :class:`~sb3_ad3.common.virtual_agents.VirtualAgentBatch`, or a replay buffer), to compare
+    with ``trained_on_virtual_agents`` (the loading class's). The networks are its policy class, to compare with
+    the loading class's ``MlpPolicy``: a subclass of it, holding the same ``extra_networks`` (AD3's policies hold
+    the weight head; TD3's hold none). SB3's ``load`` builds the model of the loading class, puts the file's data
+    on it and then sets it up: here the policy class and the buffer class are the file's.
     """
     name = type(model).__name__
-    saved = getattr(model, "algorithm_name", name)
-    if saved != name:
-        raise ValueError(
-            f"This model was saved by {saved}, not {name}: load it with {saved}.load (its networks, data "
-            f"source and update are {saved}'s)"
-        )
+    saved = getattr(model, "algorithm_name", None) or "another algorithm"
+    saved_from_virtual_agents = getattr(model.replay_buffer_class, "holds_virtual_agents", False)
     if saved_from_virtual_agents != trained_on_virtual_agents:
         source = (
             "an algorithm trained on IID virtual agents (UAD3, UDDPG or UTD3)"
             if saved_from_virtual_agents
             else "an algorithm with a replay buffer (AD3, TD3, DDPG, ...)"
         )
-        raise ValueError(f"This model was saved by {source}, not by {name}: load it with that algorithm's class")
+        raise ValueError(
+            f"This model was saved by {source}, not by {name}'s family: load it with that algorithm's class "
+            f"(the file names {saved})"
+        )
+    own = type(model).policy_aliases["MlpPolicy"]
+    policy = model.policy_class
+    extra = getattr(own, "extra_networks", ())
+    if isinstance(policy, type) and issubclass(policy, own) and getattr(policy, "extra_networks", ()) == extra:
+        return
+    networks = getattr(policy, "__name__", repr(policy))
+    if extra:  # e.g. AD3 loading a TD3 file
+        raise ValueError(
+            f"This model's networks ({networks}) are not {name}'s ({own.__name__}, with the {' and '.join(extra)} "
+            f"head): it was saved by {saved}. To start a {name} from its actor and critics, build one and load "
+            f"them into it: model = {name}('MlpPolicy', env, ...); model.set_parameters(path, exact_match=False) "
+            f"(the {' and '.join(extra)} head keeps its initial values)"
+        )
+    raise ValueError(
+        f"This model's networks ({networks}) are not {name}'s ({own.__name__}): it was saved by {saved}. Load it "
+        "with the class of its family (AD3.load, UAD3.load); sb3_ad3.td3_parameters(path) gives its actor and "
+        "critics for a TD3 policy's set_parameters"
+    )

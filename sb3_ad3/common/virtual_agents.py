@@ -19,7 +19,7 @@ are called once per iteration, and ``train/n_updates`` counts iterations.
 from __future__ import annotations
 
 import inspect
-from typing import Any, cast
+from typing import Any, ClassVar, cast
 
 import numpy as np
 import torch as th
@@ -30,7 +30,7 @@ from stable_baselines3.common.noise import ActionNoise, NormalActionNoise, Vecto
 from stable_baselines3.common.type_aliases import MaybeCallback, ReplayBufferSamples, RolloutReturn, TrainFreq
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
-from sb3_ad3.common.checks import check_hyperparameters, check_saved_by, continuous_actions_only, warn_user
+from sb3_ad3.common.checks import check_family, check_hyperparameters, continuous_action_env, warn_user
 from sb3_ad3.common.noise import DecayingNormalActionNoise, record_noise_std, set_noise_num_updates
 from sb3_ad3.envs.batched import BatchedModel, NoBatchedModelError, get_batched_model
 
@@ -48,6 +48,9 @@ def check_n_samples(n_samples: Any) -> None:
 class VirtualAgentBatch(BaseBuffer):
     """Holds the N transitions of the current iteration where the host algorithm expects its
     replay buffer. ``sample`` hands them out once: one update per sampled batch (Algorithm 2)."""
+
+    #: a model's buffer class says its data source (:func:`sb3_ad3.common.checks.check_family`)
+    holds_virtual_agents: ClassVar[bool] = True
 
     def __init__(
         self,
@@ -133,17 +136,17 @@ class VirtualAgentsMixin:
                 f"as the number of virtual agents, pass it by keyword: {type(self).__name__}(policy, env, "
                 f"n_samples={learning_rate!r})"
             )
-        with continuous_actions_only(type(self).__name__):
-            super().__init__(  # type: ignore[call-arg]
-                policy,
-                env,
-                learning_rate,
-                buffer_size=int(n_samples),
-                batch_size=int(n_samples),
-                _init_setup_model=False,
-                **VIRTUAL_AGENT_SETTINGS,
-                **host_kwargs,
-            )
+        env = continuous_action_env(type(self).__name__, env, host_kwargs.get("verbose", 0))
+        super().__init__(  # type: ignore[call-arg]
+            policy,
+            env,
+            learning_rate,
+            buffer_size=int(n_samples),
+            batch_size=int(n_samples),
+            _init_setup_model=False,
+            **VIRTUAL_AGENT_SETTINGS,
+            **host_kwargs,
+        )
         self._setup_virtual_agents(n_samples)
         if _init_setup_model:
             self._setup_model()
@@ -185,11 +188,7 @@ class VirtualAgentsMixin:
         return model
 
     def _setup_model(self) -> None:
-        check_saved_by(  # a loaded file's class is this one
-            self,
-            trained_on_virtual_agents=True,
-            saved_from_virtual_agents=self.replay_buffer_class is VirtualAgentBatch,  # type: ignore[attr-defined]
-        )
+        check_family(self, trained_on_virtual_agents=True)  # a file being loaded is of this family
         super()._setup_model()  # type: ignore[misc]
 
     def _init_callback(self, callback: Any, progress_bar: bool = False) -> BaseCallback:
@@ -279,9 +278,21 @@ class VirtualAgentsMixin:
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         super().train(gradient_steps, batch_size)  # type: ignore[misc]
-        # Var_dr decay per update also for hosts that do not decay the noise themselves (DDPG, TD3)
-        set_noise_num_updates(self.action_noise, self._n_updates)  # type: ignore[attr-defined]
-        record_noise_std(self.logger, self.action_noise, self.action_space)  # type: ignore[attr-defined]
+        if not getattr(self, "decays_action_noise", False):
+            # Var_dr decay per update for hosts that do not decay the noise themselves (DDPG, TD3; AD3 does)
+            set_noise_num_updates(self.action_noise, self._n_updates)  # type: ignore[attr-defined]
+            record_noise_std(self.logger, self.action_noise, self.action_space)  # type: ignore[attr-defined]
+
+    def save_replay_buffer(self, path: Any) -> None:
+        """Refused: the virtual agents keep no replay buffer (each iteration's N transitions are used once)."""
+        raise TypeError(
+            f"{type(self).__name__} has no replay buffer to save: it learns from IID virtual agents, N new transitions "
+            "per iteration, used once (save the model with save())"
+        )
+
+    def load_replay_buffer(self, path: Any, truncate_last_traj: bool = True) -> None:
+        """Refused: the virtual agents keep no replay buffer."""
+        raise TypeError(f"{type(self).__name__} has no replay buffer to load: it learns from IID virtual agents")
 
     def learn(
         self,
@@ -292,8 +303,8 @@ class VirtualAgentsMixin:
         reset_num_timesteps: bool = True,
         progress_bar: bool = False,
     ) -> Any:
-        """Train for ``total_timesteps`` transitions (``n_samples`` per iteration, one update each);
-        logs are written every ``log_interval`` iterations."""
+        """Train until ``total_timesteps`` transitions are counted (``n_samples`` per iteration, one update each:
+        ``ceil(total_timesteps / n_samples)`` iterations); logs are written every ``log_interval`` iterations."""
         return super().learn(  # type: ignore[misc]
             total_timesteps=total_timesteps,
             callback=callback,

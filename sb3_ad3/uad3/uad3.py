@@ -22,8 +22,9 @@ class UAD3(VirtualAgentsMixin, AD3):
     Each iteration samples ``n_samples`` states IID over the state space through the env's
     batched model (:func:`sb3_ad3.envs.get_batched_model`), acts with the current actor plus
     exploration noise, takes one step from every state, and does one AD3 iteration on exactly
-    those transitions. One iteration counts ``n_samples`` timesteps, so
-    ``learn(total_timesteps)`` runs ``total_timesteps // n_samples`` updates; callbacks are
+    those transitions. One iteration counts ``n_samples`` timesteps, and ``learn(total_timesteps)`` iterates
+    until the count reaches ``total_timesteps``: ``ceil(total_timesteps / n_samples)`` updates (with
+    ``n_samples=50``, ``learn(120)`` makes 3 and ``learn(49)`` makes 1); callbacks are
     called once per iteration. The env itself is used for evaluation, spaces and ``predict``.
 
     The generic hyperparameters default to SB3's TD3 defaults (learning rate 1e-3, tau 0.005,
