@@ -41,6 +41,7 @@ import torch as th
 from stable_baselines3 import SAC
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
 from sb3_ad3.common.checkpoint import set_vec_env_random_state, vec_env_random_state
@@ -80,7 +81,8 @@ def evaluate_parallel(
     deterministic: bool = True,
     record_observations: bool = False,
 ) -> dict[str, Any]:
-    """One test episode in each env of ``vec_env``, all at once, with one ``predict`` per step.
+    """One test episode in each env of ``vec_env``, all at once, with one ``predict`` per step: SB3's
+    ``evaluate_policy`` on the VecEnv, with what the paper's protocol reads besides the returns.
 
     Returns ``returns`` (undiscounted, one per episode), ``lengths``, ``return_mean``, ``return_std``,
     ``length_mean``, ``terminated`` (one flag per episode: it ended by the task's own termination, not by the
@@ -94,28 +96,37 @@ def evaluate_parallel(
     n = vec_env.num_envs
     if seed is not None:
         vec_env.seed(seed)
-    obs = vec_env.reset()
-    returns = np.zeros(n, dtype=np.float64)
-    lengths = np.zeros(n, dtype=np.int64)
-    running = np.ones(n, dtype=bool)
     terminated = np.zeros(n, dtype=bool)
     finals: dict[str, np.ndarray] = {key: np.full(n, np.nan) for key in info_keys}
     visited: list[np.ndarray] = []
-    while running.any():
+    ended: list[int] = []  # the env of each episode, in the order the episodes ended
+
+    def each_env_step(local: dict[str, Any], _: dict[str, Any]) -> None:
+        """SB3's evaluate_policy calls this for each env of a running episode, after each step."""
+        i = local["i"]
         if record_observations:
-            visited.append(np.array(obs[running], dtype=np.float32))  # type: ignore[index]
-        # as SB3's EvalCallback sees it: the training env's observation normalisation, if any
-        actions, _ = model.predict(_normalize(model, obs), deterministic=deterministic)  # type: ignore[arg-type]
-        obs, rewards, dones, infos = vec_env.step(actions)
-        returns[running] += rewards[running]
-        lengths[running] += 1
-        for i in np.flatnonzero(running & dones):
+            visited.append(np.array(local["observations"][i], dtype=np.float32))  # the observation acted on
+        if local["done"]:
+            ended.append(i)
             # SB3's VecEnvs mark a time-limit end (truncated and not terminated) in the info
-            terminated[i] = not infos[i].get("TimeLimit.truncated", False)
+            terminated[i] = not local["info"].get("TimeLimit.truncated", False)
             for key in info_keys:
-                if key in infos[i]:
-                    finals[key][i] = float(infos[i][key])
-        running &= ~dones
+                if key in local["info"]:
+                    finals[key][i] = float(local["info"][key])
+
+    # one episode in each env (SB3 spreads n episodes over n envs one each)
+    episode_returns, episode_lengths = evaluate_policy(
+        _NormalizedPolicy(model),
+        vec_env,
+        n_eval_episodes=n,
+        deterministic=deterministic,
+        return_episode_rewards=True,
+        warn=False,
+        callback=each_env_step,
+    )
+    by_env = np.argsort(ended)  # SB3 lists the episodes in the order they ended: here one per env, in env order
+    returns = np.asarray(episode_returns, dtype=np.float64)[by_env]
+    lengths = np.asarray(episode_lengths, dtype=np.int64)[by_env]
     result: dict[str, Any] = {
         "returns": returns,
         "lengths": lengths,
@@ -126,10 +137,25 @@ def evaluate_parallel(
         "terminated_fraction": float(terminated.mean()),
     }
     if record_observations:
-        result["observations"] = np.concatenate(visited)
+        result["observations"] = np.stack(visited)
     for key, values in finals.items():
         result[f"info_{key}"] = float(np.nanmean(values)) if np.isfinite(values).any() else float("nan")
     return result
+
+
+class _NormalizedPolicy:
+    """``model.predict`` on observations normalised as the model's training env normalises them (as SB3's
+    EvalCallback sees them: the training env's ``VecNormalize`` statistics, if any)."""
+
+    def __init__(self, model: BaseAlgorithm):
+        self.model = model
+
+    def predict(
+        self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = False
+    ) -> Any:
+        return self.model.predict(
+            _normalize(self.model, observation), deterministic=deterministic
+        )  # no recurrent state
 
 
 # --------------------------------------------------------------------------------------------------

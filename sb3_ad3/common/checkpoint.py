@@ -164,6 +164,9 @@ def vec_env_random_state(vec_env: Any) -> dict[str, Any] | None:
     envs = getattr(inner, "envs", None)
     if envs is None:
         return None
+    # The pending seeds and options are SB3's private ``_seeds`` and ``_options``: SB3 has no public reader, and without
+    # them a resumed run differs (tests/test_checkpoint.py's exact zoo resume): an env rebuilt and seeded on resume
+    # would reseed at its next reset over the generators put back here.
     return copy.deepcopy(
         {
             "generators": [env.unwrapped.np_random for env in envs],  # gymnasium's public generator of each env
