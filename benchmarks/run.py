@@ -451,7 +451,7 @@ def execute(
     keeper = []
     if every or checkpoint is not None:
         keeper.append(
-            TrainingCheckpointCallback(checkpoints, every or 2**62, keep=2, track=track, resume_from=checkpoint)
+            TrainingCheckpointCallback(checkpoints, every or None, keep=2, track=track, resume_from=checkpoint)
         )
     if checkpoint is not None:
         write_partial()  # its rows up to the checkpoint; the later ones come again, identical
@@ -485,7 +485,7 @@ def execute(
         "git_commit": commit,
         "diff": path.with_suffix(".diff").name if diff else None,
         "machine": machine(),
-        "started": datetime.datetime.fromtimestamp(started, datetime.timezone.utc).isoformat(timespec="seconds"),
+        "started": datetime.datetime.fromtimestamp(started, datetime.UTC).isoformat(timespec="seconds"),
         "wall_s": round(time.time() - started, 1),
     }
     if diff:

@@ -7,17 +7,12 @@ import ast
 import importlib.metadata as metadata
 import re
 import sys
+import tomllib
 from pathlib import Path
-
-import pytest
 
 import sb3_ad3
 
 PACKAGE = Path(sb3_ad3.__file__).resolve().parent
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python 3.10
-    tomllib = None
 
 
 def _name(requirement: str) -> str:
@@ -42,8 +37,6 @@ def _closure(names: set[str]) -> set[str]:
 
 
 def _pyproject() -> dict:
-    if tomllib is None:
-        pytest.skip("tomllib needs Python 3.11")
     return tomllib.loads((PACKAGE.parent / "pyproject.toml").read_text())
 
 
@@ -95,3 +88,21 @@ def test_the_check_sees_a_missing_dependency():
     base = _closure({_name(r) for r in _pyproject()["project"]["dependencies"]})
     assert "pyyaml" in base and "stable-baselines3" in base
     assert "rl-zoo3" not in base and "optuna" not in base
+
+
+def _release(version: str) -> tuple[int, ...]:
+    return tuple(int(part) for part in re.findall(r"\d+", version.split("+")[0])[:3])
+
+
+def test_the_floors_are_the_versions_installed():
+    """pyproject claims what CI runs: each base dependency's floor is the release line installed here (as CI
+    installs it), and so is Python's. A newer release installed means the floor should rise with it."""
+    project = _pyproject()["project"]
+    python_floor = _release(project["requires-python"])
+    assert python_floor == sys.version_info[:2], f"requires-python {project['requires-python']}, running {sys.version}"
+    for requirement in project["dependencies"]:
+        floor = re.search(r">=\s*([\w.]+)", requirement)
+        assert floor, f"{requirement} has no floor"
+        wanted, installed = _release(floor[1]), _release(metadata.version(_name(requirement)))
+        assert installed[: len(wanted)] >= wanted, f"{requirement}: {installed} installed, below the floor"
+        assert installed[:2] == wanted[:2], f"{requirement}: CI runs {installed}, raise the floor to what it runs"

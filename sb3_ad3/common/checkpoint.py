@@ -39,6 +39,7 @@ import copy
 import hashlib
 import io
 import json
+import math
 import os
 import pickle
 import random
@@ -493,7 +494,8 @@ class TrainingCheckpointCallback(BaseCallback):
     resets them at the start of a rollout and of ``learn``).
 
     :param save_dir: folder of the checkpoints (created)
-    :param every_updates: gradient updates between checkpoints
+    :param every_updates: gradient updates between checkpoints; ``None``: none on a schedule (a subclass may still
+        write one, e.g. when a run is interrupted)
     :param keep: how many checkpoints to keep (the newest)
     :param track: objects whose ``state_dict()`` goes into the checkpoint, by name (e.g. the evaluation and
         overestimation callbacks); SB3 callbacks without one keep their call count
@@ -505,7 +507,7 @@ class TrainingCheckpointCallback(BaseCallback):
     def __init__(
         self,
         save_dir: str | os.PathLike[str],
-        every_updates: int,
+        every_updates: int | None,
         keep: int = 2,
         track: Mapping[str, Any] | None = None,
         resume_from: Checkpoint | None = None,
@@ -513,27 +515,32 @@ class TrainingCheckpointCallback(BaseCallback):
         verbose: int = 0,
     ):
         super().__init__(verbose)
-        if int(every_updates) < 1:
-            raise ValueError(f"every_updates must be >= 1, got {every_updates}")
+        if every_updates is not None and int(every_updates) < 1:
+            raise ValueError(f"every_updates must be >= 1 (or None: no scheduled checkpoints), got {every_updates}")
         if int(keep) < 1:
             raise ValueError(f"keep must be >= 1, got {keep}")
         if not re.fullmatch(r"[\w.-]+", name_prefix):
             raise ValueError(f"name_prefix must be letters, digits, '.', '-' or '_', got {name_prefix!r}")
         self.save_dir = Path(save_dir)
-        self.every_updates = int(every_updates)
+        self.every_updates = None if every_updates is None else int(every_updates)
         self.keep = int(keep)
         self.track = dict(track or {})
         self.name_prefix = name_prefix
         self.resume_from = resume_from
         self.last_path: Path | None = None
-        self._next = self.every_updates
+        self._next = self._next_after(0)
         if resume_from is not None:
             resume_from.restore(self.track)
 
     def _init_callback(self) -> None:
         self.save_dir.mkdir(parents=True, exist_ok=True)
-        done = int(getattr(self.model, "_n_updates", 0))
-        self._next = (done // self.every_updates + 1) * self.every_updates
+        self._next = self._next_after(int(getattr(self.model, "_n_updates", 0)))
+
+    def _next_after(self, updates: int) -> float:
+        """The update count of the next scheduled checkpoint after ``updates`` (infinity: none)."""
+        if self.every_updates is None:
+            return math.inf
+        return (updates // self.every_updates + 1) * self.every_updates
 
     def _on_training_start(self) -> None:
         checkpoint = self.resume_from
@@ -557,7 +564,7 @@ class TrainingCheckpointCallback(BaseCallback):
     def _on_rollout_start(self) -> None:
         updates = int(getattr(self.model, "_n_updates", 0))
         if updates >= self._next:
-            self._next = (updates // self.every_updates + 1) * self.every_updates
+            self._next = self._next_after(updates)
             self.save(updates)
 
     def _on_step(self) -> bool:
@@ -605,7 +612,7 @@ def resume(
     match = _NAME.match(checkpoint.path.name)
     keeper = TrainingCheckpointCallback(
         checkpoint.path.parent,
-        every_updates or 2**62,
+        every_updates,
         keep=keep,
         track=track,
         resume_from=checkpoint,
