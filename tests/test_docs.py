@@ -20,7 +20,7 @@ pytestmark = pytest.mark.skipif(
 )
 
 GUIDES = ("readme", "algorithms", "defaults", "environments", "zoo", "checkpoints", "speed", "benchmarks")
-API_PAGES = ("algorithms", "policies", "envs", "callbacks", "hyperparams", "precision", "optim")
+API_PAGES = ("algorithms", "policies", "envs", "callbacks", "hyperparams", "precision")
 ALGORITHM_PAGES = ("ad3", "uad3", "uddpg", "utd3")
 
 

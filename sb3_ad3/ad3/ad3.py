@@ -424,7 +424,7 @@ class AD3(MatmulRouteMixin, OffPolicyAlgorithm):
 
             # Step 5 (eq. 10): soft updates of omega', Omega', theta' and lambda' (SB3's polyak_update).
             polyak_update(self._polyak_online, self._polyak_target, self.tau)
-            # Copy running stats, see GH issue #996 (as SB3's TD3)
+            # the batch-norm running statistics are copied to the targets, as SB3's TD3 does
             polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
 
         weight_old = weight.detach()

@@ -21,7 +21,7 @@ WeightSquash = Literal["clip", "sigmoid"]
 WeightType = Literal["state", "scalar"]
 
 
-class _ClipWithReturn(th.autograd.Function):
+class ClipWithInwardGradient(th.autograd.Function):
     """Clip to [0, 1] in the forward pass; in the backward pass, let through every gradient
     that would move the value back into [0, 1] and block those that push it further out.
 
@@ -31,6 +31,9 @@ class _ClipWithReturn(th.autograd.Function):
     own outward gradient is blocked (other states and the optimizer's momentum can still move its
     raw output further, since the head's parameters are shared), and as soon as the sign of
     eq. 8 flips, the inward gradient passes and moves lambda back.
+
+    This backward pass is our departure from the paper, which clips and says nothing of the gradient at the bounds
+    (the forward value is the paper's). ``weight_squash="sigmoid"`` is the smooth alternative.
     """
 
     @staticmethod
@@ -50,7 +53,7 @@ class _ClipWithReturn(th.autograd.Function):
 def squash_weight(raw: th.Tensor, squash: WeightSquash) -> th.Tensor:
     """Map the head's raw output to lambda in [0, 1] (Appendix, "Network architecture")."""
     if squash == "clip":
-        return _ClipWithReturn.apply(raw)
+        return ClipWithInwardGradient.apply(raw)
     return th.sigmoid(raw)
 
 
