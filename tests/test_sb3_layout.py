@@ -63,6 +63,7 @@ def test_q_is_the_modules_q_with_layer_norm():
     _assert_q_is_the_modules(model)
 
 
+@pytest.mark.filterwarnings("ignore:Implicit dimension choice for softmax")  # SB3 builds nn.Softmax() without dim
 def test_q_is_the_modules_q_with_softmax():
     model = AD3("MlpPolicy", "Pendulum-v1", policy_kwargs=dict(**ARCH, activation_fn=th.nn.Softmax), device="cpu")
     assert isinstance(model.critic.qf0[1], th.nn.Softmax)

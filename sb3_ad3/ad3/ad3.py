@@ -148,12 +148,11 @@ class AD3(MatmulRouteMixin, OffPolicyAlgorithm):
         ``learning_rate``
     :param sign_rule: ``"text"`` (default, eq. 8's definition) or ``"proof"`` (Theorem 2's proof);
         see :func:`~sb3_ad3.ad3.ad3.sign_of` and "The sign rule" in ``docs/algorithms.md``
-    :param precision: ``"fp32"`` (default) or ``"bf16"``: the network passes of the update run in
-        bfloat16 (hidden layers only; master weights, optimizers, targets, outputs, losses and
-        eq. 8's sign stay fp32; see :mod:`sb3_ad3.common.precision`). Much faster at large
-        networks on CPUs with AMX (measured); on GPUs with bf16 it is expected to help too, but the CUDA path
-        has not been run yet. A device without native bf16 warns once and runs fp32. Its effect on
-        learning is measured in ``benchmarks/results/BF16.md``.
+    :param precision: ``"fp32"`` (default) or ``"bf16"``. fp32 runs the update's matrix products on the fastest
+        kernel this CPU computes them in fp32 with (checked at run time; see :mod:`sb3_ad3.common.precision`).
+        ``"bf16"`` runs the update's network passes under ``torch.autocast`` in bfloat16, except those eq. 8's sign
+        is computed from, which stay fp32; master weights, optimizers and targets stay fp32. A device without
+        native bf16 warns once and runs fp32. Its effect on learning is measured in ``benchmarks/results/BF16.md``.
     :param actor_objective: what the actor ascends (step 2). ``"adaptive"`` (default) is the paper's eq. 6,
         the combined value with the learned target weight lambda'(s). The other two are ablations, not the
         paper's algorithm: ``"fixed"``, eq. 6 with lambda' = ``fixed_weight`` everywhere; ``"min"``, TD3's
