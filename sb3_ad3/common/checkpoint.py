@@ -239,6 +239,8 @@ class _EnvPickler(cloudpickle.Pickler):
 
     def reducer_override(self, obj: Any) -> Any:
         if isinstance(obj, ResultsWriter):
+            # ``file_handler`` and ``logger`` are ResultsWriter's public attributes; neither it nor Monitor keeps the
+            # file name or the extra keys otherwise
             return _reopen_results_writer, (obj.file_handler.name, tuple(obj.logger.fieldnames)[3:])
         return super().reducer_override(obj)
 
