@@ -185,8 +185,11 @@ class NoiseDecayCallback(BaseCallback):
             if self.model.n_envs > 1:
                 noise = VectorizedActionNoise(noise, self.model.n_envs)
             self.model.action_noise = noise
+            # a noise made here starts its decay at the model's count of updates; one the model already has
+            # (a trial's, a checkpoint's) keeps its own count, so that a resumed run samples what the
+            # uninterrupted one would
+            set_noise_num_updates(noise, self.model._n_updates)
         bind_noise(self.model.action_noise, self.model.action_space)
-        set_noise_num_updates(self.model.action_noise, self.model._n_updates)
 
     def _on_step(self) -> bool:
         set_noise_num_updates(self.model.action_noise, self.model._n_updates)
