@@ -121,11 +121,13 @@ def test_markdown_links_became_pages_or_repository_links(html):
 @pytest.mark.timeout(300)
 @pytest.mark.parametrize("name", ALGORITHM_PAGES)
 def test_each_algorithm_has_an_sb3_style_page(html, name):
-    """Stable-Baselines3's shape: what it can be used with (spaces, multiprocessing), an example, where the
-    results are, the parameters; listed in the index's table of contents."""
+    """Stable-Baselines3's and sb3-contrib's shape: what it can be used with (spaces, multiprocessing), an
+    example, its results with numbers, how to replicate them, comments (departures from the paper), the
+    parameters; listed in the index's table of contents."""
     page = (html / "modules" / f"{name}.html").read_text(encoding="utf-8")
-    for section in ("Can I use?", "Example", "Results", "Parameters"):
+    for section in ("Can I use?", "Example", "Results", "How to replicate", "Comments", "Parameters"):
         assert f">{section}<" in page, (name, section)
+    assert "sign-flip test over tasks" in page and "not on this page yet" not in page
     assert "Multi processing" in page and "Observation" in page
     assert "https://github.com/sb3-ad3/sb3-ad3/blob/main/benchmarks/README.md" in page
     assert "<strong>n_samples</strong>" in page or name == "ad3"
