@@ -732,6 +732,26 @@ def tree_commit(tree: Path) -> str:
         return "unknown"
 
 
+def shown_command(argv: Sequence[str]) -> list[str]:
+    """``argv`` as the report shows it: each ``--tree``/``--compare-tree`` folder replaced by ``<checkout of
+    COMMIT>`` (the report names code by its commit, not by where it was checked out)."""
+    shown = list(argv)
+    for i, arg in enumerate(shown):
+        for option in ("--tree", "--compare-tree"):
+            if arg == option and i + 1 < len(shown):
+                shown[i + 1] = _shown_tree(shown[i + 1], option)
+            elif arg.startswith(option + "="):
+                shown[i] = option + "=" + _shown_tree(arg[len(option) + 1 :], option)
+    return shown
+
+
+def _shown_tree(spec: str, option: str) -> str:
+    label, sep, path = spec.partition("=") if option == "--tree" else ("", "", spec)
+    path = path if sep else spec
+    checkout = f"<checkout of {tree_commit(Path(path).expanduser())}>"
+    return f"{label}={checkout}" if sep else checkout
+
+
 def load_text() -> str:
     return ", ".join(f"{x:.2f}" for x in os.getloadavg()) + " (1, 5, 15 min)"
 
@@ -766,7 +786,7 @@ def sbx_main(args: argparse.Namespace) -> list[str]:
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     say("# Per update: SB3's TD3, AD3 and SBX (JAX), fraction of the GEMM peak")
     say()
-    say(f"Command: `python benchmarks/speed.py {shlex.join(sys.argv[1:])}`, {now}.")
+    say(f"Command: `python benchmarks/speed.py {shlex.join(shown_command(sys.argv[1:]))}`, {now}.")
     say()
     say(f"- CPU: {describe_cpu(cpu)}; torch's CPU capability {th.backends.cpu.get_cpu_capability()}.")
     say(f"- Load average at the start: {load_text()}.")

@@ -203,3 +203,18 @@ def test_an_sbx_worker_times_td3_on_one_xla_thread():
         assert rows[0]["fp32"] and rows[0]["error"] < speed.FP32_EXACT
     finally:
         worker.close()
+
+
+def test_the_report_names_trees_by_commit_not_by_folder():
+    commit = speed.tree_commit(ROOT)
+    shown = speed.shown_command(["--sbx", "--tree", f"before={ROOT}", "--compare-tree", str(ROOT), "--repeats", "7"])
+    assert shown == [
+        "--sbx",
+        "--tree",
+        f"before=<checkout of {commit}>",
+        "--compare-tree",
+        f"<checkout of {commit}>",
+        "--repeats",
+        "7",
+    ]
+    assert speed.shown_command([f"--tree={ROOT}"]) == [f"--tree=<checkout of {commit}>"]
