@@ -783,7 +783,7 @@ def sbx_main(args: argparse.Namespace) -> list[str]:
             sbx_names = []
 
     cpu = cpu_info()
-    now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    now = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC")
     say("# Per update: SB3's TD3, AD3 and SBX (JAX), fraction of the GEMM peak")
     say()
     say(f"Command: `python benchmarks/speed.py {shlex.join(shown_command(sys.argv[1:]))}`, {now}.")
