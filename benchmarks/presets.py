@@ -45,7 +45,7 @@ from typing import Any
 import yaml
 
 import sb3_ad3
-from sb3_ad3.common.yaml_entry import hyperparams_path, is_unbiased, noise_keys, parse_kwargs
+from sb3_ad3.common.yaml_entry import hyperparams_path, learns_from_virtual_agents, noise_keys, parse_kwargs
 
 #: algorithm label -> (YAML file it reads, class path, extra constructor kwargs)
 ALGORITHMS: dict[str, tuple[str, str, dict[str, Any]]] = {
@@ -70,7 +70,7 @@ LAST = 3
 UNBIASED = tuple(
     label
     for label, (_, path, _) in ALGORITHMS.items()
-    if path.startswith("sb3_ad3:") and is_unbiased(getattr(sb3_ad3, path.split(":")[1]))
+    if path.startswith("sb3_ad3:") and learns_from_virtual_agents(getattr(sb3_ad3, path.split(":")[1]))
 )
 #: TQC's own parameters (sb3-contrib defaults except n_critics, 5 -> 2, as many critics as TD3/AD3)
 TQC_KWARGS: dict[str, Any] = {"top_quantiles_to_drop_per_net": 2, "ent_coef": "auto"}

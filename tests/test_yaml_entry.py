@@ -22,7 +22,7 @@ from sb3_ad3.common.yaml_entry import (
     build_callbacks,
     build_model,
     hyperparams_path,
-    is_unbiased,
+    learns_from_virtual_agents,
     load_entry,
     model_kwargs,
     noise_keys,
@@ -161,8 +161,16 @@ def test_the_noise_callback_entry():
 
 
 def test_unbiased_algorithms():
-    assert [is_unbiased(cls) for cls in (AD3, UAD3, UDDPG, UTD3, TD3)] == [False, True, True, True, False]
-    assert is_unbiased(UDDPG("MlpPolicy", "Pendulum-v1", n_samples=4)) and not is_unbiased(object())
+    assert [learns_from_virtual_agents(cls) for cls in (AD3, UAD3, UDDPG, UTD3, TD3)] == [
+        False,
+        True,
+        True,
+        True,
+        False,
+    ]
+    assert learns_from_virtual_agents(
+        UDDPG("MlpPolicy", "Pendulum-v1", n_samples=4)
+    ) and not learns_from_virtual_agents(object())
     from benchmarks.presets import UNBIASED
 
     assert UNBIASED == ("uad3", "uddpg", "utd3")

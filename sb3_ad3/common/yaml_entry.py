@@ -57,7 +57,7 @@ RUN_KEYS = (
 )
 
 
-def is_unbiased(algorithm: type | object) -> bool:
+def learns_from_virtual_agents(algorithm: type | object) -> bool:
     """Is ``algorithm`` (a class or a model) one of the unbiased algorithms, trained on IID virtual agents
     (UAD3, UDDPG, UTD3: one iteration is ``n_samples`` timesteps and one update, no replay memory)?"""
     cls = algorithm if isinstance(algorithm, type) else type(algorithm)
@@ -316,7 +316,7 @@ def decays_noise_itself(algorithm: type) -> bool:
     """Does ``algorithm`` decay a :class:`DecayingNormalActionNoise` itself (AD3, UAD3, UDDPG, UTD3)?"""
     from sb3_ad3.ad3 import AD3
 
-    return issubclass(algorithm, AD3) or is_unbiased(algorithm)
+    return issubclass(algorithm, AD3) or learns_from_virtual_agents(algorithm)
 
 
 # --- the builder --------------------------------------------------------------------------------------

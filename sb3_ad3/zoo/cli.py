@@ -17,7 +17,7 @@ from typing import Any
 import torch as th
 
 from sb3_ad3.__main__ import versions
-from sb3_ad3.common.yaml_entry import RUN_KEYS, hyperparams_path, is_unbiased
+from sb3_ad3.common.yaml_entry import RUN_KEYS, hyperparams_path, learns_from_virtual_agents
 from sb3_ad3.zoo import PAPER_ALGOS
 
 PROG = "sb3-ad3-zoo"
@@ -137,7 +137,7 @@ def check_optimize(options: argparse.Namespace, algorithm: type, entry: dict[str
         raise UsageError("--trial-id 0: RL-Zoo reads 0 as no trial; pass trial 0's values with -params")
     default = inspect.signature(algorithm).parameters.get("n_samples")
     n_samples = int((entry or {}).get("n_samples", getattr(default, "default", 1)))
-    if options.optimize and is_unbiased(algorithm) and (options.n_evaluations or 1) % n_samples:
+    if options.optimize and learns_from_virtual_agents(algorithm) and (options.n_evaluations or 1) % n_samples:
         raise UsageError(f"-optimize with {options.algo}: RL-Zoo counts --n-evaluations in callback calls, one per "
                          f"iteration of n_samples={n_samples} timesteps here; pass --n-evaluations {n_samples} (one "
                          f"evaluation a trial) or k x {n_samples}")  # fmt: skip

@@ -9,7 +9,7 @@ import io
 import time
 from typing import Any
 
-from sb3_ad3.common.yaml_entry import build_model, is_unbiased
+from sb3_ad3.common.yaml_entry import build_model, learns_from_virtual_agents
 from sb3_ad3.envs import EVAL_MAX_EPISODE_STEPS
 
 #: a run of at most this many updates and 50 times as many evaluation steps is not probed
@@ -61,7 +61,7 @@ class RunSize:
 def run_size(model: Any, n_timesteps: int, eval_freq: int, eval_episodes: int, eval_limit: Any, limit: Any) -> RunSize:
     """The size of ``model.learn(n_timesteps)`` with an evaluation every ``eval_freq`` callback calls (what
     SB3's ``EvalCallback`` counts: env steps per env, or iterations of the virtual agents)."""
-    if is_unbiased(model):
+    if learns_from_virtual_agents(model):
         iterations = -(-n_timesteps // model.n_samples)  # learn() runs whole iterations
         calls, warmup, update_steps, updates = iterations, 0, iterations, iterations
     else:
@@ -72,7 +72,7 @@ def run_size(model: Any, n_timesteps: int, eval_freq: int, eval_episodes: int, e
         rollouts = update_steps // (frequency * n_envs)  # ("episode" units: counted as steps, an estimate)
         updates = rollouts * (gradient_steps if gradient_steps > 0 else frequency * n_envs)
     evaluations = calls // eval_freq if eval_freq > 0 else 0
-    n_samples = model.n_samples if is_unbiased(model) else None
+    n_samples = model.n_samples if learns_from_virtual_agents(model) else None
     return RunSize(n_timesteps, warmup, update_steps, updates, evaluations, eval_episodes, eval_limit, limit, n_samples)
 
 
@@ -84,7 +84,7 @@ def probe_rates(model: Any, env: Any, eval_env: Any, seconds: float = 2.0) -> tu
     buffer = io.BytesIO()
     model.save(buffer)
     buffer.seek(0)
-    virtual = is_unbiased(model)
+    virtual = learns_from_virtual_agents(model)
     warmup = 0 if virtual else max(int(model.batch_size), 100)
     overrides: dict[str, Any] = {} if virtual else {"buffer_size": warmup + 2000, "learning_starts": warmup}
     probe = type(model).load(buffer, env=env, device=model.device, verbose=0, tensorboard_log=None, **overrides)
