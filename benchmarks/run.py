@@ -154,14 +154,16 @@ def shard(runs: Sequence[Any], spec: str | None) -> list[Any]:
     return list(runs)[i - 1 :: n]
 
 
-def git_commit() -> str:
-    """The commit of the code, with ``-dirty`` when tracked files have uncommitted changes."""
+def git_commit(tree: Path = REPO, short: bool = False) -> str:
+    """The commit of the code in ``tree`` (this repository by default), with ``-dirty`` when tracked files have
+    uncommitted changes."""
     try:
-        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=REPO, capture_output=True, text=True, timeout=10)
+        rev = ["git", "rev-parse", *(["--short"] if short else []), "HEAD"]
+        out = subprocess.run(rev, cwd=tree, capture_output=True, text=True, timeout=10)
         commit = out.stdout.strip()
         dirty = subprocess.run(
             ["git", "status", "--porcelain", "--untracked-files=no"],
-            cwd=REPO,
+            cwd=tree,
             capture_output=True,
             text=True,
             timeout=10,

@@ -717,19 +717,9 @@ def parse_trees(specs: Sequence[str]) -> list[tuple[str, Path]]:
 
 def tree_commit(tree: Path) -> str:
     """The tree's commit (short), with ``-dirty`` when tracked files differ from it."""
-    try:
-        commit = subprocess.run(
-            ["git", "-C", str(tree), "rev-parse", "--short", "HEAD"], capture_output=True, text=True, timeout=10
-        ).stdout.strip()
-        dirty = subprocess.run(
-            ["git", "-C", str(tree), "status", "--porcelain", "--untracked-files=no"],
-            capture_output=True,
-            text=True,
-            timeout=10,
-        ).stdout.strip()
-        return (commit + ("-dirty" if dirty else "")) if commit else "unknown"
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
+    from benchmarks.run import git_commit
+
+    return git_commit(tree, short=True)
 
 
 def shown_command(argv: Sequence[str]) -> list[str]:
