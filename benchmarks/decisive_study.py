@@ -1,0 +1,601 @@
+"""The decisive grid's verdicts, by the plan registered in ``results/decisive/PLAN.md`` before the grid's first run.
+
+    python -m benchmarks.decisive_study                  # reads results/{decisive,arm,control,ablation}
+    python -m benchmarks.decisive_study --out /tmp/page  # the page elsewhere
+
+Every step is the plan's:
+
+- **Runs.** The 330 runs of the ``decisive`` preset (6 algorithms x 11 tasks x seeds 0-4), each read from the folder
+  of the preset that ran it (:meth:`benchmarks.presets.Preset.source`: 144 are borrowed from the ``arm``,
+  ``control`` and ``ablation`` grids), at the preset's budget: final return (the mean of the last 3 evaluations) and
+  AUC (the mean test return over all of them), normalised to the fixed references of
+  ``results/aggregate/references.csv`` (0 = a random policy, 1 = the best return the env allows).
+- **Hypotheses.** H1 AD3 - TD3, H2 AD3 - AD3-fixed, H3 UAD3 - UDDPG, H4 UAD3 - UTD3 (the paper's side: X above),
+  H5 UTD3 - UDDPG (two-sided); secondary D1 UTD3 - TD3 and D2 UAD3 - AD3 (:data:`HYPOTHESES`).
+- **Verdict of each:** the family-weighted IQM of the per-task differences d_t with the inversion of the exact
+  sign-flip test over the 11 tasks (:func:`benchmarks.aggregate.compare`); equivalence (H2, H5) by TOST, the 90%
+  interval inside +/- :data:`MARGIN`; Holm's step-down over the five primary final-return tests (:func:`holm`).
+- **Secondary, descriptive and exploratory:** per-task Welch words on the raw returns, lambda(s)'s distribution,
+  performance profiles, and (exploratory) borrowed seeds 0-2 against new seeds 3-4.
+
+Until all 330 runs are in, the page says **interim** and decides nothing: a contrast is then computed over the tasks
+where both its arms have all five seeds. No step draws random numbers: every rerun gives the same numbers.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+
+if __package__ in (None, ""):
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from benchmarks import aggregate, budgets, plots, verdicts
+from benchmarks.presets import LAST, PRESETS, Preset
+
+RESULTS = Path(__file__).resolve().parent / "results"
+OUT = RESULTS / "decisive"
+DECISIVE = PRESETS["decisive"]
+#: the equivalence margin of H2 and H5 on the normalised score (the plan's; 5% of the random-to-best span)
+MARGIN = 0.05
+#: the family-wise level of Holm's correction over the primary tests
+FAMILY_LEVEL = 0.05
+#: the lambda(s) quantile columns the runner writes at every evaluation (AD3 and UAD3)
+LAMBDA_COLUMNS = (
+    "lambda_q05",
+    "lambda_q25",
+    "lambda_q50",
+    "lambda_q75",
+    "lambda_q95",
+    "lambda_below_0_1",
+    "lambda_above_0_9",
+)
+
+
+@dataclass(frozen=True)
+class Hypothesis:
+    """X - Y; ``sided``: the paper's side is "X above" (True) or the test is two-sided (False)."""
+
+    name: str
+    x: str
+    y: str
+    sided: bool
+    primary: bool = True
+    #: the equivalence margin (None: no equivalence test registered)
+    margin: float | None = None
+
+    @property
+    def label(self) -> str:
+        return f"{plots.LABELS[self.x]} - {plots.LABELS[self.y]}"
+
+
+HYPOTHESES = (
+    Hypothesis("H1", "ad3", "td3", sided=True),
+    Hypothesis("H2", "ad3", "ad3-fixed", sided=True, margin=MARGIN),
+    Hypothesis("H3", "uad3", "uddpg", sided=True),
+    Hypothesis("H4", "uad3", "utd3", sided=True),
+    Hypothesis("H5", "utd3", "uddpg", sided=False, margin=MARGIN),
+    Hypothesis("D1", "utd3", "td3", sided=False, primary=False),
+    Hypothesis("D2", "uad3", "ad3", sided=False, primary=False),
+)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# The runs
+# ---------------------------------------------------------------------------------------------------------------
+
+
+def run_file(results: Path, preset: Preset, run: tuple[str, str, int]) -> Path:
+    """The results CSV of ``run`` in the folder of the preset that ran it (the lender of a borrowed run)."""
+    algorithm, task, seed = run
+    return Path(results) / preset.source(run) / task.replace("/", "_") / f"{algorithm}__seed{seed}.csv"
+
+
+def read_run(path: Path, budget: int) -> dict[str, object] | None:
+    """One finished run's scores at ``budget``: final return (mean of the last :data:`LAST` evaluations), AUC (mean
+    of all), the run's commit and wall time, and lambda(s)'s distribution at its last evaluation where recorded.
+    None when the run has no evaluation at the budget (unfinished)."""
+    data = pd.read_csv(path)
+    data = data[data["update"] <= budget].sort_values("update")
+    if data.empty or not budgets.reaches(data, budget):
+        return None
+    returns = data["eval_return_mean"].to_numpy(dtype=float)
+    if not np.isfinite(returns).all():
+        raise ValueError(f"{path}: a test return is not finite")
+    meta_path = path.with_suffix(".json")
+    meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
+    last = data.iloc[-1]
+    row: dict[str, object] = {
+        "final_return": float(returns[-LAST:].mean()),
+        "auc_return": float(returns.mean()),
+        "commit": str(last.get("git_commit", meta.get("git_commit", "")))[:7],
+        "wall_s": float(meta.get("wall_s", last.get("wall_s", math.nan))),
+        "lambda_mean": float(last["lambda_mean"])
+        if "lambda_mean" in data and pd.notna(last["lambda_mean"])
+        else math.nan,
+    }
+    for column in LAMBDA_COLUMNS:
+        row[column] = float(last[column]) if column in data and pd.notna(last[column]) else math.nan
+    return row
+
+
+def load_scores(results: Path = RESULTS, preset: Preset = DECISIVE) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Every run of ``preset``: (the finished runs' scores, one row per planned run with its state: ``done``,
+    ``unfinished`` or ``missing``, and where it comes from)."""
+    rows, states = [], []
+    for run in preset.grid():
+        algorithm, task, seed = run
+        path = run_file(results, preset, run)
+        source = preset.source(run)
+        scores = read_run(path, preset.updates[task]) if path.exists() else None
+        state = "missing" if not path.exists() else "unfinished" if scores is None else "done"
+        states.append({"algorithm": algorithm, "task": task, "seed": seed, "source": source, "state": state})
+        if scores is not None:
+            rows.append({"algorithm": algorithm, "task": task, "seed": seed, "source": source, **scores})
+    columns = ["algorithm", "task", "seed", "source", "final_return", "auc_return", "commit", "wall_s", "lambda_mean"]
+    return pd.DataFrame(rows, columns=[*columns, *LAMBDA_COLUMNS]), pd.DataFrame(states)
+
+
+def complete_tasks(scores: pd.DataFrame, algorithms: Sequence[str], seeds: Sequence[int]) -> list[str]:
+    """The tasks (in the preset's order) on which every one of ``algorithms`` has every one of ``seeds``."""
+    done = []
+    for task in DECISIVE.tasks:
+        data = scores[scores["task"] == task]
+        if all(set(seeds) <= set(data.loc[data["algorithm"] == a, "seed"]) for a in algorithms):
+            done.append(task)
+    return done
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# The tests
+# ---------------------------------------------------------------------------------------------------------------
+
+
+def holm(p_values: Sequence[float], level: float = FAMILY_LEVEL) -> list[bool]:
+    """Holm's step-down: sort the m p-values, reject the k-th smallest while it is at most level / (m - k + 1) (k
+    from 1), and stop at the first that is not; returns, in the input's order, which hypotheses are rejected."""
+    p = np.asarray(p_values, dtype=float)
+    rejected = [False] * len(p)
+    for rank, index in enumerate(np.argsort(p, kind="stable")):
+        if not p[index] <= level / (len(p) - rank):
+            break
+        rejected[index] = True
+    return rejected
+
+
+def hypothesis_word(hypothesis: Hypothesis, interval: tuple[float, float, float]) -> str:
+    """The plan's word for a 95% interval of X - Y: sided hypotheses "reproduced" (above 0), "contradicted" (below)
+    or "not established"; two-sided ones "X above", "Y above" or "not established"."""
+    side = verdicts.side(interval)
+    if side == 0:
+        return "not established"
+    if hypothesis.sided:
+        return "reproduced" if side > 0 else "contradicted"
+    x, y = plots.LABELS[hypothesis.x], plots.LABELS[hypothesis.y]
+    return f"{x} above {y}" if side > 0 else f"{y} above {x}"
+
+
+def decide(scores: pd.DataFrame, hypothesis: Hypothesis, measure: str, tasks: Sequence[str]) -> dict[str, object]:
+    """One hypothesis on one measure (``final`` or ``AUC``) over ``tasks``: the aggregate comparison
+    (:func:`benchmarks.aggregate.compare`), the exact flip p-value of its IQM, its word, and the TOST result where a
+    margin is registered."""
+    column = f"{measure.lower()}_score"
+    data = scores[scores["task"].isin(tasks)]
+    result = aggregate.compare(data, hypothesis.x, hypothesis.y, column)
+    d, weights = np.asarray(result["d"]), np.asarray(result["weights"])
+    result["iqm_p"] = float(verdicts.flip_pvalues(d, weights, "iqm")) if d.size else math.nan
+    result["word"] = hypothesis_word(hypothesis, result["iqm"])
+    if hypothesis.margin is not None and d.size:
+        equal, interval90 = verdicts.aggregate_equivalent(d, weights, hypothesis.margin, "iqm")
+        result["equivalent"], result["iqm90"] = equal, interval90
+    return result
+
+
+def decide_all(scores: pd.DataFrame, tasks_of: dict[str, list[str]]) -> pd.DataFrame:
+    """Every hypothesis on both measures, with Holm's correction over the primary final-return tests."""
+    rows = []
+    for hypothesis in HYPOTHESES:
+        for measure in aggregate.MEASURES:
+            tasks = tasks_of[hypothesis.name]
+            result = decide(scores, hypothesis, measure, tasks)
+            iqm, mean, p_improve = result["iqm"], result["mean"], result["p_improve"]
+            rows.append(
+                {
+                    "hypothesis": hypothesis.name,
+                    "contrast": hypothesis.label,
+                    "x": hypothesis.x,
+                    "y": hypothesis.y,
+                    "measure": measure,
+                    "primary": hypothesis.primary and measure == "final",
+                    "tasks": len(result["tasks"]),
+                    "iqm": iqm[0],
+                    "iqm_low": iqm[1],
+                    "iqm_high": iqm[2],
+                    "iqm_p": result["iqm_p"],
+                    "word": result["word"],
+                    "mean": mean[0],
+                    "mean_low": mean[1],
+                    "mean_high": mean[2],
+                    "p_improve": p_improve[0],
+                    "p_improve_low": p_improve[1],
+                    "p_improve_high": p_improve[2],
+                    "tasks_x_above": int((np.asarray(result["d"]) > 0).sum()),
+                    "margin": hypothesis.margin if hypothesis.margin is not None else math.nan,
+                    "iqm90_low": result["iqm90"][1] if "iqm90" in result else math.nan,
+                    "iqm90_high": result["iqm90"][2] if "iqm90" in result else math.nan,
+                    "equivalent": result.get("equivalent", ""),
+                }
+            )
+    table = pd.DataFrame(rows)
+    primary = table["primary"]
+    rejected = holm(table.loc[primary, "iqm_p"].tolist())
+    table["holm_rejected"] = ""
+    table.loc[primary, "holm_rejected"] = rejected
+    table["holm_word"] = ""
+    for index, reject in zip(table.index[primary], rejected, strict=True):
+        hypothesis = next(h for h in HYPOTHESES if h.name == table.at[index, "hypothesis"])
+        point = table.at[index, "iqm"]
+        table.at[index, "holm_word"] = (
+            hypothesis_word(hypothesis, (point, point, point)) if reject and point != 0 else "not established"
+        )
+    return table
+
+
+def per_task_words(scores: pd.DataFrame, tasks: Sequence[str]) -> pd.DataFrame:
+    """Each contrast on each task, final and AUC: Welch's 95% interval of X - Y on the raw returns and its word
+    (secondary: at 5 seeds a side they decide no hypothesis)."""
+    rows = []
+    for hypothesis in HYPOTHESES:
+        for task in tasks:
+            data = scores[scores["task"] == task]
+            for measure, column in aggregate.MEASURES.items():
+                a, b = verdicts.values(data, hypothesis.x, column), verdicts.values(data, hypothesis.y, column)
+                if a.size < 2 or b.size < 2:
+                    continue
+                interval = verdicts.welch(a, b)
+                rows.append(
+                    {
+                        "hypothesis": hypothesis.name,
+                        "contrast": hypothesis.label,
+                        "task": task,
+                        "measure": measure,
+                        "seeds": f"{a.size}/{b.size}",
+                        "difference": interval[0],
+                        "low": interval[1],
+                        "high": interval[2],
+                        "word": hypothesis_word(hypothesis, interval),
+                    }
+                )
+    return pd.DataFrame(rows)
+
+
+def lambda_table(scores: pd.DataFrame) -> list[dict[str, str]]:
+    """Per task and algorithm (AD3, UAD3), lambda(s) over the value states at the last evaluation: the median over
+    the runs that recorded its distribution of each quantile and share, and the mean of lambda_mean over all runs."""
+    rows = []
+    for algorithm in ("ad3", "uad3"):
+        for task in DECISIVE.tasks:
+            data = scores[(scores["algorithm"] == algorithm) & (scores["task"] == task)]
+            recorded = data.dropna(subset=["lambda_q50"])
+            if data.empty:
+                continue
+            row = {
+                "algorithm": plots.LABELS[algorithm],
+                "task": task,
+                "mean lambda (runs)": f"{data['lambda_mean'].mean():.3f} ({data['lambda_mean'].notna().sum()})",
+                "runs with quantiles": str(len(recorded)),
+            }
+            for column in LAMBDA_COLUMNS:
+                label = column.replace("lambda_", "").replace("below_0_1", "< 0.1").replace("above_0_9", "> 0.9")
+                row[label] = f"{recorded[column].median():.3f}" if len(recorded) else "-"
+            rows.append(row)
+    return rows
+
+
+def lambda_figure(results: Path, scores: pd.DataFrame, out: Path, name: str = "lambda_quantiles.png") -> str | None:
+    """lambda(s)'s 5/25/50/75/95% quantiles over the value states against updates, per task, for AD3 and UAD3 (the
+    median over the runs that recorded them). Descriptive."""
+    recorded = scores.dropna(subset=["lambda_q50"])
+    if recorded.empty:
+        return None
+    tasks = [t for t in DECISIVE.tasks if t in set(recorded["task"])]
+    columns = 4
+    rows = math.ceil(len(tasks) / columns)
+    fig, axes = plt.subplots(rows, columns, figsize=(3.4 * columns, 2.6 * rows), squeeze=False, sharey=True)
+    for ax, task in zip(axes.ravel(), tasks, strict=False):
+        for algorithm in ("ad3", "uad3"):
+            runs = recorded[(recorded["task"] == task) & (recorded["algorithm"] == algorithm)]
+            if runs.empty:
+                continue
+            frames = [
+                pd.read_csv(run_file(results, DECISIVE, (algorithm, task, int(seed))))[["update", *LAMBDA_COLUMNS[:5]]]
+                for seed in runs["seed"]
+            ]
+            curve = pd.concat(frames).groupby("update").median()
+            color = plots.COLORS[algorithm]
+            ax.fill_between(curve.index, curve["lambda_q05"], curve["lambda_q95"], color=color, alpha=0.12, lw=0)
+            ax.fill_between(curve.index, curve["lambda_q25"], curve["lambda_q75"], color=color, alpha=0.3, lw=0)
+            ax.plot(
+                curve.index, curve["lambda_q50"], color=color, lw=1.4, label=f"{plots.LABELS[algorithm]} ({len(runs)})"
+            )
+        ax.axhline(0.5, color="k", lw=0.5, ls=":")
+        ax.set_title(task.split("/")[-1], fontsize=9)
+        ax.set_ylim(-0.02, 1.02)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    for ax in axes.ravel()[len(tasks) :]:
+        ax.axis("off")
+    fig.suptitle(
+        "lambda(s) over the value states: median (line), 25-75% and 5-95% (bands), median over runs", fontsize=10
+    )
+    plots.save_figure(fig, out / name)
+    return name
+
+
+def borrowed_check(scores: pd.DataFrame) -> list[dict[str, str]]:
+    """Exploratory: per algorithm with borrowed runs, the family-weighted mean over tasks of (mean of seeds 0-2) -
+    (mean of seeds 3-4) of the normalised final score, and on how many tasks it is positive."""
+    rows = []
+    for algorithm in DECISIVE.algorithms:
+        d, tasks = [], []
+        for task in DECISIVE.tasks:
+            data = scores[(scores["algorithm"] == algorithm) & (scores["task"] == task)]
+            early, late = data[data["seed"] <= 2]["final_score"], data[data["seed"] >= 3]["final_score"]
+            if len(early) == 3 and len(late) == 2:
+                d.append(float(early.mean() - late.mean()))
+                tasks.append(task)
+        borrowed = {
+            DECISIVE.source((algorithm, t, s))
+            for t in tasks
+            for s in range(5)
+            if DECISIVE.source((algorithm, t, s)) != "decisive"
+        }
+        if not d or not borrowed:
+            continue
+        weights = verdicts.family_weights(tasks)
+        rows.append(
+            {
+                "algorithm": plots.LABELS[algorithm],
+                "tasks": str(len(d)),
+                "seeds 0-2 - seeds 3-4 (family-weighted mean)": f"{float(np.dot(d, weights / weights.sum())):+.3f}",
+                "tasks where seeds 0-2 are higher": f"{sum(v > 0 for v in d)} of {len(d)}",
+                "largest |difference|": f"{max(map(abs, d)):.3f}",
+            }
+        )
+    return rows
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# The page
+# ---------------------------------------------------------------------------------------------------------------
+
+
+def _interval(point: float, low: float, high: float, digits: int = 3) -> str:
+    return f"{point:+.{digits}f} [{low:+.{digits}f}, {high:+.{digits}f}]"
+
+
+def _allows(low: float, high: float) -> str:
+    return verdicts.allows((0.0, low, high), digits=3)
+
+
+def make_page(results: Path = RESULTS, out: Path = OUT, references: Path = aggregate.REFERENCES) -> pd.DataFrame:
+    """Write ``verdicts.md``, ``verdicts.csv``, ``per_task.csv``, ``scores.csv`` and the figures into ``out``;
+    return the verdicts table."""
+    out.mkdir(parents=True, exist_ok=True)
+    raw, states = load_scores(results)
+    scores = aggregate.normalise(raw, pd.read_csv(references)) if len(raw) else raw
+    scores.to_csv(out / "scores.csv", index=False)
+    counts = states["state"].value_counts()
+    done, planned = int(counts.get("done", 0)), len(states)
+    interim = done < planned
+    seeds = tuple(DECISIVE.seeds)
+    tasks_of = {h.name: complete_tasks(scores, (h.x, h.y), seeds) for h in HYPOTHESES}
+    table = decide_all(scores, tasks_of)
+    table.to_csv(out / "verdicts.csv", index=False)
+    all_tasks = [t for t in DECISIVE.tasks if any(t in v for v in tasks_of.values())]
+    words = per_task_words(scores, DECISIVE.tasks)
+    words.to_csv(out / "per_task.csv", index=False)
+    new = states[states["source"] == "decisive"]
+    new_done = scores[scores["source"] == "decisive"]
+    label = "**Interim: the grid is not complete, and this page decides nothing.** " if interim else ""
+    lines = [
+        "# The decisive grid: the paper's own contrasts at 5 seeds",
+        "",
+        f"{label}Runs in: {done} of {planned} ({int((new['state'] == 'done').sum())} of {len(new)} new, "
+        f"{done - int((new['state'] == 'done').sum())} of {planned - len(new)} borrowed). The plan, registered "
+        "before the first run: [`PLAN.md`](PLAN.md). Made by `python -m benchmarks.decisive_study`.",
+        "",
+        "**Setting.** Width [400, 300] (the YAMLs' networks); 20,000 updates (2.5% of Table 1's Train_num) on every "
+        "task but CartPole, 30,000 (30%); learning from 1,000 transitions; 5 seeds (0-4) per algorithm and task; "
+        "11 tasks in six env families, each family weighing 1/6. Scores are normalised: 0 = a uniformly random "
+        "policy, 1 = the best return the env allows (`results/aggregate/references.csv`).",
+        "",
+        "## The hypotheses",
+        "",
+        "Per task t, d_t = the mean normalised score of X's 5 runs - that of Y's. The verdict statistic is the "
+        "family-weighted IQM of d_t; its 95% interval inverts the exact sign-flip test over the tasks (all "
+        "2^T sign patterns). Words: for H1-H4 reproduced (the interval above 0, the paper's side), contradicted "
+        "(below) or not established; H5, D1 and D2 are two-sided. Holm: the five primary tests (final return) "
+        f"at a family-wise {FAMILY_LEVEL:.0%}, from the IQM's exact flip p-values. Equivalence (H2, H5): the 90% "
+        f"interval inside +/-{MARGIN} (set in the plan before the data).",
+        "",
+    ]
+    rows = []
+    for r in table.itertuples():
+        rows.append(
+            {
+                "": r.hypothesis,
+                "X - Y": r.contrast,
+                "measure": r.measure,
+                "tasks": str(r.tasks),
+                "IQM of d_t [95%]": _interval(r.iqm, r.iqm_low, r.iqm_high) if r.tasks else "-",
+                "flip p": f"{r.iqm_p:.3f}" if r.tasks else "-",
+                "word": r.word + (" (interim)" if interim and r.tasks else ""),
+                "Holm word": r.holm_word if r.primary else "(secondary)",
+                "equivalence at +/-0.05 (90%)": (
+                    "-"
+                    if math.isnan(r.margin)
+                    else f"{'does as well' if r.equivalent else 'not shown'} [{r.iqm90_low:+.3f}, {r.iqm90_high:+.3f}]"
+                ),
+                "mean of d_t [95%]": _interval(r.mean, r.mean_low, r.mean_high) if r.tasks else "-",
+                "P(X > Y) [95%]": f"{r.p_improve:.2f} [{r.p_improve_low:.2f}, {r.p_improve_high:.2f}]"
+                if r.tasks
+                else "-",
+                "tasks X > Y": f"{r.tasks_x_above} of {r.tasks}",
+            }
+        )
+    lines += [*verdicts.markdown_table(rows, list(rows[0])), ""]
+    for r in table[table["word"] == "not established"].itertuples():
+        if r.tasks and math.isfinite(r.iqm_low) and math.isfinite(r.iqm_high):
+            lines.append(
+                f"- {r.hypothesis} {r.contrast} ({r.measure}): the interval allows {_allows(r.iqm_low, r.iqm_high)}."
+            )
+    lines += [
+        "",
+        "Tasks per contrast: "
+        + "; ".join(f"{h.name} {len(tasks_of[h.name])}" for h in HYPOTHESES)
+        + (" (interim: the tasks where both arms have all five seeds)." if interim else "."),
+        "",
+    ]
+    profile = (
+        aggregate.profile_figure(scores[scores["task"].isin(all_tasks)], list(DECISIVE.algorithms), out)
+        if all_tasks
+        else None
+    )
+    levels = {
+        m: aggregate.descriptive_levels(
+            scores[scores["task"].isin(all_tasks)], DECISIVE.algorithms, f"{m.lower()}_score"
+        )
+        for m in aggregate.MEASURES
+    }
+    lines += [
+        "## Levels and profiles (descriptive)",
+        "",
+        "Per algorithm, the family-weighted IQM of its normalised scores over its runs on the tasks above.",
+        "",
+        *verdicts.markdown_table(
+            [
+                {
+                    "algorithm": plots.LABELS[a],
+                    **{f"IQM of normalised {m}": f"{levels[m][a]:.3f}" for m in aggregate.MEASURES},
+                }
+                for a in DECISIVE.algorithms
+                if a in levels["final"]
+            ],
+            ["algorithm", *(f"IQM of normalised {m}" for m in aggregate.MEASURES)],
+        ),
+        "",
+    ]
+    if profile:
+        lines += [f"Figure: [`{profile}`]({profile}), family-weighted performance profiles.", ""]
+    lines += [
+        "## Per task (secondary)",
+        "",
+        "Welch's 95% interval of X - Y on the raw returns per task (final; `per_task.csv` has AUC too). At 5 seeds a "
+        "side its power at a one-SD effect is about 27%: these words decide no hypothesis.",
+        "",
+    ]
+    final = words[words["measure"] == "final"] if len(words) else words
+    task_rows = []
+    for task in DECISIVE.tasks:
+        row = {"task": task}
+        for hypothesis in HYPOTHESES:
+            cell = final[(final["task"] == task) & (final["hypothesis"] == hypothesis.name)] if len(final) else final
+            row[f"{hypothesis.name} {hypothesis.label}"] = (
+                "-"
+                if cell.empty
+                else f"{cell.iloc[0]['difference']:+.1f} [{cell.iloc[0]['low']:+.1f}, {cell.iloc[0]['high']:+.1f}] "
+                f"{cell.iloc[0]['word']} ({cell.iloc[0]['seeds']})"
+            )
+        task_rows.append(row)
+    lines += [*verdicts.markdown_table(task_rows, list(task_rows[0])), ""]
+    figure = lambda_figure(results, scores, out)
+    lines += [
+        "## lambda(s) (descriptive)",
+        "",
+        "AD3's and UAD3's adaptive weight over the 2,000 value states at each run's last evaluation: the median over "
+        "runs of each quantile, and the shares below 0.1 and above 0.9. Only the runs made at this grid's commit "
+        "record the quantiles (seeds 3-4, except AD3's on Acrobot and RobotArm5-v1, borrowed from the ablation grid); "
+        "the borrowed runs record only the mean, which the table averages over every run. A "
+        "mean near 0.5 says little when the two critics are exchangeable; the spread says whether lambda(s) adapts.",
+        "",
+    ]
+    lambdas = lambda_table(scores)
+    if lambdas:
+        lines += [*verdicts.markdown_table(lambdas, list(lambdas[0])), ""]
+    if figure:
+        lines += [f"Figure: [`{figure}`]({figure}).", ""]
+    check = borrowed_check(scores)
+    lines += [
+        "## Borrowed seeds 0-2 against new seeds 3-4 (exploratory)",
+        "",
+        "Named in the plan as exploratory; no test. Per algorithm with borrowed runs (TD3, AD3, UDDPG and UAD3 seeds "
+        "0-2 from the arm and control grids; AD3-fixed's seeds 3-4 on Acrobot and RobotArm5-v1 from the ablation "
+        "grid), on the tasks where it has all five seeds: the family-weighted mean of (mean normalised final score of "
+        "seeds 0-2) - (that of seeds 3-4).",
+        "",
+    ]
+    if check:
+        lines += [*verdicts.markdown_table(check, list(check[0])), ""]
+    else:
+        lines += ["No algorithm has all five seeds on a task yet.", ""]
+    commits = scores.groupby(["source", "commit"]).size().reset_index(name="runs") if len(scores) else pd.DataFrame()
+    wall = new_done["wall_s"]
+    lines += [
+        "## Provenance",
+        "",
+        "Runs by the preset that ran them and its commit:",
+        "",
+        *verdicts.markdown_table(
+            [{"preset": r.source, "commit": f"`{r.commit}`", "runs": str(r.runs)} for r in commits.itertuples()],
+            ["preset", "commit", "runs"],
+        ),
+        "",
+        f"The new runs' wall time: {wall.sum():,.0f} s summed over {len(wall)} runs"
+        + (
+            "; per algorithm (mean s per run): "
+            + ", ".join(
+                f"{plots.LABELS[a]} {wall[new_done['algorithm'] == a].mean():.0f}"
+                for a in DECISIVE.algorithms
+                if (new_done["algorithm"] == a).any()
+            )
+            if len(wall)
+            else ""
+        )
+        + ". Two runs at a time on 2 cores.",
+        "",
+    ]
+    (out / "verdicts.md").write_text("\n".join(lines))
+    return table
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--results", default=str(RESULTS), help="folder holding the presets' results folders")
+    parser.add_argument("--out", default=str(OUT), help="output folder (default results/decisive)")
+    parser.add_argument("--references", default=str(aggregate.REFERENCES), help="the references CSV")
+    args = parser.parse_args(argv)
+    table = make_page(Path(args.results), Path(args.out), Path(args.references))
+    print(
+        table[["hypothesis", "measure", "tasks", "iqm", "iqm_low", "iqm_high", "iqm_p", "word", "holm_word"]].to_string(
+            index=False
+        )
+    )
+    print(f"wrote verdicts.md, verdicts.csv, per_task.csv, scores.csv and figures in {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,169 @@
+"""The decisive grid's analysis (benchmarks.decisive_study): the plan's steps on hand-computed cases."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from benchmarks import decisive_study as study
+from benchmarks import verdicts
+from benchmarks.presets import Borrowed, Preset
+
+H = {h.name: h for h in study.HYPOTHESES}
+
+
+def test_the_registered_hypotheses():
+    """The plan's five primary contrasts and two secondary ones, with the paper's side and the margins it set."""
+    assert [(h.name, h.x, h.y, h.sided, h.primary) for h in study.HYPOTHESES] == [
+        ("H1", "ad3", "td3", True, True),
+        ("H2", "ad3", "ad3-fixed", True, True),
+        ("H3", "uad3", "uddpg", True, True),
+        ("H4", "uad3", "utd3", True, True),
+        ("H5", "utd3", "uddpg", False, True),
+        ("D1", "utd3", "td3", False, False),
+        ("D2", "uad3", "ad3", False, False),
+    ]
+    assert H["H2"].margin == H["H5"].margin == 0.05 and H["H1"].margin is None
+
+
+def test_holm_by_hand():
+    # sorted: 0.01 <= 0.05/5, 0.012 <= 0.05/4, 0.03 > 0.05/3: stop, so the two smallest only
+    assert study.holm([0.01, 0.04, 0.03, 0.5, 0.012]) == [True, False, False, False, True]
+    # every one small enough at its rank: 0.001 <= .01, 0.002 <= .0125, 0.003 <= .0167, 0.004 <= .025, 0.049 <= .05
+    assert study.holm([0.049, 0.004, 0.003, 0.002, 0.001]) == [True] * 5
+    # the smallest fails its bound: nothing is rejected, even a p-value under 0.05
+    assert study.holm([0.011, 0.02, 0.03, 0.04, 0.045]) == [False] * 5
+    assert study.holm([math.nan, 0.001]) == [False, True]
+
+
+def test_words_sided_and_two_sided():
+    assert study.hypothesis_word(H["H1"], (0.1, 0.02, 0.2)) == "reproduced"
+    assert study.hypothesis_word(H["H1"], (-0.1, -0.2, -0.02)) == "contradicted"
+    assert study.hypothesis_word(H["H1"], (0.1, -0.02, 0.2)) == "not established"
+    assert study.hypothesis_word(H["H5"], (0.1, 0.02, 0.2)) == "UTD3 above UDDPG"
+    assert study.hypothesis_word(H["H5"], (-0.1, -0.2, -0.02)) == "UDDPG above UTD3"
+
+
+def _scores(shift: dict[str, float], noise: float = 0.01) -> pd.DataFrame:
+    """Normalised scores on the 11 tasks, 5 seeds each: algorithm a scores 0.5 + shift[a] + a fixed small wobble."""
+    rows = []
+    for t, task in enumerate(study.DECISIVE.tasks):
+        for algorithm, delta in shift.items():
+            for seed in range(5):
+                wobble = noise * math.sin(1.0 + 3 * t + 7 * seed + 0.37 * sum(map(ord, algorithm)))
+                value = 0.5 + delta + wobble
+                rows.append(
+                    {"algorithm": algorithm, "task": task, "seed": seed, "final_score": value, "auc_score": value - 0.1}
+                )
+    return pd.DataFrame(rows)
+
+
+def test_a_lead_on_every_task_is_reproduced_with_a_small_flip_p():
+    scores = _scores({"ad3": 0.2, "td3": 0.0})
+    result = study.decide(scores, H["H1"], "final", list(study.DECISIVE.tasks))
+    assert result["word"] == "reproduced" and len(result["tasks"]) == 11
+    assert result["iqm"][0] == pytest.approx(0.2, abs=0.02) and result["iqm"][1] > 0
+    # the mean: only the observed pattern and its mirror are as extreme; the IQM trims the extreme tasks, so the
+    # patterns that flip only a trimmed arm task are as extreme too
+    assert result["p_value"] == pytest.approx(2 / 2**11) and 2 / 2**11 <= result["iqm_p"] <= 8 / 2**11
+
+
+def test_equivalence_against_the_registered_margin():
+    tasks = list(study.DECISIVE.tasks)
+    close = study.decide(_scores({"ad3": 0.0, "ad3-fixed": 0.0}), H["H2"], "final", tasks)
+    assert close["equivalent"] and -0.05 < close["iqm90"][1] and close["iqm90"][2] < 0.05
+    assert close["word"] == "not established"  # equivalent, and not separated
+    far = study.decide(_scores({"ad3": 0.0, "ad3-fixed": 0.0}, noise=0.2), H["H2"], "final", tasks)
+    assert not far["equivalent"]  # wobbles of 0.2 leave an interval wider than the margin
+    assert "equivalent" not in study.decide(_scores({"ad3": 0.0, "td3": 0.0}), H["H1"], "final", tasks)
+
+
+def test_decide_all_applies_holm_to_the_five_primary_final_tests_only():
+    scores = _scores({"td3": 0.0, "ad3": 0.3, "ad3-fixed": 0.3, "uddpg": 0.0, "utd3": 0.0, "uad3": 0.3})
+    tasks_of = {h.name: list(study.DECISIVE.tasks) for h in study.HYPOTHESES}
+    table = study.decide_all(scores, tasks_of)
+    primary = table[table["primary"]]
+    assert list(primary["hypothesis"]) == ["H1", "H2", "H3", "H4", "H5"] and set(primary["measure"]) == {"final"}
+    words = dict(zip(primary["hypothesis"], primary["holm_word"], strict=True))
+    # flip p of at most 8/2048 for the three leads of 0.3; H2 and H5 have no lead (their p is large)
+    assert words == {
+        "H1": "reproduced",
+        "H2": "not established",
+        "H3": "reproduced",
+        "H4": "reproduced",
+        "H5": "not established",
+    }
+    assert (table.loc[~table["primary"], "holm_word"] == "").all()
+    d2 = table[(table["hypothesis"] == "D2") & (table["measure"] == "final")].iloc[0]
+    assert d2["word"] == "not established" and d2["iqm"] == pytest.approx(0.0, abs=0.02)  # same shift
+
+
+def _write_run(path, updates, returns, lam=None):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    frame = pd.DataFrame(
+        {
+            "update": updates,
+            "eval_return_mean": returns,
+            "lambda_mean": lam if lam is not None else [np.nan] * len(updates),
+            "git_commit": ["abcdef0123"] * len(updates),
+            "wall_s": np.arange(len(updates), dtype=float),
+        }
+    )
+    frame.to_csv(path, index=False)
+
+
+def test_runs_are_read_from_their_lenders_at_the_budget(tmp_path):
+    preset = Preset(
+        name="mine",
+        algorithms=("td3", "ad3"),
+        tasks=("AD3/Maze1-v1",),
+        seeds=(0, 1),
+        updates={"AD3/Maze1-v1": 2_000},
+        borrowed=(Borrowed("other", ("td3",), ("AD3/Maze1-v1",), (0,)),),
+    )
+    _write_run(tmp_path / "other" / "AD3_Maze1-v1" / "td3__seed0.csv", [500, 1000, 1500, 2000, 2500], [1, 2, 3, 4, 99])
+    _write_run(tmp_path / "mine" / "AD3_Maze1-v1" / "td3__seed1.csv", [500, 1000], [1, 2])
+    _write_run(tmp_path / "mine" / "AD3_Maze1-v1" / "ad3__seed0.csv", [500, 1000, 1500, 2000], [0, 0, 6, 12], [0.4] * 4)
+    scores, states = study.load_scores(tmp_path, preset)
+    state = {(r.algorithm, r.seed): (r.state, r.source) for r in states.itertuples()}
+    assert state == {
+        ("td3", 0): ("done", "other"),
+        ("td3", 1): ("unfinished", "mine"),
+        ("ad3", 0): ("done", "mine"),
+        ("ad3", 1): ("missing", "mine"),
+    }
+    td3 = scores[scores["algorithm"] == "td3"].iloc[0]
+    # read at the budget: the evaluation at 2,500 is past it; final = mean of the last 3 of 1, 2, 3, 4; AUC = mean
+    assert td3["final_return"] == pytest.approx(3.0) and td3["auc_return"] == pytest.approx(2.5)
+    ad3 = scores[scores["algorithm"] == "ad3"].iloc[0]
+    assert ad3["final_return"] == pytest.approx(6.0) and ad3["lambda_mean"] == pytest.approx(0.4)
+    assert ad3["commit"] == "abcdef0" and math.isnan(ad3["lambda_q50"])
+
+
+def test_a_non_finite_return_is_an_error_naming_the_file(tmp_path):
+    path = tmp_path / "run.csv"
+    _write_run(path, [500, 1000], [1.0, np.inf])
+    with pytest.raises(ValueError, match=r"run\.csv: a test return is not finite"):
+        study.read_run(path, 1000)
+
+
+def test_the_page_on_the_committed_results(tmp_path):
+    """The page builds from the committed runs and says interim exactly when runs are missing."""
+    table = study.make_page(out=tmp_path)
+    _, states = study.load_scores()
+    page = (tmp_path / "verdicts.md").read_text()
+    assert ("Interim" in page) == bool((states["state"] != "done").any())
+    assert set(table["hypothesis"]) == set(H) and (tmp_path / "verdicts.csv").exists()
+    # the IQM point of each row is the weighted IQM of the per-task differences the page's scores give
+    scores = pd.read_csv(tmp_path / "scores.csv")
+    row = table[(table["hypothesis"] == "H1") & (table["measure"] == "final")].iloc[0]
+    tasks = study.complete_tasks(scores, ("ad3", "td3"), range(5))
+    d = [
+        scores[(scores.task == t) & (scores.algorithm == "ad3")].final_score.mean()
+        - scores[(scores.task == t) & (scores.algorithm == "td3")].final_score.mean()
+        for t in tasks
+    ]
+    assert row["tasks"] == len(tasks)
+    if tasks:
+        assert row["iqm"] == pytest.approx(float(verdicts.weighted_iqm(np.array(d), verdicts.family_weights(tasks))))
