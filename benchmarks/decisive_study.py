@@ -377,6 +377,38 @@ def borrowed_check(scores: pd.DataFrame) -> list[dict[str, str]]:
     return rows
 
 
+def three_to_five(scores: pd.DataFrame, table: pd.DataFrame, tasks_of: dict[str, list[str]]) -> list[str]:
+    """The page's section on what changed from 3 seeds to 5: every hypothesis recomputed from seeds 0-2 alone on the
+    same tasks, beside its 5-seed word (not a registered test: it says what the two added seeds decided)."""
+    three = decide_all(scores[scores["seed"] <= 2], tasks_of)
+    rows = []
+    for r3, r5 in zip(three.itertuples(), table.itertuples(), strict=True):
+        if not r5.tasks:
+            continue
+        rows.append(
+            {
+                "": r5.hypothesis,
+                "X - Y": r5.contrast,
+                "measure": r5.measure,
+                "3 seeds: IQM [95%]": _interval(r3.iqm, r3.iqm_low, r3.iqm_high),
+                "3 seeds: word": r3.word,
+                "5 seeds: IQM [95%]": _interval(r5.iqm, r5.iqm_low, r5.iqm_high),
+                "5 seeds: word": r5.word,
+            }
+        )
+    if not rows:
+        return []
+    return [
+        "## From 3 seeds to 5",
+        "",
+        "Each hypothesis recomputed from seeds 0-2 alone, on the same tasks, beside its 5-seed result (not a "
+        "registered test: it shows what the two added seeds changed).",
+        "",
+        *verdicts.markdown_table(rows, list(rows[0])),
+        "",
+    ]
+
+
 # ---------------------------------------------------------------------------------------------------------------
 # The page
 # ---------------------------------------------------------------------------------------------------------------
@@ -480,6 +512,7 @@ def make_page(results: Path = RESULTS, out: Path = OUT, references: Path = aggre
         )
         for m in aggregate.MEASURES
     }
+    lines += three_to_five(scores, table, tasks_of)
     lines += [
         "## Levels and profiles (descriptive)",
         "",

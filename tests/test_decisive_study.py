@@ -167,3 +167,15 @@ def test_the_page_on_the_committed_results(tmp_path):
     assert row["tasks"] == len(tasks)
     if tasks:
         assert row["iqm"] == pytest.approx(float(verdicts.weighted_iqm(np.array(d), verdicts.family_weights(tasks))))
+
+
+def test_three_to_five_recomputes_each_hypothesis_from_seeds_0_to_2():
+    scores = _scores({"td3": 0.0, "ad3": 0.2, "ad3-fixed": 0.0, "uddpg": 0.0, "utd3": 0.0, "uad3": 0.0})
+    scores.loc[(scores["algorithm"] == "ad3") & (scores["seed"] <= 2), "final_score"] -= 0.2  # the lead is 3-4's
+    tasks_of = {h.name: list(study.DECISIVE.tasks) for h in study.HYPOTHESES}
+    lines = study.three_to_five(scores, study.decide_all(scores, tasks_of), tasks_of)
+    h1 = next(line for line in lines if line.startswith("| H1 | AD3 - TD3 | final"))
+    three = study.decide(scores[scores["seed"] <= 2], H["H1"], "final", tasks_of["H1"])
+    assert three["word"] == "not established" and abs(three["iqm"][0]) < 0.02
+    cells = [c.strip() for c in h1.strip("|").split("|")]
+    assert cells[3] == study._interval(*three["iqm"]) and cells[4] == "not established" and cells[6] == "reproduced"
