@@ -377,6 +377,112 @@ def borrowed_check(scores: pd.DataFrame) -> list[dict[str, str]]:
     return rows
 
 
+#: the simulated effects (d_t's mean in units of its SD across tasks) and draws of :func:`resolution`
+RESOLUTION_EFFECTS = (0.5, 1.0, 2.0, 5.0)
+RESOLUTION_DRAWS = 400
+
+
+def resolution(
+    tasks: Sequence[str], effects: Sequence[float] = RESOLUTION_EFFECTS, draws: int = RESOLUTION_DRAWS
+) -> pd.DataFrame:
+    """How small the registered test's p-value can get at these tasks' family weights. Per effect, ``draws`` sets
+    of per-task differences d_t ~ N(effect, 1) (seeded: :data:`benchmarks.verdicts.SEED`); the share whose exact
+    flip p-value is at most 0.05 (the unadjusted word) and at most 0.01 (Holm's first step over 5 tests), for the
+    weighted IQM (the verdict's statistic) and the weighted mean, and the share of draws with every d_t positive.
+    The IQM trims a quarter of the weight mass at each end, so a sign pattern that flips only trimmed tasks can be
+    as extreme as the observed one: its p-value has a floor that the mean's has not."""
+    weights = verdicts.family_weights(tasks)
+    rng = np.random.default_rng(verdicts.SEED)
+    rows = []
+    for effect in effects:
+        d = rng.normal(effect, 1.0, (draws, len(tasks)))
+        iqm, mean = verdicts.flip_pvalues(d, weights, "iqm"), verdicts.flip_pvalues(d, weights, "mean")
+        rows.append(
+            {
+                "effect (SDs)": effect,
+                "all d_t > 0": float((d > 0).all(axis=1).mean()),
+                "IQM p <= 0.05": float((iqm <= 0.05).mean()),
+                "IQM p <= 0.01": float((iqm <= 0.01).mean()),
+                "mean p <= 0.05": float((mean <= 0.05).mean()),
+                "mean p <= 0.01": float((mean <= 0.01).mean()),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def _row(table: pd.DataFrame, name: str, measure: str = "final") -> pd.Series:
+    return table[(table["hypothesis"] == name) & (table["measure"] == measure)].iloc[0]
+
+
+def user_sentences(table: pd.DataFrame, wall: dict[str, float] | None = None) -> tuple[str, str]:
+    """The two sentences a user can act on, read off the plan's "What each outcome would mean" from the Holm words
+    of the primary (final-return) tests and the equivalence tests: what the adaptive weight buys over lambda = 0.5
+    (H1, H2), and whether UAD3's lead is the combined critic's or the data regime's (H3, H4, H5; D1, D2).
+    ``wall``: the mean seconds per run by algorithm, for the fixed weight's cost."""
+    setting = "At [400, 300] and 2.5% of Table 1's Train_num (CartPole 30%), over the paper's 11 tasks at 5 seeds"
+    h1, h2 = _row(table, "H1"), _row(table, "H2")
+    h3, h4, h5 = _row(table, "H3"), _row(table, "H4"), _row(table, "H5")
+    d1, d2 = _row(table, "D1"), _row(table, "D2")
+
+    def iqm(r: pd.Series) -> str:
+        return f"IQM of the per-task difference {_interval(r.iqm, r.iqm_low, r.iqm_high)}"
+
+    if h2.holm_word == "reproduced":
+        weight = f"{setting}, AD3's adaptive weight returns more than a fixed lambda = 0.5 ({iqm(h2)})."
+    elif h2.holm_word == "contradicted":
+        weight = f"{setting}, a fixed lambda = 0.5 returns more than AD3's adaptive weight ({iqm(h2)})."
+    elif isinstance(h2.equivalent, bool | np.bool_) and h2.equivalent:
+        cost = ""
+        if wall and "ad3" in wall and "ad3-fixed" in wall:
+            cost = f" (a run took {wall['ad3-fixed']:.0f} s against AD3's {wall['ad3']:.0f} s here)"
+        weight = (
+            f"{setting}, the adaptive weight buys no return that a fixed lambda = 0.5 does not: AD3 and AD3-fixed "
+            f"are equivalent within +/-{MARGIN} of the normalised score (90% interval "
+            f"[{h2.iqm90_low:+.3f}, {h2.iqm90_high:+.3f}]), and the fixed weight costs less per update{cost}."
+        )
+        if h1.holm_word == "reproduced":
+            weight += (
+                " AD3 beats TD3 here, so what beats TD3 is AD3's combination of the two critics with any weight, "
+                "not the weight's adaptation."
+            )
+    else:
+        weight = (
+            f"{setting}, whether the adaptive weight buys return over a fixed lambda = 0.5 is not established: the "
+            f"interval allows {_allows(h2.iqm_low, h2.iqm_high)} (normalised score), and equivalence within "
+            f"+/-{MARGIN} is not shown (90% interval [{h2.iqm90_low:+.3f}, {h2.iqm90_high:+.3f}])."
+        )
+    regimes = (
+        f"the same update under the two data regimes: UTD3 - TD3 {d1.word} ({iqm(d1)}), "
+        f"UAD3 - AD3 {d2.word} ({iqm(d2)})"
+    )
+    h5_same = h5.holm_word == "not established"
+    if h4.holm_word == "contradicted":
+        lead = f"{setting}, UTD3 beats UAD3 on the same data ({iqm(h4)}): the adaptive combined critic is not what "
+        lead += "makes UAD3 strong."
+    elif h3.holm_word == "reproduced" and h4.holm_word == "reproduced":
+        lead = (
+            f"{setting}, UAD3's lead over UDDPG ({iqm(h3)}) holds against TD3's twin critics on the same virtual "
+            f"agents' data ({iqm(h4)}): it is the combined critic's, not the data regime's alone."
+        )
+    elif h3.holm_word == "reproduced" and h5.holm_word == "UTD3 above UDDPG":
+        lead = (
+            f"{setting}, UAD3's lead over UDDPG ({iqm(h3)}) is the twin critics': UTD3 leads UDDPG too ({iqm(h5)}) "
+            f"and UAD3 is not shown above UTD3 ({iqm(h4)})."
+        )
+    elif h3.holm_word == "not established" and h4.holm_word == "not established" and h5_same:
+        lead = (
+            f"{setting}, on the virtual agents' data UAD3, UTD3 and UDDPG are not told apart (UAD3 - UDDPG: "
+            f"{iqm(h3)}; UAD3 - UTD3: {iqm(h4)}; UTD3 - UDDPG: {iqm(h5)}), so UAD3's lead over the replay-buffer "
+            f"algorithms is the data regime's; {regimes}."
+        )
+    else:
+        lead = (
+            f"{setting}, the plan names no reading for this outcome: UAD3 - UDDPG {h3.holm_word} ({iqm(h3)}), "
+            f"UAD3 - UTD3 {h4.holm_word} ({iqm(h4)}), UTD3 - UDDPG {h5.holm_word} ({iqm(h5)}); {regimes}."
+        )
+    return weight, lead
+
+
 def three_to_five(scores: pd.DataFrame, table: pd.DataFrame, tasks_of: dict[str, list[str]]) -> list[str]:
     """The page's section on what changed from 3 seeds to 5: every hypothesis recomputed from seeds 0-2 alone on the
     same tasks, beside its 5-seed word (not a registered test: it says what the two added seeds decided)."""
@@ -441,6 +547,7 @@ def make_page(results: Path = RESULTS, out: Path = OUT, references: Path = aggre
     words.to_csv(out / "per_task.csv", index=False)
     new = states[states["source"] == "decisive"]
     new_done = scores[scores["source"] == "decisive"]
+    per_run = new_done.groupby("algorithm")["wall_s"].mean().to_dict() if len(new_done) else {}
     label = "**Interim: the grid is not complete, and this page decides nothing.** " if interim else ""
     lines = [
         "# The decisive grid: the paper's own contrasts at 5 seeds",
@@ -454,6 +561,18 @@ def make_page(results: Path = RESULTS, out: Path = OUT, references: Path = aggre
         "11 tasks in six env families, each family weighing 1/6. Scores are normalised: 0 = a uniformly random "
         "policy, 1 = the best return the env allows (`results/aggregate/references.csv`).",
         "",
+        "## Answer",
+        "",
+        *(
+            [
+                "The two sentences a user can act on (what the adaptive weight buys over lambda = 0.5; whether "
+                "UAD3's lead is the combined critic's or the data regime's) are read off the plan's outcomes "
+                "(`user_sentences`) once all 330 runs are in; until then this page gives none.",
+                "",
+            ]
+            if interim
+            else [f"- **{sentence}**" for sentence in user_sentences(table, per_run)] + [""]
+        ),
         "## The hypotheses",
         "",
         "Per task t, d_t = the mean normalised score of X's 5 runs - that of Y's. The verdict statistic is the "
@@ -513,6 +632,32 @@ def make_page(results: Path = RESULTS, out: Path = OUT, references: Path = aggre
         for m in aggregate.MEASURES
     }
     lines += three_to_five(scores, table, tasks_of)
+    behaviour = resolution(DECISIVE.tasks)
+    lines += [
+        "## How the registered test behaves at these weights",
+        "",
+        f"A property of the procedure, not of the data: per-task differences d_t drawn N(effect, 1) on the 11 tasks "
+        f"with their family weights, {RESOLUTION_DRAWS} draws per effect (seed {verdicts.SEED}; "
+        "`decisive_study.resolution`), and the share of draws whose exact flip p-value is at most 0.05 (the "
+        "unadjusted word) and at most 0.01 (Holm's first step over the five primary tests; later steps allow "
+        "0.0125, 0.0167, 0.025 and 0.05).",
+        "",
+        *verdicts.markdown_table(
+            [
+                {key: (f"{value:.1f}" if key == "effect (SDs)" else f"{value:.1%}") for key, value in row.items()}
+                for row in behaviour.to_dict("records")
+            ],
+            list(behaviour.columns),
+        ),
+        "",
+        "The weighted IQM trims a quarter of the weight mass at each end. With five tasks of weight 1/6 and six of "
+        "1/36, a sign pattern that flips only trimmed tasks can be as extreme as the observed one, so the IQM's "
+        "p-value has a floor: even when every d_t has the same sign, it is at most 0.01 in only the share the "
+        'table gives at the largest effect. A Holm word can therefore stay "not established" for an effect that '
+        "every task shows; the unadjusted word, the mean of d_t with its interval and the count of tasks where "
+        "X > Y are beside it in the table above. The weighted mean has no such floor.",
+        "",
+    ]
     lines += [
         "## Levels and profiles (descriptive)",
         "",

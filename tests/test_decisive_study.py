@@ -179,3 +179,63 @@ def test_three_to_five_recomputes_each_hypothesis_from_seeds_0_to_2():
     assert three["word"] == "not established" and abs(three["iqm"][0]) < 0.02
     cells = [c.strip() for c in h1.strip("|").split("|")]
     assert cells[3] == study._interval(*three["iqm"]) and cells[4] == "not established" and cells[6] == "reproduced"
+
+
+def _table(words: dict[str, str], equivalent: dict[str, bool] | None = None) -> pd.DataFrame:
+    """A verdicts table with the given Holm words (primary) or words (D1, D2) and equivalence results."""
+    rows = []
+    for h in study.HYPOTHESES:
+        for measure in ("final", "AUC"):
+            word = words.get(h.name, "not established")
+            rows.append(
+                {
+                    "hypothesis": h.name,
+                    "measure": measure,
+                    "iqm": 0.1,
+                    "iqm_low": -0.05,
+                    "iqm_high": 0.2,
+                    "iqm90_low": -0.01,
+                    "iqm90_high": 0.04,
+                    "word": word,
+                    "holm_word": word if h.primary and measure == "final" else "",
+                    "equivalent": (equivalent or {}).get(h.name, False) if h.margin else "",
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def test_the_user_sentences_follow_the_plans_outcomes():
+    weight, lead = study.user_sentences(
+        _table({"H1": "reproduced", "H3": "reproduced", "H4": "reproduced"}, {"H2": True}),
+        {"ad3": 300.0, "ad3-fixed": 200.0},
+    )
+    assert "buys no return that a fixed lambda = 0.5 does not" in weight and "200 s against AD3's 300 s" in weight
+    assert "not the weight's adaptation" in weight
+    assert "the combined critic's, not the data regime's alone" in lead
+    weight, _ = study.user_sentences(_table({"H1": "not established"}, {"H2": True}))
+    assert "buys no return" in weight and "not the weight's adaptation" not in weight  # H1 not reproduced
+    weight, lead = study.user_sentences(_table({}))
+    assert "is not established" in weight and "equivalence within +/-0.05 is not shown" in weight
+    assert "not told apart" in lead and "the data regime's" in lead
+    weight, _ = study.user_sentences(_table({"H2": "reproduced"}))
+    assert "adaptive weight returns more than a fixed lambda = 0.5" in weight
+    weight, _ = study.user_sentences(_table({"H2": "contradicted"}))
+    assert "a fixed lambda = 0.5 returns more than AD3's adaptive weight" in weight
+    _, lead = study.user_sentences(_table({"H3": "reproduced", "H4": "contradicted"}))
+    assert "UTD3 beats UAD3 on the same data" in lead
+    _, lead = study.user_sentences(_table({"H3": "reproduced", "H5": "UTD3 above UDDPG"}))
+    assert "is the twin critics'" in lead
+    _, lead = study.user_sentences(_table({"H3": "contradicted"}))
+    assert "the plan names no reading for this outcome" in lead
+
+
+def test_the_iqm_flip_test_has_a_floor_that_the_mean_has_not():
+    """At the 11 tasks' family weights, every d_t positive (effect 5 SDs) always gives the weighted mean its smallest
+    p-values, but the weighted IQM only sometimes reaches 0.01 (patterns flipping trimmed tasks are as extreme)."""
+    row = study.resolution(study.DECISIVE.tasks, effects=(5.0,), draws=60).iloc[0]
+    assert row["all d_t > 0"] == 1.0 and row["mean p <= 0.01"] == 1.0 and row["IQM p <= 0.05"] >= 0.95
+    assert 0.2 < row["IQM p <= 0.01"] < 0.95
+    d = np.linspace(0.5, 1.5, 11)  # unanimous, all distinct
+    w = verdicts.family_weights(study.DECISIVE.tasks)
+    assert float(verdicts.flip_pvalues(d, w, "mean")) == pytest.approx(2 / 2**11)
+    assert float(verdicts.flip_pvalues(d, w, "iqm")) > 2 / 2**11
