@@ -52,6 +52,11 @@ DECISIVE = PRESETS["decisive"]
 MARGIN = 0.05
 #: the family-wise level of Holm's correction over the primary tests
 FAMILY_LEVEL = 0.05
+#: the plan's per-run estimate, seconds with both cores busy: the earlier grids' times scaled by the kernel route's
+#: measured per-update ratio of about 0.62 (PLAN.md, "Size and commit"; UTD3 never ran a grid before, taken as 500)
+PLAN_RUN_S = {
+    a: 0.62 * s for a, s in {"td3": 370, "ad3": 550, "ad3-fixed": 480, "uddpg": 470, "utd3": 500, "uad3": 800}.items()
+}
 #: the lambda(s) quantile columns the runner writes at every evaluation (AD3 and UAD3)
 LAMBDA_COLUMNS = (
     "lambda_q05",
@@ -752,7 +757,13 @@ def make_page(results: Path = RESULTS, out: Path = OUT, references: Path = aggre
             if len(wall)
             else ""
         )
-        + ". Two runs at a time on 2 cores.",
+        + ". Two runs at a time on 2 cores. The plan's estimate for the same runs: "
+        + f"{sum(PLAN_RUN_S[a] for a in new_done['algorithm']):,.0f} s"
+        + (
+            f" (measured / estimate {wall.sum() / sum(PLAN_RUN_S[a] for a in new_done['algorithm']):.2f})."
+            if len(wall)
+            else "."
+        ),
         "",
     ]
     (out / "verdicts.md").write_text("\n".join(lines))
