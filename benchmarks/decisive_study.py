@@ -337,6 +337,7 @@ def lambda_figure(results: Path, scores: pd.DataFrame, out: Path, name: str = "l
             )
         ax.axhline(0.5, color="k", lw=0.5, ls=":")
         ax.set_title(task.split("/")[-1], fontsize=9)
+        ax.set_xlabel("updates", fontsize=8)
         ax.set_ylim(-0.02, 1.02)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
