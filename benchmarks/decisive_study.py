@@ -351,33 +351,30 @@ def lambda_figure(results: Path, scores: pd.DataFrame, out: Path, name: str = "l
 
 
 def borrowed_check(scores: pd.DataFrame) -> list[dict[str, str]]:
-    """Exploratory: per algorithm with borrowed runs, the family-weighted mean over tasks of (mean of seeds 0-2) -
-    (mean of seeds 3-4) of the normalised final score, and on how many tasks it is positive."""
+    """Exploratory: per algorithm, on each task where some of its five seeds are borrowed and the others are this
+    grid's own (all five finished), d = (mean normalised final score of the borrowed seeds) - (that of the new
+    ones); the family-weighted mean of d over those tasks, and on how many it is positive."""
     rows = []
     for algorithm in DECISIVE.algorithms:
-        d, tasks = [], []
+        d, tasks, kinds = [], [], set()
         for task in DECISIVE.tasks:
             data = scores[(scores["algorithm"] == algorithm) & (scores["task"] == task)]
-            early, late = data[data["seed"] <= 2]["final_score"], data[data["seed"] >= 3]["final_score"]
-            if len(early) == 3 and len(late) == 2:
-                d.append(float(early.mean() - late.mean()))
+            lent = [DECISIVE.source((algorithm, task, int(seed))) != "decisive" for seed in data["seed"]]
+            borrowed, new = data[np.array(lent, dtype=bool)], data[~np.array(lent, dtype=bool)]
+            if len(data) == len(DECISIVE.seeds) and len(borrowed) and len(new):
+                d.append(float(borrowed["final_score"].mean() - new["final_score"].mean()))
                 tasks.append(task)
-        borrowed = {
-            DECISIVE.source((algorithm, t, s))
-            for t in tasks
-            for s in range(5)
-            if DECISIVE.source((algorithm, t, s)) != "decisive"
-        }
-        if not d or not borrowed:
+                kinds.add(f"seeds {borrowed['seed'].min()}-{borrowed['seed'].max()} borrowed")
+        if not d:
             continue
         weights = verdicts.family_weights(tasks)
         rows.append(
             {
                 "algorithm": plots.LABELS[algorithm],
-                "tasks": str(len(d)),
-                "seeds 0-2 - seeds 3-4 (family-weighted mean)": f"{float(np.dot(d, weights / weights.sum())):+.3f}",
-                "tasks where seeds 0-2 are higher": f"{sum(v > 0 for v in d)} of {len(d)}",
-                "largest |difference|": f"{max(map(abs, d)):.3f}",
+                "tasks": f"{len(d)} ({'; '.join(sorted(kinds))})",
+                "borrowed - new (family-weighted mean)": f"{float(np.dot(d, weights / weights.sum())):+.3f}",
+                "tasks where the borrowed seeds are higher": f"{sum(v > 0 for v in d)} of {len(d)}",
+                "largest absolute difference": f"{max(map(abs, d)):.3f}",
             }
         )
     return rows
@@ -448,20 +445,21 @@ def user_sentences(table: pd.DataFrame, wall: dict[str, float] | None = None) ->
         )
         if h1.holm_word == "reproduced":
             weight += (
-                " AD3 beats TD3 here, so what beats TD3 is AD3's combination of the two critics with any weight, "
-                "not the weight's adaptation."
+                " AD3 beats TD3 here, so what beats TD3 is AD3 with any weight of the two critics, not the weight's "
+                "adaptation; no run of this grid isolates which part of the rest does it."
             )
     else:
         weight = (
-            f"{setting}, whether the adaptive weight buys return over a fixed lambda = 0.5 is not established: the "
-            f"interval allows {_allows(h2.iqm_low, h2.iqm_high)} (normalised score), and equivalence within "
+            f"{setting}, whether the adaptive weight buys return over a fixed lambda = 0.5 is not established after "
+            f"Holm's correction (unadjusted: {h2.word}; the IQM of the normalised score's per-task difference "
+            f"{_interval(h2.iqm, h2.iqm_low, h2.iqm_high)}), and equivalence within "
             f"+/-{MARGIN} is not shown (90% interval [{h2.iqm90_low:+.3f}, {h2.iqm90_high:+.3f}])."
         )
     regimes = (
         f"the same update under the two data regimes: UTD3 - TD3 {d1.word} ({iqm(d1)}), "
         f"UAD3 - AD3 {d2.word} ({iqm(d2)})"
     )
-    h5_same = h5.holm_word == "not established"
+    h5_same = h5.holm_word == "not established" or (isinstance(h5.equivalent, bool | np.bool_) and h5.equivalent)
     if h4.holm_word == "contradicted":
         lead = f"{setting}, UTD3 beats UAD3 on the same data ({iqm(h4)}): the adaptive combined critic is not what "
         lead += "makes UAD3 strong."
@@ -548,7 +546,7 @@ def make_page(results: Path = RESULTS, out: Path = OUT, references: Path = aggre
     tasks_of = {h.name: complete_tasks(scores, (h.x, h.y), seeds) for h in HYPOTHESES}
     table = decide_all(scores, tasks_of)
     table.to_csv(out / "verdicts.csv", index=False)
-    all_tasks = [t for t in DECISIVE.tasks if any(t in v for v in tasks_of.values())]
+    all_tasks = complete_tasks(scores, DECISIVE.algorithms, seeds)  # every algorithm with all five seeds
     words = per_task_words(scores, DECISIVE.tasks)
     words.to_csv(out / "per_task.csv", index=False)
     new = states[states["source"] == "decisive"]
@@ -667,7 +665,8 @@ def make_page(results: Path = RESULTS, out: Path = OUT, references: Path = aggre
     lines += [
         "## Levels and profiles (descriptive)",
         "",
-        "Per algorithm, the family-weighted IQM of its normalised scores over its runs on the tasks above.",
+        "Per algorithm, the family-weighted IQM of its normalised scores over its runs, on the "
+        f"{len(all_tasks)} tasks where all six algorithms have all five seeds.",
         "",
         *verdicts.markdown_table(
             [
@@ -687,8 +686,9 @@ def make_page(results: Path = RESULTS, out: Path = OUT, references: Path = aggre
     lines += [
         "## Per task (secondary)",
         "",
-        "Welch's 95% interval of X - Y on the raw returns per task (final; `per_task.csv` has AUC too). At 5 seeds a "
-        "side its power at a one-SD effect is about 27%: these words decide no hypothesis.",
+        "Welch's 95% interval of X - Y on the raw returns per task (final; `per_task.csv` has AUC too), with the "
+        "seeds a side in brackets. At 5 seeds a side its power at a one-SD effect is about 27%: these words decide "
+        "no hypothesis.",
         "",
     ]
     final = words[words["measure"] == "final"] if len(words) else words
@@ -723,12 +723,13 @@ def make_page(results: Path = RESULTS, out: Path = OUT, references: Path = aggre
         lines += [f"Figure: [`{figure}`]({figure}).", ""]
     check = borrowed_check(scores)
     lines += [
-        "## Borrowed seeds 0-2 against new seeds 3-4 (exploratory)",
+        "## Borrowed seeds against new ones (exploratory)",
         "",
-        "Named in the plan as exploratory; no test. Per algorithm with borrowed runs (TD3, AD3, UDDPG and UAD3 seeds "
-        "0-2 from the arm and control grids; AD3-fixed's seeds 3-4 on Acrobot and RobotArm5-v1 from the ablation "
-        "grid), on the tasks where it has all five seeds: the family-weighted mean of (mean normalised final score of "
-        "seeds 0-2) - (that of seeds 3-4).",
+        "Named in the plan as exploratory; no test. The borrowed runs are TD3's, AD3's, UDDPG's and UAD3's seeds "
+        "0-2 (the arm and control grids) and TD3's, AD3's and AD3-fixed's seeds 3-4 on Acrobot and RobotArm5-v1 "
+        "(the ablation grid). Per algorithm, on each task where its five finished seeds mix borrowed and new runs "
+        "(so not TD3's and AD3's on those two tasks, all borrowed): the mean normalised final score of the borrowed "
+        "seeds - that of the new ones, family-weighted over the tasks.",
         "",
     ]
     if check:

@@ -225,6 +225,10 @@ def test_the_user_sentences_follow_the_plans_outcomes():
     assert "UTD3 beats UAD3 on the same data" in lead
     _, lead = study.user_sentences(_table({"H3": "reproduced", "H5": "UTD3 above UDDPG"}))
     assert "is the twin critics'" in lead
+    _, lead = study.user_sentences(_table({"H5": "UTD3 above UDDPG"}, {"H5": True}))
+    assert "the data regime's" in lead  # the plan: H5 not established "(or equivalent)"
+    weight, _ = study.user_sentences(_table({"H2": "not established"}))
+    assert "not established after Holm's correction" in weight
     _, lead = study.user_sentences(_table({"H3": "contradicted"}))
     assert "the plan names no reading for this outcome" in lead
 
@@ -239,3 +243,15 @@ def test_the_iqm_flip_test_has_a_floor_that_the_mean_has_not():
     w = verdicts.family_weights(study.DECISIVE.tasks)
     assert float(verdicts.flip_pvalues(d, w, "mean")) == pytest.approx(2 / 2**11)
     assert float(verdicts.flip_pvalues(d, w, "iqm")) > 2 / 2**11
+
+
+def test_the_borrowed_check_compares_borrowed_with_new_seeds_task_by_task():
+    scores = _scores({"td3": 0.0, "ad3-fixed": 0.0, "uddpg": 0.0, "utd3": 0.0}, noise=0.0)
+    lent = [study.DECISIVE.source((r.algorithm, r.task, r.seed)) != "decisive" for r in scores.itertuples()]
+    scores.loc[lent, "final_score"] += 0.1  # every borrowed run 0.1 higher
+    rows = {r["algorithm"]: r for r in study.borrowed_check(scores)}
+    assert set(rows) == {"TD3", "AD3-fixed", "UDDPG"}  # UTD3 is never borrowed
+    assert rows["UDDPG"]["tasks"] == "11 (seeds 0-2 borrowed)"
+    assert rows["TD3"]["tasks"] == "9 (seeds 0-2 borrowed)"  # on Acrobot and RobotArm5 all five are borrowed
+    assert rows["AD3-fixed"]["tasks"] == "2 (seeds 3-4 borrowed)"
+    assert all(r["borrowed - new (family-weighted mean)"] == "+0.100" for r in rows.values())
