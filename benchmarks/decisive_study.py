@@ -44,6 +44,7 @@ if __package__ in (None, ""):
 
 from benchmarks import aggregate, budgets, plots, verdicts
 from benchmarks.presets import LAST, PRESETS, Preset
+from benchmarks.run import run_path
 
 RESULTS = Path(__file__).resolve().parent / "results"
 OUT = RESULTS / "decisive"
@@ -104,8 +105,7 @@ HYPOTHESES = (
 
 def run_file(results: Path, preset: Preset, run: tuple[str, str, int]) -> Path:
     """The results CSV of ``run`` in the folder of the preset that ran it (the lender of a borrowed run)."""
-    algorithm, task, seed = run
-    return Path(results) / preset.source(run) / task.replace("/", "_") / f"{algorithm}__seed{seed}.csv"
+    return run_path(Path(results), preset.source(run), *run)
 
 
 def read_run(path: Path, budget: int) -> dict[str, object] | None:
