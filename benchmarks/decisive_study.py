@@ -524,6 +524,63 @@ def three_to_five(scores: pd.DataFrame, table: pd.DataFrame, tasks_of: dict[str,
 # ---------------------------------------------------------------------------------------------------------------
 
 
+# ---------------------------------------------------------------------------------------------------------------
+# Exploratory: what the analysis' own choices do to the primary verdicts
+# ---------------------------------------------------------------------------------------------------------------
+
+#: CartPole's upper reference is our choice (its reward has no finite bound); the sensitivity doubles it
+CARTPOLE = "AD3/CartPoleContinuous-v0"
+
+
+def _primary_cells(scores: pd.DataFrame, tasks: Sequence[str], uniform: bool = False) -> dict[str, str]:
+    """The five primary (final) tests over ``tasks``: per hypothesis its IQM, 95% flip interval, exact p and word,
+    and which Holm rejects; ``uniform`` weighs every task the same instead of every family."""
+    cells: dict[str, str] = {}
+    p_values = []
+    primary = [h for h in HYPOTHESES if h.primary]
+    for hypothesis in primary:
+        result = aggregate.compare(scores[scores["task"].isin(tasks)], hypothesis.x, hypothesis.y, "final_score")
+        d = np.asarray(result["d"])
+        weights = np.full(d.size, 1.0 / d.size) if uniform else np.asarray(result["weights"])
+        interval = verdicts.flip_interval(d, weights, "iqm")
+        p = float(verdicts.flip_pvalues(d, weights, "iqm"))
+        p_values.append(p)
+        word = hypothesis_word(hypothesis, interval)
+        cells[hypothesis.name] = f"{_interval(interval[0], interval[1], interval[2])}, p {p:.3f}, {word}"
+    rejected = [h.name for h, r in zip(primary, holm(p_values), strict=True) if r]
+    cells["Holm rejects"] = ", ".join(rejected) if rejected else "none"
+    return cells
+
+
+def sensitivity(raw: pd.DataFrame, references: pd.DataFrame, tasks: Sequence[str]) -> list[dict[str, str]]:
+    """**Exploratory** (named after the data; no verdict changes): the five primary tests re-run under the
+    analysis' own choices changed one at a time: each task weighing the same (not each family), CartPole's upper
+    reference doubled (1,000 is our choice), and each env family left out in turn."""
+    scores = aggregate.normalise(raw, references)
+    rows = [{"variant": "registered (family weights, the plan's references)", **_primary_cells(scores, tasks)}]
+    rows.append({"variant": "each task weighs 1/11", **_primary_cells(scores, tasks, uniform=True)})
+    if CARTPOLE in set(references["task"]):
+        doubled = references.copy()
+        doubled.loc[doubled["task"] == CARTPOLE, "upper_return"] *= 2
+        rows.append(
+            {
+                "variant": "CartPole's upper reference 2,000 (not 1,000)",
+                **_primary_cells(aggregate.normalise(raw, doubled), tasks),
+            }
+        )
+    for family in dict.fromkeys(verdicts.family(t) for t in tasks):
+        rest = [t for t in tasks if verdicts.family(t) != family]
+        rows.append({"variant": f"without {family}", **_primary_cells(scores, rest)})
+    return rows
+
+
+def smallest_margin(table: pd.DataFrame) -> dict[str, float]:
+    """**Exploratory**: per hypothesis with a registered margin, on the final return, the smallest margin at which
+    its 90% interval would lie inside it (the plan's margin is fixed; this only says how far it was)."""
+    final = table[(table["measure"] == "final") & table["margin"].notna()]
+    return {r.hypothesis: float(max(abs(r.iqm90_low), abs(r.iqm90_high))) for r in final.itertuples()}
+
+
 def _interval(point: float, low: float, high: float, digits: int = 3) -> str:
     return f"{point:+.{digits}f} [{low:+.{digits}f}, {high:+.{digits}f}]"
 
@@ -736,6 +793,25 @@ def make_page(results: Path = RESULTS, out: Path = OUT, references: Path = aggre
         lines += [*verdicts.markdown_table(check, list(check[0])), ""]
     else:
         lines += ["No algorithm has all five seeds on a task yet.", ""]
+    if not interim:
+        rows_s = sensitivity(raw, pd.read_csv(references), all_tasks)
+        margins = smallest_margin(table)
+        lines += [
+            "## The analysis' own choices (exploratory)",
+            "",
+            "Computed after the data, not in the plan; no verdict above changes. The five primary tests (final return) "
+            "re-run with one of the analysis' choices changed at a time: each task weighing the same instead of each "
+            "family; CartPole's upper reference doubled (1,000 is our choice: its reward has no finite bound); each "
+            "env family left out in turn. Cells: the IQM of d_t [95%], its exact flip p and its unadjusted word; the "
+            "last column, which of the five Holm's correction rejects. Without RobotArm five tasks remain, whose 32 "
+            "sign patterns cannot give a 95% interval (unbounded ends) or a p-value below 1/16.",
+            "",
+            *verdicts.markdown_table(rows_s, list(rows_s[0])),
+            "",
+            "The smallest equivalence margin at which the final return's 90% interval would lie inside it (the plan's "
+            f"is +/-{MARGIN}): " + "; ".join(f"{name} +/-{m:.3f}" for name, m in margins.items()) + ".",
+            "",
+        ]
     commits = scores.groupby(["source", "commit"]).size().reset_index(name="runs") if len(scores) else pd.DataFrame()
     wall = new_done["wall_s"]
     lines += [

@@ -255,3 +255,48 @@ def test_the_borrowed_check_compares_borrowed_with_new_seeds_task_by_task():
     assert rows["TD3"]["tasks"] == "9 (seeds 0-2 borrowed)"  # on Acrobot and RobotArm5 all five are borrowed
     assert rows["AD3-fixed"]["tasks"] == "2 (seeds 3-4 borrowed)"
     assert all(r["borrowed - new (family-weighted mean)"] == "+0.100" for r in rows.values())
+
+
+def test_the_sensitivity_rows_weights_and_a_family_left_out():
+    """Exploratory rows: the registered test, every task weighing the same (checked by hand against the flip test
+    with equal weights), CartPole's upper reference doubled, and each family left out; without the six arms five
+    tasks remain, whose 32 sign patterns cannot give a 95% interval, so even a unanimous lead is not established."""
+    scores = _scores({"td3": 0.0, "ad3": 0.1, "ad3-fixed": 0.1, "uddpg": 0.0, "utd3": 0.0, "uad3": 0.02})
+    raw = scores.rename(columns={"final_score": "final_return", "auc_score": "auc_return"})
+    tasks = list(study.DECISIVE.tasks)
+    references = pd.DataFrame({"task": tasks, "random_return": 0.0, "upper_return": 1.0})
+    rows = study.sensitivity(raw, references, tasks)
+    variants = [r["variant"] for r in rows]
+    assert variants[:3] == [
+        "registered (family weights, the plan's references)",
+        "each task weighs 1/11",
+        "CartPole's upper reference 2,000 (not 1,000)",
+    ]
+    assert len(variants) == 3 + 6 and "without RobotArm" in variants
+    registered = study.decide(scores, H["H1"], "final", tasks)
+    assert rows[0]["H1"].startswith(study._interval(*registered["iqm"][:3]))
+    assert rows[0]["H1"].endswith("reproduced") and "H1" in rows[0]["Holm rejects"]
+    d = np.asarray(registered["d"])
+    uniform = verdicts.flip_interval(d, np.full(d.size, 1 / d.size), "iqm")
+    assert rows[1]["H1"].startswith(study._interval(*uniform[:3]))
+    no_arms = next(r for r in rows if r["variant"] == "without RobotArm")
+    assert "inf" in no_arms["H1"] and no_arms["H1"].endswith("not established") and no_arms["Holm rejects"] == "none"
+    # the doubled reference halves CartPole's normalised scores (random 0 here), before any test is run
+    doubled = references.copy()
+    doubled.loc[doubled["task"] == study.CARTPOLE, "upper_return"] = 2.0
+    halved = study.aggregate.normalise(raw, doubled)
+    cart = halved["task"] == study.CARTPOLE
+    assert np.allclose(halved.loc[cart, "final_score"], raw.loc[cart, "final_return"] / 2)
+
+
+def test_the_smallest_margin_is_the_larger_end_of_the_90_interval():
+    table = pd.DataFrame(
+        {
+            "hypothesis": ["H2", "H2", "H5", "H1"],
+            "measure": ["final", "AUC", "final", "final"],
+            "margin": [0.05, 0.05, 0.05, math.nan],
+            "iqm90_low": [-0.040, -0.2, -0.176, math.nan],
+            "iqm90_high": [0.065, 0.01, 0.051, math.nan],
+        }
+    )
+    assert study.smallest_margin(table) == {"H2": pytest.approx(0.065), "H5": pytest.approx(0.176)}
