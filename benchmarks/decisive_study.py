@@ -521,11 +521,6 @@ def three_to_five(scores: pd.DataFrame, table: pd.DataFrame, tasks_of: dict[str,
 
 
 # ---------------------------------------------------------------------------------------------------------------
-# The page
-# ---------------------------------------------------------------------------------------------------------------
-
-
-# ---------------------------------------------------------------------------------------------------------------
 # Exploratory: what the analysis' own choices do to the primary verdicts
 # ---------------------------------------------------------------------------------------------------------------
 
@@ -540,11 +535,12 @@ def _primary_cells(scores: pd.DataFrame, tasks: Sequence[str], uniform: bool = F
     p_values = []
     primary = [h for h in HYPOTHESES if h.primary]
     for hypothesis in primary:
-        result = aggregate.compare(scores[scores["task"].isin(tasks)], hypothesis.x, hypothesis.y, "final_score")
-        d = np.asarray(result["d"])
-        weights = np.full(d.size, 1.0 / d.size) if uniform else np.asarray(result["weights"])
-        interval = verdicts.flip_interval(d, weights, "iqm")
-        p = float(verdicts.flip_pvalues(d, weights, "iqm"))
+        result = decide(scores, hypothesis, "final", tasks)
+        interval, p = result["iqm"], float(result["iqm_p"])
+        if uniform:
+            d = np.asarray(result["d"])
+            weights = np.full(d.size, 1.0 / d.size)
+            interval, p = verdicts.flip_interval(d, weights, "iqm"), float(verdicts.flip_pvalues(d, weights, "iqm"))
         p_values.append(p)
         word = hypothesis_word(hypothesis, interval)
         cells[hypothesis.name] = f"{_interval(interval[0], interval[1], interval[2])}, p {p:.3f}, {word}"
@@ -580,6 +576,11 @@ def smallest_margin(table: pd.DataFrame) -> dict[str, float]:
     its 90% interval would lie inside it (the plan's margin is fixed; this only says how far it was)."""
     final = table[(table["measure"] == "final") & table["margin"].notna()]
     return {r.hypothesis: float(max(abs(r.iqm90_low), abs(r.iqm90_high))) for r in final.itertuples()}
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# The page
+# ---------------------------------------------------------------------------------------------------------------
 
 
 def _interval(point: float, low: float, high: float, digits: int = 3) -> str:
